@@ -1,0 +1,204 @@
+"""The forces MuJoCo does not make itself: thrust, rotor reaction torque, ground resistance, drag.
+
+SPEC §3. Each force is one small pure function (tested against its formula); ``ForceModel``
+applies them all, every step, through one mechanism: MuJoCo's passive-force callback
+(``mjcb_passive``), which adds them to ``qfrc_passive``. Callbacks are global to a process, so
+``installed()`` sets it for the duration of a ``with`` block and restores whatever was there
+before, on exit and on exceptions; and the callback only acts on the model it was made for
+(any other model stepped meanwhile is passed on to the previous callback untouched).
+
+Where we follow the thesis and where not:
+- ground resistance R(v) = sign(v) 0.15 v^2 + 0.15 v along world x, only while some robot geom
+  touches the world (the ground phase); the thesis has no resistance in the air;
+- vertical drag 1/2 rho C_d A v_z|v_z| on the body, always (eq. 23); no drag along x in flight,
+  as in the thesis;
+- thrust along each thruster site's +z, at the site; reaction torque about the same axis,
+  proportional to thrust (tau_rated / T_rated per newton), opposite to the rotor's spin.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from rhex_mj.errors import ModelError
+from rhex_mj.model import RobotIndex
+
+GRAVITY_MPS2 = 9.81
+KGF_N = 9.81  # the thesis converts kgf with g = 9.81
+
+AIR_DENSITY_KGPM3 = 1.225
+PLATE_DRAG_COEFFICIENT = 2.17  # flat plate normal to the flow (Munson), thesis eq. 23
+BODY_PLANFORM_M2 = 0.25 * 0.12  # the body's top area, the plate the vertical flow sees
+
+RESISTANCE_QUADRATIC_NS2PM2 = 0.15  # thesis eq. 6-7
+RESISTANCE_LINEAR_NSPM = 0.15
+
+
+def ground_resistance_n(v_mps: float, quadratic: float = RESISTANCE_QUADRATIC_NS2PM2,
+                        linear: float = RESISTANCE_LINEAR_NSPM) -> float:
+    """R(v) = sign(v) a v^2 + b v: the resistance's magnitude, signed like v (it acts as -R)."""
+    return quadratic * v_mps * abs(v_mps) + linear * v_mps
+
+
+def vertical_drag_n(vz_mps: float, rho: float = AIR_DENSITY_KGPM3,
+                    cd: float = PLATE_DRAG_COEFFICIENT, area_m2: float = BODY_PLANFORM_M2) -> float:
+    """F = -sign(v_z) 1/2 rho v_z^2 C_d A: the force on the body, opposing vertical motion."""
+    return -0.5 * rho * cd * area_m2 * vz_mps * abs(vz_mps)
+
+
+def reaction_torque_nm(thrust_n: float, torque_per_newton_m: float) -> float:
+    """The body's torque about the thrust axis: proportional to thrust (tau_rated / T_rated)."""
+    return torque_per_newton_m * thrust_n
+
+
+def terminal_speed_mps(mass_kg: float, rho: float = AIR_DENSITY_KGPM3,
+                       cd: float = PLATE_DRAG_COEFFICIENT, area_m2: float = BODY_PLANFORM_M2,
+                       g: float = GRAVITY_MPS2) -> float:
+    """Speed at which drag balances weight: sqrt(2 m g / (rho C_d A))."""
+    return math.sqrt(2.0 * mass_kg * g / (rho * cd * area_m2))
+
+
+@dataclass(frozen=True)
+class Thruster:
+    """One thrust source at a site: a rotor, a tandem rotor, or a contra-rotating pair as a unit.
+
+    ``reaction_nm_per_n`` is the torque on the body about the site's +z per newton of thrust:
+    -tau_rated/T_rated for a rotor spinning about +z, 0 for a matched contra-rotating pair.
+    """
+
+    site: str
+    max_thrust_n: float
+    reaction_nm_per_n: float = 0.0
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if not (self.max_thrust_n >= 0 and math.isfinite(self.max_thrust_n)):
+            raise ModelError(f"thruster {self.name or self.site!r}: max thrust must be >= 0 N")
+
+
+@dataclass
+class AirAndGround:
+    """Coefficients of the environment forces (defaults: the thesis's)."""
+
+    rho: float = AIR_DENSITY_KGPM3
+    cd: float = PLATE_DRAG_COEFFICIENT
+    area_m2: float = BODY_PLANFORM_M2
+    resistance_quadratic: float = RESISTANCE_QUADRATIC_NS2PM2
+    resistance_linear: float = RESISTANCE_LINEAR_NSPM
+
+    @property
+    def drag_coefficient(self) -> float:
+        """k in F = -k v|v|."""
+        return 0.5 * self.rho * self.cd * self.area_m2
+
+
+@dataclass
+class ForceModel:
+    """All added forces for one compiled model; call it as MuJoCo's passive callback.
+
+    Set ``throttle[i]`` (0..1) for thruster i from a controller; read back ``thrust_n``,
+    ``drag_n``, ``resistance_n`` and ``ground_contact`` for logging. Values are those of the
+    last step.
+    """
+
+    model: mujoco.MjModel
+    thrusters: Sequence[Thruster] = ()
+    env: AirAndGround = field(default_factory=AirAndGround)
+
+    def __post_init__(self) -> None:
+        m = self.model
+        self.index = RobotIndex.of(m)
+        self._site_ids = []
+        for t in self.thrusters:
+            sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, t.site)
+            if sid < 0:
+                raise ModelError(f"thruster site {t.site!r} is not in the model")
+            self._site_ids.append(sid)
+        self._site_body = [int(m.site_bodyid[s]) for s in self._site_ids]
+        self._max = [t.max_thrust_n for t in self.thrusters]
+        self._reaction = [t.reaction_nm_per_n for t in self.thrusters]
+        self.throttle = np.zeros(len(self.thrusters))
+        self._force = np.zeros(3)
+        self._torque = np.zeros(3)
+        self._k_drag = self.env.drag_coefficient
+        self._data: mujoco.MjData | None = None
+        self._previous = None
+        self.thrust_n = 0.0
+        self.drag_n = 0.0
+        self.resistance_n = 0.0
+        self.ground_contact = False
+
+    @property
+    def max_thrust_n(self) -> float:
+        """The sum of every thruster's full-throttle thrust."""
+        return float(sum(self._max))
+
+    def thrusts_n(self) -> np.ndarray:
+        """Each thruster's thrust at the current throttle (throttle clipped to 0..1)."""
+        return np.clip(self.throttle, 0.0, 1.0) * np.asarray(self._max)
+
+    def bind(self, d: mujoco.MjData) -> None:
+        """Attach to the data stepped with this model (views cached for a tight callback)."""
+        self._data = d
+        self._qvel = d.qvel
+        self._qfrc = d.qfrc_passive
+        self._site_xpos = d.site_xpos
+        self._site_xmat = d.site_xmat
+
+    def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if m is not self.model:  # another model stepped in this process: not ours to touch
+            if self._previous is not None:
+                self._previous(m, d)
+            return
+        if d is not self._data:
+            self.bind(d)
+        idx = self.index
+        qvel, qfrc = self._qvel, self._qfrc
+        vz = qvel[idx.dof_z]
+        drag = -self._k_drag * vz * abs(vz)
+        qfrc[idx.dof_z] += drag
+        self.drag_n = drag
+        contact = d.ncon > 0
+        self.ground_contact = contact
+        if contact:
+            vx = qvel[idx.dof_x]
+            env = self.env
+            r = env.resistance_quadratic * vx * abs(vx) + env.resistance_linear * vx
+            qfrc[idx.dof_x] -= r
+            self.resistance_n = r
+        else:
+            self.resistance_n = 0.0
+        total = 0.0
+        throttle = self.throttle
+        for i in range(len(self._max)):
+            u = throttle[i]
+            if u <= 0.0:
+                continue
+            thrust = (u if u < 1.0 else 1.0) * self._max[i]
+            total += thrust
+            sid = self._site_ids[i]
+            axis = self._site_xmat[sid]  # row-major 3x3: the site's z axis is column 2
+            f, tq, k = self._force, self._torque, self._reaction[i] * thrust
+            f[0], f[1], f[2] = thrust * axis[2], thrust * axis[5], thrust * axis[8]
+            tq[0], tq[1], tq[2] = k * axis[2], k * axis[5], k * axis[8]
+            mujoco.mj_applyFT(m, d, f, tq, self._site_xpos[sid], self._site_body[i], qfrc)
+        self.thrust_n = total
+
+
+@contextmanager
+def installed(forces: ForceModel) -> Iterator[ForceModel]:
+    """Install ``forces`` as the process's passive callback for a ``with`` block, then restore."""
+    previous = mujoco.get_mjcb_passive()
+    forces._previous = previous
+    mujoco.set_mjcb_passive(forces)
+    try:
+        yield forces
+    finally:
+        mujoco.set_mjcb_passive(previous)
+        forces._previous = None

@@ -1,0 +1,140 @@
+"""RHex's alternating-tripod Buehler clock, driving the hip servos of ``rhex.xml``.
+
+The clock (Saranli, Buehler & Koditschek 2001) moves each leg slowly through a stance sweep
+centred on the leg offset and fast through the rest of the turn (recirculation). Its names are
+the field's: ``period_s``, ``duty_factor`` (the stance share of a period), ``sweep_rad`` (the
+stance arc) and ``offset_rad`` (the stance centre; 0 is straight down). Tripod A (fl, mr, rl)
+and tripod B (fr, ml, rr) run half a period apart.
+
+The set-angle advances at a constant speed within each segment, so the controller only acts at
+segment boundaries: it sets each hip servo's set-speed and re-anchors its integrated set-angle
+to the clock's exact value; MuJoCo's intvelocity servo integrates in between, every step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rhex_mj.errors import RhexError
+from rhex_mj.model import LEGS
+
+TWO_PI = 2.0 * math.pi
+TRIPOD_A = ("fl", "mr", "rl")
+LEG_PHASE = np.array([0.0 if leg in TRIPOD_A else 0.5 for leg in LEGS])
+"""Each leg's phase shift in periods (LEGS order)."""
+
+
+@dataclass(frozen=True)
+class BuehlerClock:
+    """The gait's parameters; defaults walk the thesis robot near 0.8 m/s."""
+
+    period_s: float = 0.25
+    duty_factor: float = 0.55
+    sweep_rad: float = 1.2
+    offset_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.period_s > 0:
+            raise RhexError(f"gait period_s must be > 0, got {self.period_s}")
+        if not 0 < self.duty_factor < 1:
+            raise RhexError(f"gait duty_factor must be between 0 and 1, got {self.duty_factor}")
+        if not 0 < self.sweep_rad < TWO_PI:
+            raise RhexError(f"gait sweep_rad must be between 0 and 2 pi, got {self.sweep_rad}")
+
+    @property
+    def stance_speed(self) -> float:
+        """Leg speed in stance, rad/s."""
+        return self.sweep_rad / (self.duty_factor * self.period_s)
+
+    @property
+    def recirculation_speed(self) -> float:
+        """Leg speed through the rest of the turn, rad/s."""
+        return (TWO_PI - self.sweep_rad) / ((1.0 - self.duty_factor) * self.period_s)
+
+    def angle(self, t: float, shift: float = 0.0) -> float:
+        """Set-angle at clock time t for a leg shifted by ``shift`` periods (grows without end)."""
+        cycles, frac = divmod(t / self.period_s + shift, 1.0)
+        d, s = self.duty_factor, self.sweep_rad
+        if frac < d:
+            a = -s / 2 + s * frac / d
+        else:
+            a = s / 2 + (TWO_PI - s) * (frac - d) / (1.0 - d)
+        return self.offset_rad + a + TWO_PI * cycles
+
+    def in_stance(self, t: float, shift: float = 0.0) -> bool:
+        return (t / self.period_s + shift) % 1.0 < self.duty_factor
+
+    def speed(self, t: float, shift: float = 0.0) -> float:
+        """Set-speed of the segment that contains clock time t."""
+        return self.stance_speed if self.in_stance(t, shift) else self.recirculation_speed
+
+    def next_switch(self, t: float, shift: float = 0.0) -> float:
+        """Clock time of the first segment boundary strictly after t."""
+        frac = (t / self.period_s + shift) % 1.0
+        d = self.duty_factor
+        left = (d - frac) if frac < d else (1.0 - frac)
+        if left * self.period_s < 1e-12:  # on a boundary already
+            return self.next_switch(t + 1e-9, shift)
+        return t + left * self.period_s
+
+
+def command_hip(sim, leg: int, angle: float, speed: float) -> None:
+    """Point hip ``leg``'s servo at ``angle`` (rad), moving on at ``speed`` (rad/s)."""
+    idx, d = sim.index, sim.data
+    d.act[idx.hip_act_state[leg]] = angle
+    d.ctrl[idx.hip_pos_act[leg]] = speed
+    d.ctrl[idx.hip_vel_act[leg]] = speed
+
+
+def nearest_turn(angle: float, reference: float) -> float:
+    """``angle`` + 2 pi k closest to ``reference`` (legs wind up over many turns)."""
+    return angle + TWO_PI * round((reference - angle) / TWO_PI)
+
+
+class Gait:
+    """Walks the robot with a Buehler clock: a controller for ``Simulation``.
+
+    ``start(sim)`` begins with a ``ramp_s`` glide from the legs' present angles to the clock's
+    first pose (no jolt), after which the clock runs. Only segment boundaries need Python.
+    """
+
+    def __init__(self, clock: BuehlerClock | None = None, ramp_s: float = 0.3):
+        self.clock = clock or BuehlerClock()
+        self.ramp_s = ramp_s
+        self.active = False
+
+    def start(self, sim) -> None:
+        dt = sim.dt
+        self.active = True
+        self._ramp_steps = max(1, round(self.ramp_s / dt))
+        self._clock_start = sim.step + self._ramp_steps  # step at which clock time is 0
+        q = sim.data.qpos[sim.index.hip_qpos]
+        self._turns = np.zeros(len(LEGS))
+        for leg, shift in enumerate(LEG_PHASE):
+            first = self.clock.angle(0.0, shift)
+            target = nearest_turn(first, q[leg])
+            self._turns[leg] = target - first
+            command_hip(sim, leg, q[leg], (target - q[leg]) / (self._ramp_steps * dt))
+        self._next = self._clock_start
+
+    def stop(self) -> None:
+        self.active = False
+
+    def next_event(self, step: int) -> int | None:
+        return self._next if self.active else None
+
+    def update(self, sim, step: int) -> None:
+        if not self.active or step < self._next:
+            return
+        dt = sim.dt
+        t = (step - self._clock_start) * dt
+        probe = t + 0.5 * dt  # the segment this step starts
+        nxt = math.inf
+        for leg, shift in enumerate(LEG_PHASE):
+            angle = self.clock.angle(t, shift) + self._turns[leg]
+            command_hip(sim, leg, angle, self.clock.speed(probe, shift))
+            nxt = min(nxt, self.clock.next_switch(probe, shift))
+        self._next = self._clock_start + max(step - self._clock_start + 1, round(nxt / dt))

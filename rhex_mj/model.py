@@ -1,0 +1,136 @@
+"""Load and compile the robot's XML, with errors a user can act on, and find its parts by name.
+
+Every loader in the project goes through here, so a broken file is reported the same way
+everywhere: ``assets/rhex.xml line 42: unrecognized attribute 'typo' (element geom)``.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from rhex_mj.errors import ModelError
+
+LEGS = ("fl", "fr", "ml", "mr", "rl", "rr")
+"""Leg names: front/middle/rear, left/right. Tripod A is fl, mr, rl; tripod B is fr, ml, rr."""
+
+ROOT_JOINTS = ("root_x", "root_z", "root_pitch", "root_yaw")
+
+_LINE = re.compile(r"Element '([^']*)', line (\d+)")
+
+
+def _one_line(path: Path, message: str) -> str:
+    """Turn MuJoCo's multi-line compiler message into 'FILE line N: what (element E)'."""
+    text = " ".join(message.replace("XML Error:", "").split())
+    match = _LINE.search(text)
+    if match:
+        what = _LINE.sub("", text).strip(" ,.")
+        return f"{path} line {match.group(2)}: {what} (element {match.group(1)})"
+    return f"{path}: {text}"
+
+
+def _check_exists(path: Path) -> Path:
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"{path}: no such XML file")
+    return path
+
+
+def load_model(path: str | Path) -> mujoco.MjModel:
+    """Compile an MJCF file; a missing or broken file raises ``ModelError`` naming file and line."""
+    path = _check_exists(Path(path))
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as exc:
+        raise ModelError(_one_line(path, str(exc))) from None
+
+
+def load_spec(path: str | Path) -> mujoco.MjSpec:
+    """Parse an MJCF file into an editable ``MjSpec`` (same errors as ``load_model``)."""
+    path = _check_exists(Path(path))
+    try:
+        return mujoco.MjSpec.from_file(str(path))
+    except ValueError as exc:
+        raise ModelError(_one_line(path, str(exc))) from None
+
+
+def compile_spec(spec: mujoco.MjSpec, label: str = "model") -> mujoco.MjModel:
+    """Compile an edited spec; a compiler complaint becomes a ``ModelError``."""
+    try:
+        return spec.compile()
+    except ValueError as exc:
+        raise ModelError(_one_line(Path(label), str(exc))) from None
+
+
+@dataclass(frozen=True)
+class RobotIndex:
+    """Addresses of the robot's parts in a compiled model, looked up once by name."""
+
+    torso: int
+    qpos_x: int
+    qpos_z: int
+    qpos_pitch: int
+    qpos_yaw: int
+    dof_x: int
+    dof_z: int
+    dof_pitch: int
+    dof_yaw: int
+    hip_qpos: np.ndarray  # (6,) in LEGS order
+    hip_dof: np.ndarray
+    hip_pos_act: np.ndarray  # intvelocity halves of the hip servos
+    hip_vel_act: np.ndarray  # velocity halves
+    hip_act_state: np.ndarray  # index into data.act of each intvelocity servo
+    leg_bodies: np.ndarray
+    robot_geoms: np.ndarray  # every geom of the robot that can touch the world
+
+    @classmethod
+    def of(cls, m: mujoco.MjModel) -> "RobotIndex":
+        def jid(name: str) -> int:
+            i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+            if i < 0:
+                raise ModelError(f"the model has no joint named {name!r} (is it the RHex robot?)")
+            return i
+
+        def aid(name: str) -> int:
+            i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+            if i < 0:
+                raise ModelError(f"the model has no actuator named {name!r}")
+            return i
+
+        def bid(name: str) -> int:
+            i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+            if i < 0:
+                raise ModelError(f"the model has no body named {name!r}")
+            return i
+
+        root = [jid(n) for n in ROOT_JOINTS]
+        hips = [jid(f"hip_{leg}") for leg in LEGS]
+        pos_act = np.array([aid(f"hip_{leg}_pos") for leg in LEGS])
+        torso = bid("torso")
+        robot_bodies = {torso, *(bid(f"leg_{leg}") for leg in LEGS)}
+        geoms = np.array([g for g in range(m.ngeom)
+                          if m.geom_bodyid[g] in robot_bodies and m.geom_contype[g] != 0])
+        return cls(
+            torso=torso,
+            qpos_x=int(m.jnt_qposadr[root[0]]), qpos_z=int(m.jnt_qposadr[root[1]]),
+            qpos_pitch=int(m.jnt_qposadr[root[2]]), qpos_yaw=int(m.jnt_qposadr[root[3]]),
+            dof_x=int(m.jnt_dofadr[root[0]]), dof_z=int(m.jnt_dofadr[root[1]]),
+            dof_pitch=int(m.jnt_dofadr[root[2]]), dof_yaw=int(m.jnt_dofadr[root[3]]),
+            hip_qpos=np.array([m.jnt_qposadr[j] for j in hips]),
+            hip_dof=np.array([m.jnt_dofadr[j] for j in hips]),
+            hip_pos_act=pos_act,
+            hip_vel_act=np.array([aid(f"hip_{leg}_vel") for leg in LEGS]),
+            hip_act_state=np.array([m.actuator_actadr[a] for a in pos_act]),
+            leg_bodies=np.array([bid(f"leg_{leg}") for leg in LEGS]),
+            robot_geoms=geoms,
+        )
+
+
+def robot_mass(m: mujoco.MjModel, index: RobotIndex | None = None) -> float:
+    """Total mass of the robot (the torso's subtree), kg."""
+    index = index or RobotIndex.of(m)
+    return float(m.body_subtreemass[index.torso])
