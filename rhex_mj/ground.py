@@ -53,16 +53,23 @@ def upright_failure(log: Log, max_pitch_deg: float, max_yaw_deg: float) -> str |
     return None
 
 
-def run(config: MissionConfig, *, seconds: float | None = None, progress: bool = False,
-        on_sample=None, log_hz: float = 100.0):
-    """Walk for ``seconds`` (default: the file's) and judge it; returns (summary, log, sim)."""
-    seconds = seconds if seconds is not None else config.number("mission.seconds", positive=True)
+def build(config: MissionConfig, *, log_hz: float = 100.0) -> Simulation:
+    """The mission's simulation, reset to its start, controllers started (nothing run yet)."""
     model = load_model(config.file("mission.world"))
     gait = gait_from(config)
     sim = Simulation(model, controllers=[gait], log_hz=log_hz,
                      start_x_m=config.number("start.x_m", 0.0),
                      start_dz_m=config.number("start.z_m", 0.0, min=0.0))
     gait.start(sim)
+    return sim
+
+
+def run(config: MissionConfig, *, seconds: float | None = None, progress: bool = False,
+        on_sample=None, log_hz: float = 100.0):
+    """Walk for ``seconds`` (default: the file's) and judge it; returns (summary, log, sim)."""
+    seconds = seconds if seconds is not None else config.number("mission.seconds", positive=True)
+    sim = build(config, log_hz=log_hz)
+    model = sim.model
     t0 = time.perf_counter()
     log = sim.run(seconds, progress=progress, on_sample=on_sample)
     wall = time.perf_counter() - t0

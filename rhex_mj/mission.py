@@ -20,17 +20,29 @@ from rhex_mj.output import write_json
 MISSIONS = {
     "ground": "rhex_mj.ground",
 }
-"""Mission name -> module with ``run(config, *, seconds, progress, on_sample, log_hz)``."""
+"""Mission name -> module with ``build(config, *, log_hz) -> Simulation`` (set up, controllers
+started, nothing run) and ``run(config, *, seconds, progress, on_sample, log_hz)`` returning
+``(summary: dict, log: Log, sim: Simulation)``."""
+
+
+def mission_module(name: str):
+    if name not in MISSIONS:
+        raise RhexError(f"unknown mission {name!r} (choose from {', '.join(MISSIONS)})")
+    return importlib.import_module(MISSIONS[name])
+
+
+def build_mission(name: str, overrides: Mapping[str, Any] | None = None, *, log_hz: float = 100.0):
+    """The mission's ``Simulation``, ready to step (what the viewer drives)."""
+    module = mission_module(name)
+    return module.build(MissionConfig.load(name, overrides), log_hz=log_hz)
 
 
 def run_mission(name: str, overrides: Mapping[str, Any] | None = None, *,
                 seconds: float | None = None, progress: bool = False, on_sample=None,
                 log_hz: float = 100.0):
     """Load ``missions/NAME.toml`` with ``overrides`` and run it: (summary, log, sim)."""
-    if name not in MISSIONS:
-        raise RhexError(f"unknown mission {name!r} (choose from {', '.join(MISSIONS)})")
+    module = mission_module(name)
     config = MissionConfig.load(name, overrides)
-    module = importlib.import_module(MISSIONS[name])
     return module.run(config, seconds=seconds, progress=progress, on_sample=on_sample,
                       log_hz=log_hz)
 
