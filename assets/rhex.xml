@@ -21,7 +21,7 @@
     <default class="rhex">
       <!-- contype 2 / conaffinity 1: robot geoms touch the world but never each other. -->
       <geom contype="2" conaffinity="1" condim="3" friction="1 0.005 0.0001"
-            solref="0.015 1" solimp="0.9 0.95 0.001"/>
+            solref="0.007 1" solimp="0.95 0.99 0.001"/>
       <site group="5" rgba="1 0.3 0.2 1"/>
       <default class="visual">
         <geom group="2" contype="0" conaffinity="0" density="0"/>

@@ -32,8 +32,8 @@ class BuehlerClock:
     """The gait's parameters; defaults walk the thesis robot near 0.8 m/s."""
 
     period_s: float = 0.25
-    duty_factor: float = 0.55
-    sweep_rad: float = 1.2
+    duty_factor: float = 0.62
+    sweep_rad: float = 1.3
     offset_rad: float = 0.0
 
     def __post_init__(self) -> None:

@@ -1,0 +1,191 @@
+"""Each added force against its formula, and the full model against analytic solutions."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from rhex_mj import forces
+from rhex_mj.forces import ForceModel, Thruster, installed
+from rhex_mj.gait import command_hip
+from rhex_mj.model import LEGS, load_model, load_spec
+from rhex_mj.paths import ROBOT_XML, SCENE_XML
+from rhex_mj.sim import Simulation
+
+# Option 1 (Table 3.3): Turnigy 2836 with an HY 1047 propeller.
+OPTION1_THRUST_N = 1.643 * 9.81
+OPTION1_TORQUE_NM = 0.2843
+
+
+@pytest.mark.parametrize("v", [-2.0, -0.8, -0.1, 0.0, 0.3, 0.8, 1.7])
+def test_ground_resistance_is_thesis_eq_6(v):
+    expected = math.copysign(0.15 * v * v, v) + 0.15 * v
+    assert forces.ground_resistance_n(v) == pytest.approx(expected, abs=1e-15)
+
+
+def test_ground_resistance_opposes_motion_and_is_odd():
+    for v in (0.01, 0.5, 3.0):
+        assert forces.ground_resistance_n(v) > 0
+        assert forces.ground_resistance_n(-v) == -forces.ground_resistance_n(v)
+    assert forces.ground_resistance_n(0.8) == pytest.approx(0.15 * 0.64 + 0.12)
+
+
+@pytest.mark.parametrize("vz", [-30.0, -4.0, 0.0, 2.5, 12.0])
+def test_vertical_drag_is_thesis_eq_23(vz):
+    expected = -math.copysign(0.5 * 1.225 * vz * vz * 2.17 * 0.25 * 0.12, vz)
+    assert forces.vertical_drag_n(vz) == pytest.approx(expected, abs=1e-15)
+
+
+def test_reaction_torque_is_proportional_to_thrust():
+    k = -OPTION1_TORQUE_NM / OPTION1_THRUST_N
+    assert forces.reaction_torque_nm(OPTION1_THRUST_N, k) == pytest.approx(-OPTION1_TORQUE_NM)
+    assert forces.reaction_torque_nm(0.5 * OPTION1_THRUST_N, k) == pytest.approx(-0.5 * OPTION1_TORQUE_NM)
+
+
+def test_terminal_speed_formula():
+    m = 3.3
+    vt = forces.terminal_speed_mps(m)
+    assert forces.vertical_drag_n(-vt) == pytest.approx(m * 9.81)  # drag balances weight
+    assert vt == pytest.approx(math.sqrt(2 * m * 9.81 / (1.225 * 2.17 * 0.03)))
+
+
+def test_thrust_and_torque_reach_the_right_dofs():
+    """Thrust at the body centre along body z: generalized forces T(-sin p, cos p) on x, z; the
+    reaction torque lands on the yaw hinge only."""
+    m = load_model(ROBOT_XML)
+    k = -OPTION1_TORQUE_NM / OPTION1_THRUST_N
+    f = ForceModel(m, [Thruster("thruster", OPTION1_THRUST_N, k)])
+    d = mujoco.MjData(m)
+    pitch = math.radians(20)
+    d.qpos[f.index.qpos_pitch] = pitch
+    f.throttle[0] = 0.5
+    with installed(f):
+        mujoco.mj_forward(m, d)
+    T = 0.5 * OPTION1_THRUST_N
+    qf = d.qfrc_passive
+    assert qf[f.index.dof_x] == pytest.approx(-T * math.sin(pitch), rel=1e-9)
+    assert qf[f.index.dof_z] == pytest.approx(T * math.cos(pitch), rel=1e-9)
+    assert qf[f.index.dof_pitch] == pytest.approx(0.0, abs=1e-12)
+    assert qf[f.index.dof_yaw] == pytest.approx(-0.5 * OPTION1_TORQUE_NM, rel=1e-9)
+    assert f.thrust_n == pytest.approx(T)
+
+
+def test_resistance_only_in_contact():
+    m = load_model(SCENE_XML)
+    f = ForceModel(m)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    d.qvel[f.index.dof_x] = 0.8
+    with installed(f):
+        mujoco.mj_forward(m, d)
+        assert d.ncon > 0 and f.ground_contact
+        assert d.qfrc_passive[f.index.dof_x] == pytest.approx(-forces.ground_resistance_n(0.8))
+        d.qpos[f.index.qpos_z] = 0.5  # lifted clear of the floor
+        mujoco.mj_forward(m, d)
+        assert d.ncon == 0 and not f.ground_contact
+        assert d.qfrc_passive[f.index.dof_x] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_callback_is_restored_and_does_not_leak_into_other_models():
+    m = load_model(ROBOT_XML)
+    other = load_model(ROBOT_XML)
+    f = ForceModel(m)
+    od = mujoco.MjData(other)
+    od.qvel[f.index.dof_z] = -10.0
+    sentinel_calls = []
+
+    def sentinel(model, data):
+        sentinel_calls.append(model)
+
+    mujoco.set_mjcb_passive(sentinel)
+    try:
+        with installed(f):
+            mujoco.mj_forward(other, od)  # another model stepped inside our block
+            assert od.qfrc_passive[f.index.dof_z] == pytest.approx(0.0, abs=1e-12)
+            assert sentinel_calls and sentinel_calls[-1] is other  # passed on, untouched
+        assert mujoco.get_mjcb_passive() is sentinel
+        with pytest.raises(RuntimeError):
+            with installed(f):
+                raise RuntimeError("boom")
+        assert mujoco.get_mjcb_passive() is sentinel
+    finally:
+        mujoco.set_mjcb_passive(None)
+
+
+def _hold_legs(sim, angle=0.0):
+    for leg in range(len(LEGS)):
+        command_hip(sim, leg, angle, 0.0)
+
+
+def test_free_fall_reaches_terminal_speed():
+    """Released in free air (the robot XML has no floor), thrust off: v -> sqrt(2 m g / (rho Cd A))."""
+    m = load_model(ROBOT_XML)
+    sim = Simulation(m)
+    _hold_legs(sim)
+    mass = float(m.body_subtreemass[sim.index.torso])
+    vt = forces.terminal_speed_mps(mass)
+    log = sim.run(15.0)
+    vz = log["vz"]
+    assert -vz[-1] == pytest.approx(vt, rel=0.01)
+    # and the whole history follows v(t) = vt tanh(g t / vt)
+    t = log["t"]
+    expected = -vt * np.tanh(9.81 * t / vt)
+    assert np.max(np.abs(vz - expected)) < 0.01 * vt
+
+
+def test_single_rotor_yaw_reaches_45_degrees_in_analytic_time():
+    """Option 1's rotor at rated torque spins the robot: theta = tau t^2 / (2 I), so 45 deg at
+    t = sqrt(pi I / (2 tau)), I the compiled model's composite yaw inertia."""
+    m = load_model(ROBOT_XML)
+    k = -OPTION1_TORQUE_NM / OPTION1_THRUST_N
+    f = ForceModel(m, [Thruster("thruster", OPTION1_THRUST_N, k)])
+    sim = Simulation(m, forces=f)
+    _hold_legs(sim)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, sim.data, full)
+    inertia = full[sim.index.dof_yaw, sim.index.dof_yaw]
+    expected = math.sqrt(math.pi * inertia / (2 * OPTION1_TORQUE_NM))
+    f.throttle[0] = 1.0
+    log = sim.run(1.0)
+    yaw = np.abs(log["yaw_deg"])
+    t45 = np.interp(45.0, yaw, log["t"])
+    assert t45 == pytest.approx(expected, rel=0.02)
+    assert t45 < 0.5  # the thesis: 45 deg in under half a second
+
+
+def _free_leg_lap_time(torque_nm: float) -> tuple[float, float]:
+    """Spin the front-left leg from rest with a constant torque, body held, no gravity (the
+    thesis's free-leg model); return (lap time, hip-axis inertia)."""
+    spec = load_spec(ROBOT_XML)
+    torso = spec.body("torso")
+    for j in list(torso.joints):
+        spec.delete(j)
+    for a in list(spec.actuators):
+        spec.delete(a)
+    for k in list(spec.keys):
+        spec.delete(k)
+    spec.option.gravity = [0, 0, 0]
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    hip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "hip_fl")
+    dof, qadr = m.jnt_dofadr[hip], m.jnt_qposadr[hip]
+    m.dof_damping[dof] = 0.0
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_forward(m, d)
+    mujoco.mj_fullM(m, d, full)
+    inertia = full[dof, dof]
+    d.qfrc_applied[dof] = torque_nm
+    while d.qpos[qadr] < 2 * math.pi:
+        prev_t, prev_q = d.time, d.qpos[qadr]
+        mujoco.mj_step(m, d)
+    lap = prev_t + (2 * math.pi - prev_q) / (d.qpos[qadr] - prev_q) * (d.time - prev_t)
+    return lap, inertia
+
+
+def test_free_leg_laps_match_constant_torque_kinematics():
+    lap_fast, inertia = _free_leg_lap_time(0.005)
+    lap_slow, _ = _free_leg_lap_time(0.001)
+    assert lap_fast == pytest.approx(math.sqrt(4 * math.pi * inertia / 0.005), rel=0.02)
+    assert lap_slow == pytest.approx(math.sqrt(4 * math.pi * inertia / 0.001), rel=0.02)
+    assert lap_slow / lap_fast == pytest.approx(math.sqrt(5), rel=0.02)  # thesis: 1 s vs 2 s
