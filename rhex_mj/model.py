@@ -6,6 +6,7 @@ everywhere: ``assets/rhex.xml line 42: unrecognized attribute 'typo' (element ge
 
 from __future__ import annotations
 
+import copy
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,10 +44,40 @@ def _check_exists(path: Path) -> Path:
 def load_model(path: str | Path) -> mujoco.MjModel:
     """Compile an MJCF file; a missing or broken file raises ``ModelError`` naming file and line."""
     path = _check_exists(Path(path))
+    if _MODEL_CACHE is not None:
+        return cached_model(("file", str(path.resolve()), path.stat().st_mtime_ns),
+                            lambda: _compile_file(path))
+    return _compile_file(path)
+
+
+def _compile_file(path: Path) -> mujoco.MjModel:
     try:
         return mujoco.MjModel.from_xml_path(str(path))
     except ValueError as exc:
         raise ModelError(_one_line(path, str(exc))) from None
+
+
+_MODEL_CACHE: dict | None = None
+"""Compiled models by key, in this process; None (the default) means every load compiles."""
+
+
+def set_model_cache(enabled: bool) -> None:
+    """Turn this process's model cache on or off (sweep workers turn it on: one compile per design)."""
+    global _MODEL_CACHE
+    _MODEL_CACHE = {} if enabled else None
+
+
+def cached_model(key, build) -> mujoco.MjModel:
+    """``build()`` once per hashable ``key`` while the cache is on; each caller gets its own copy.
+
+    A copy (``mj_copyModel``, about a millisecond) so that a run that edits its model cannot
+    leak into the next one. With the cache off this is just ``build()``.
+    """
+    if _MODEL_CACHE is None:
+        return build()
+    if key not in _MODEL_CACHE:
+        _MODEL_CACHE[key] = build()
+    return copy.copy(_MODEL_CACHE[key])
 
 
 def load_spec(path: str | Path) -> mujoco.MjSpec:
