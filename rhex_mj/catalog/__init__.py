@@ -1,0 +1,250 @@
+"""The thesis's component catalog as data: propulsion units and batteries, loaded from TOML.
+
+``propulsion.toml`` (Tables 3.3-3.9) and ``batteries.toml`` (Tables 3.10-3.14) sit beside this
+file; a user edits or extends them. Loading checks every entry against a declared schema (field
+name, type, sign) so a typo, a missing field or a negative mass is one clear ``RhexError`` that
+names the file and the entry, not a ``KeyError`` deep inside a design study.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from rhex_mj.errors import RhexError
+
+CATALOG_DIR = Path(__file__).resolve().parent
+PROPULSION_TOML = CATALOG_DIR / "propulsion.toml"
+BATTERIES_TOML = CATALOG_DIR / "batteries.toml"
+
+KINDS = ("propeller", "edf")
+NOT_SUITABLE = "not suitable"
+
+
+class CatalogError(RhexError):
+    """A catalog file that does not load or an entry that breaks the schema."""
+
+
+@dataclass(frozen=True)
+class PropulsionUnit:
+    """One propulsion option: a motor with its propeller or ducted fan (one piece's ratings)."""
+
+    option: int
+    table: str
+    kind: str
+    layout: str
+    motor: str
+    rotor: str
+    diameter_cm: float
+    thrust_kgf: float  # rated thrust of ONE piece
+    torque_nm: float  # rated torque of one piece
+    kv_rpm_per_v: float
+    rpm: float | None = None
+    mass_g: float | None = None  # one piece; None where the thesis gives none (propellers)
+    power_w: float | None = None
+    cost_eur: float | None = None  # the thesis's "Total Cost" of the unit
+    cells: int | None = None  # LiPo cells the motor is meant for
+
+    @property
+    def label(self) -> str:
+        return f"option {self.option} ({self.motor} / {self.rotor})"
+
+
+@dataclass(frozen=True)
+class Battery:
+    """One LiPo pack."""
+
+    number: int
+    table: str
+    name: str
+    cells: int
+    voltage_v: float
+    capacity_mah: float
+    mass_g: float
+    dimensions_mm: tuple[float, float, float]
+    cost_eur: float
+    c_rating: float | None = None
+    thesis_inertia_kgm2: tuple[float, float] | None = None
+    thesis_endurance_s: dict[int, float | str] | None = None  # Table 3.14, by option
+
+    @property
+    def label(self) -> str:
+        return f"battery {self.number} ({self.name})"
+
+    def thesis_endurance(self, option: int) -> float | str | None:
+        """Table 3.14's entry for this pack with ``option``: seconds, "not suitable", or None."""
+        if not self.thesis_endurance_s:
+            return None
+        return self.thesis_endurance_s.get(option)
+
+
+# -- schema ----------------------------------------------------------------------------------
+# Each field: (type, rule). Rules: "pos" > 0, "nonneg" >= 0, "any", or a tuple of allowed values.
+_UNIT_SCHEMA: dict[str, tuple[type, Any]] = {
+    "option": (int, "pos"), "table": (str, "any"), "kind": (str, KINDS), "layout": (str, "layout"),
+    "motor": (str, "any"), "rotor": (str, "any"), "diameter_cm": (float, "pos"),
+    "thrust_kgf": (float, "nonneg"), "torque_nm": (float, "nonneg"),
+    "kv_rpm_per_v": (float, "pos"), "rpm": (float, "pos"), "mass_g": (float, "nonneg"),
+    "power_w": (float, "nonneg"), "cost_eur": (float, "nonneg"), "cells": (int, "pos"),
+}
+_BATTERY_SCHEMA: dict[str, tuple[type, Any]] = {
+    "number": (int, "pos"), "table": (str, "any"), "name": (str, "any"), "cells": (int, "pos"),
+    "voltage_v": (float, "pos"), "capacity_mah": (float, "pos"), "mass_g": (float, "nonneg"),
+    "dimensions_mm": (list, 3), "cost_eur": (float, "nonneg"), "c_rating": (float, "pos"),
+    "thesis_inertia_kgm2": (list, 2), "thesis_endurance_s": (dict, "endurance"),
+}
+
+
+def _required(cls) -> set[str]:
+    from dataclasses import MISSING
+
+    return {f.name for f in fields(cls) if f.default is MISSING}
+
+
+def _number(value: Any, where: str, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise CatalogError(f"{where}: {name} must be a number, got {value!r}")
+    return float(value)
+
+
+def _check(entry: dict, schema: dict, cls, where: str) -> dict:
+    from rhex_mj.layouts import LAYOUTS
+
+    unknown = sorted(set(entry) - set(schema))
+    if unknown:
+        raise CatalogError(f"{where}: unknown field {unknown[0]!r} "
+                           f"(known: {', '.join(schema)})")
+    missing = sorted(_required(cls) - set(entry))
+    if missing:
+        raise CatalogError(f"{where}: missing field {missing[0]!r}")
+    out: dict[str, Any] = {}
+    for name, value in entry.items():
+        typ, rule = schema[name]
+        if typ is str:
+            if not isinstance(value, str) or not value.strip():
+                raise CatalogError(f"{where}: {name} must be a non-empty text, got {value!r}")
+            if rule == "layout" and value not in LAYOUTS:
+                raise CatalogError(f"{where}: layout {value!r} is not one of {', '.join(LAYOUTS)}")
+            if isinstance(rule, tuple) and value not in rule:
+                raise CatalogError(f"{where}: {name} {value!r} is not one of {', '.join(rule)}")
+            out[name] = value
+        elif typ in (int, float):
+            x = _number(value, where, name)
+            if typ is int and x != int(x):
+                raise CatalogError(f"{where}: {name} must be a whole number, got {value!r}")
+            if rule == "pos" and not x > 0:
+                raise CatalogError(f"{where}: {name} must be > 0, got {value!r}")
+            if rule == "nonneg" and x < 0:
+                raise CatalogError(f"{where}: {name} must not be negative, got {value!r}")
+            out[name] = int(x) if typ is int else x
+        elif typ is list:
+            if not isinstance(value, list) or len(value) != rule:
+                raise CatalogError(f"{where}: {name} must be a list of {rule} numbers, got {value!r}")
+            xs = tuple(_number(v, where, name) for v in value)
+            if any(v <= 0 for v in xs):
+                raise CatalogError(f"{where}: {name} must hold positive numbers, got {value!r}")
+            out[name] = xs
+        elif typ is dict:
+            if not isinstance(value, dict):
+                raise CatalogError(f"{where}: {name} must be a table of option = seconds")
+            table: dict[int, float | str] = {}
+            for key, v in value.items():
+                if not str(key).isdigit():
+                    raise CatalogError(f"{where}: {name} key {key!r} is not an option number")
+                if v == NOT_SUITABLE:
+                    table[int(key)] = NOT_SUITABLE
+                else:
+                    x = _number(v, where, f"{name}.{key}")
+                    if x <= 0:
+                        raise CatalogError(f"{where}: {name}.{key} must be > 0 s or "
+                                           f"{NOT_SUITABLE!r}, got {v!r}")
+                    table[int(key)] = x
+            out[name] = table
+    return out
+
+
+def _read(path: Path, key: str) -> list[dict]:
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise CatalogError(f"{path}: no such catalog file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise CatalogError(f"{path}: {exc}") from None
+    entries = data.get(key)
+    if not isinstance(entries, list) or not entries:
+        raise CatalogError(f"{path}: no [[{key}]] entries")
+    return entries
+
+
+def _where(path: Path, key: str, i: int, entry: dict, id_field: str) -> str:
+    ident = entry.get(id_field, f"#{i + 1}") if isinstance(entry, dict) else f"#{i + 1}"
+    return f"{path}: [[{key}]] {id_field} {ident}"
+
+
+def load_units(path: str | Path = PROPULSION_TOML) -> dict[int, PropulsionUnit]:
+    """The propulsion units of ``path``, by option number."""
+    path = Path(path)
+    units: dict[int, PropulsionUnit] = {}
+    for i, entry in enumerate(_read(path, "unit")):
+        where = _where(path, "unit", i, entry, "option")
+        if not isinstance(entry, dict):
+            raise CatalogError(f"{where}: not a table")
+        unit = PropulsionUnit(**_check(entry, _UNIT_SCHEMA, PropulsionUnit, where))
+        if unit.option in units:
+            raise CatalogError(f"{where}: option {unit.option} appears twice")
+        units[unit.option] = unit
+    return units
+
+
+def load_batteries(path: str | Path = BATTERIES_TOML) -> dict[int, Battery]:
+    """The batteries of ``path``, by number."""
+    path = Path(path)
+    batteries: dict[int, Battery] = {}
+    for i, entry in enumerate(_read(path, "battery")):
+        where = _where(path, "battery", i, entry, "number")
+        if not isinstance(entry, dict):
+            raise CatalogError(f"{where}: not a table")
+        battery = Battery(**_check(entry, _BATTERY_SCHEMA, Battery, where))
+        if battery.number in batteries:
+            raise CatalogError(f"{where}: battery {battery.number} appears twice")
+        batteries[battery.number] = battery
+    return batteries
+
+
+@dataclass(frozen=True)
+class Catalog:
+    """Every propulsion unit and battery, looked up by number."""
+
+    units: dict[int, PropulsionUnit]
+    batteries: dict[int, Battery]
+
+    def unit(self, option: int) -> PropulsionUnit:
+        try:
+            return self.units[option]
+        except KeyError:
+            raise CatalogError(f"no propulsion option {option} in the catalog "
+                               f"(options: {', '.join(map(str, sorted(self.units)))})") from None
+
+    def battery(self, number: int) -> Battery:
+        try:
+            return self.batteries[number]
+        except KeyError:
+            raise CatalogError(f"no battery {number} in the catalog "
+                               f"(batteries: {', '.join(map(str, sorted(self.batteries)))})") from None
+
+
+def load_catalog(propulsion: str | Path = PROPULSION_TOML,
+                 batteries: str | Path = BATTERIES_TOML) -> Catalog:
+    """Load and check both catalog files."""
+    return Catalog(load_units(propulsion), load_batteries(batteries))
+
+
+@lru_cache(maxsize=1)
+def default_catalog() -> Catalog:
+    """The catalog shipped beside this module (loaded once)."""
+    return load_catalog()
