@@ -1,0 +1,404 @@
+"""Offscreen video of a mission: EGL frames through the robot's tracking camera, streamed to ffmpeg.
+
+Frames are rendered from inside the simulation through ``Simulation.run``'s ``on_sample`` hook
+(a ``VideoRecorder`` is that hook): at each log sample (100 Hz) it renders a frame whenever the
+simulated time has passed the next frame time, so a frame lags its ideal time by less than one
+sample (10 ms). Frames go to ffmpeg (``mediapy.VideoWriter``, the ffmpeg binary of
+``imageio-ffmpeg``) as they are made, so memory stays flat and ffmpeg encodes on the other core
+while the next frame renders. The file is written under a temporary name beside the target and
+renamed only when the video is complete: an interrupted render leaves nothing behind.
+
+Quality, measured here (2-core CPU, Mesa llvmpipe, 640x480): the model's own settings (4x
+multisampling, shadows, reflections) cost about 100 ms a frame; ``FAST`` (no multisampling,
+shadows or reflections) about 12 ms. ``FAST`` is the video default: a 30 s mission renders in
+about 15 s instead of 90 s, and a side view of a small robot loses little. ``QUALITY`` is for
+stills (``renders/rhex.png``). Both are applied to a copy of the model at run time; the XML on
+disk and the simulated model are left alone.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+# Headless rendering: MuJoCo picks its GL backend when it is first imported.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import copy  # noqa: E402
+import math  # noqa: E402
+import tempfile  # noqa: E402
+from dataclasses import dataclass, field  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from rhex_mj.errors import RhexError  # noqa: E402
+from rhex_mj.paths import RENDERS_DIR  # noqa: E402
+
+VIDEO_SUFFIXES = {".mp4": "h264", ".gif": "gif"}
+"""File name ending -> ffmpeg codec. MP4 is H.264 (yuv420p, plays everywhere); GIF for READMEs."""
+
+MAX_FPS = 100.0
+"""Frames come from the log samples (100 Hz): a higher frame rate would only repeat frames."""
+
+MAX_SIDE_PX = 4096
+
+
+@dataclass(frozen=True)
+class Quality:
+    """Renderer settings that trade time for looks (see the module docstring for the costs)."""
+
+    multisamples: int = 0      # MSAA samples of the offscreen buffer (model default: 4)
+    shadows: bool = False
+    reflections: bool = False
+
+
+FAST = Quality()
+QUALITY = Quality(multisamples=4, shadows=True, reflections=True)
+
+
+@dataclass(frozen=True)
+class VideoSettings:
+    """What a video looks like: size, frame rate, camera, quality, caption."""
+
+    width: int = 640
+    height: int = 480
+    fps: float = 30.0
+    camera: str = "side"
+    quality: Quality = field(default=FAST)
+    caption: bool = True
+
+    def check(self, codec: str = "h264") -> "VideoSettings":
+        """Raise a one-line ``RhexError`` for a size or rate the renderer or encoder refuses."""
+        for name, value in (("width", self.width), ("height", self.height)):
+            if not isinstance(value, int) or not 16 <= value <= MAX_SIDE_PX:
+                raise RhexError(f"video {name} must be a whole number from 16 to {MAX_SIDE_PX} "
+                                f"pixels (got {value})")
+            if codec == "h264" and value % 2:
+                raise RhexError(f"video {name} must be even for H.264 (got {value})")
+        if not (math.isfinite(self.fps) and 0 < self.fps <= MAX_FPS):
+            raise RhexError(f"video fps must be above 0 and at most {MAX_FPS:g}, the log rate "
+                            f"frames are taken at (got {self.fps:g})")
+        return self
+
+
+def default_video_path(mission: str) -> Path:
+    return RENDERS_DIR / f"{mission}.mp4"
+
+
+def video_codec(path: str | Path) -> str:
+    """The codec for a video file name, or a one-line error naming the endings we write."""
+    suffix = Path(path).suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise RhexError(f"cannot write video {path}: the name must end in "
+                        f"{' or '.join(VIDEO_SUFFIXES)}")
+    return VIDEO_SUFFIXES[suffix]
+
+
+def _gl_backend_check() -> None:
+    """A clear line instead of a GLFW crash when mujoco was imported before MUJOCO_GL was set."""
+    from mujoco.rendering.classic import gl_context
+
+    chosen = getattr(gl_context, "_MUJOCO_GL", "egl")
+    if chosen in ("", "glfw", "enable", "enabled", "on", "true", "1") and not os.environ.get("DISPLAY"):
+        raise RhexError("offscreen rendering needs MUJOCO_GL=egl before mujoco is imported: "
+                        "import rhex_mj.render first or run with MUJOCO_GL=egl")
+
+
+# -- frames -------------------------------------------------------------------------------------
+
+def phase_of(sim) -> str | None:
+    """The flight phase, from the first controller that has a ``phase`` (the pilot), if any."""
+    for c in getattr(sim, "controllers", ()):
+        phase = getattr(c, "phase", None)
+        if phase is not None:
+            phase = getattr(phase, "value", phase) if not isinstance(phase, str) else phase
+            name = getattr(phase, "name", phase)
+            return str(name).lower()
+    return None
+
+
+def caption_of(sim) -> str:
+    """``t 12.30 s   x 4.20 m   z 7.90 m   climb   throttle 62 % (38.1 N)``: at a glance."""
+    pos = sim.body_pos()
+    parts = [f"t {sim.time:.2f} s", f"x {pos[0]:.2f} m", f"z {pos[2]:.2f} m"]
+    phase = phase_of(sim)
+    if phase:
+        parts.append(phase)
+    forces = sim.forces
+    if len(forces.throttle):
+        throttle = float(np.clip(forces.throttle, 0.0, 1.0).mean())
+        parts.append(f"throttle {100 * throttle:3.0f} % ({forces.thrust_n:.1f} N)")
+    return "   ".join(parts)
+
+
+class Captioner:
+    """Draws one line of text into the top strip of a frame (only the strip goes through PIL)."""
+
+    def __init__(self, width: int, height: int):
+        from PIL import ImageFont
+
+        self.size = max(10, round(height / 24))
+        self.strip = min(height, round(self.size * 1.8))
+        self.margin = max(4, self.size // 2)
+        self.font = ImageFont.load_default(size=self.size)
+
+    def __call__(self, frame: np.ndarray, text: str) -> np.ndarray:
+        from PIL import Image, ImageDraw
+
+        strip = Image.fromarray(frame[: self.strip])
+        ImageDraw.Draw(strip).text((self.margin, (self.strip - self.size) // 2), text,
+                                   font=self.font, fill=(255, 255, 255),
+                                   stroke_width=max(1, self.size // 8), stroke_fill=(0, 0, 0))
+        frame[: self.strip] = np.asarray(strip)
+        return frame
+
+
+class FrameRenderer:
+    """A ``mujoco.Renderer`` for one model at fixed settings; ``render(sim)`` gives an RGB frame.
+
+    The renderer works on a copy of the model whose visual settings are changed (offscreen buffer
+    big enough for the frame, multisampling); shadows and reflections are scene flags. Render
+    only reads geometry from the model, so the copy draws the simulated data faithfully.
+    """
+
+    def __init__(self, model: mujoco.MjModel, settings: VideoSettings = VideoSettings()):
+        _gl_backend_check()
+        self.settings = settings
+        m = copy.copy(model)
+        g = m.vis.global_
+        g.offwidth = max(int(g.offwidth), settings.width)
+        g.offheight = max(int(g.offheight), settings.height)
+        m.vis.quality.offsamples = settings.quality.multisamples
+        self._model = m
+        if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, settings.camera) < 0:
+            cams = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(m.ncam)]
+            raise RhexError(f"no camera {settings.camera!r} in the model "
+                            f"(cameras: {', '.join(c for c in cams if c) or 'none'})")
+        self._renderer = mujoco.Renderer(m, settings.height, settings.width)
+        flags = self._renderer.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = settings.quality.shadows
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = settings.quality.reflections
+        self._caption = Captioner(settings.width, settings.height) if settings.caption else None
+
+    def render(self, sim, caption: str | None = None) -> np.ndarray:
+        """The frame of ``sim.data`` now, with ``caption`` (default: time, phase, throttle)."""
+        return self.render_data(sim.data, caption_of(sim) if caption is None and self._caption
+                                else caption)
+
+    def render_data(self, data: mujoco.MjData, caption: str | None = None) -> np.ndarray:
+        self._renderer.update_scene(data, self.settings.camera)
+        frame = self._renderer.render()
+        if caption and self._caption is not None:
+            self._caption(frame, caption)
+        return frame
+
+    def close(self) -> None:
+        self._renderer.close()
+
+    def __enter__(self) -> "FrameRenderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def save_png(path: str | Path, frame: np.ndarray) -> Path:
+    """Write a frame as PNG through a temporary name (no half-written file on failure)."""
+    from PIL import Image
+
+    path = Path(path)
+    tmp = writable_temp(path, "image")
+    try:
+        Image.fromarray(frame).save(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def writable_temp(path: Path, what: str) -> Path:
+    """An empty temporary file beside ``path`` (its folder made if missing), or a one-line error.
+
+    Made before any simulating, so an unwritable place fails at once rather than after the run.
+    """
+    if path.is_dir():
+        raise RhexError(f"cannot write {what} {path}: it is a folder")
+    for parent in path.parents:  # the deepest part that exists must be a folder
+        if parent.exists():
+            if not parent.is_dir():
+                raise RhexError(f"cannot write {what} {path}: {parent} is a file, not a folder")
+            break
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".part{path.suffix}",
+                                   dir=path.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise RhexError(f"cannot write {what} {path}: {exc.strerror or exc}") from None
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a video is for sharing
+    return Path(tmp)
+
+
+# -- video --------------------------------------------------------------------------------------
+
+class VideoRecorder:
+    """The ``on_sample`` hook that films a run into a video file; use it as a context manager.
+
+    >>> with VideoRecorder("renders/ground.mp4") as video:
+    ...     run_mission("ground", seconds=2, on_sample=video)
+
+    On leaving the block normally the video is finished and renamed into place; on an exception
+    (Ctrl-C included) ffmpeg is stopped and the temporary file deleted. The renderer is made at
+    the first sample, from that simulation's model.
+    """
+
+    def __init__(self, path: str | Path, settings: VideoSettings = VideoSettings(), *,
+                 seconds: float | None = None, progress: bool = False):
+        self.path = Path(path)
+        self.codec = video_codec(self.path)
+        self.settings = settings.check(self.codec)
+        self.seconds = seconds
+        self.progress = progress
+        self.frames = 0
+        self._renderer: FrameRenderer | None = None
+        self._writer = None
+        self._tmp: Path | None = None
+        self._bar = None
+        self._model = None
+        self._t0 = 0.0
+
+    # The file: opened (and its folder checked) before anything is simulated.
+    def __enter__(self) -> "VideoRecorder":
+        import imageio_ffmpeg
+        import mediapy
+
+        self._tmp = writable_temp(self.path, "video")
+        try:
+            mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+            s = self.settings
+            # H.264 at qp 20 (mediapy's choice at 640x480): sharp, ~3 MB for 30 s of this scene.
+            # Preset veryfast: measured here 5% bigger than the default (medium) for less than
+            # half its CPU time, which matters with the renderer on the same two cores.
+            kwargs = {"qp": 20, "ffmpeg_args": "-preset veryfast"} if self.codec == "h264" else {}
+            self._writer = mediapy.VideoWriter(self._tmp, (s.height, s.width), codec=self.codec,
+                                               fps=s.fps, **kwargs)
+            self._writer.__enter__()
+            if self.progress:
+                from tqdm import tqdm
+
+                total = self.expected_frames(self.seconds) if self.seconds else None
+                self._bar = tqdm(total=total, unit="frame", desc=f"video {self.path.name}",
+                                 leave=False, file=sys.stderr)
+        except BaseException:
+            self._abort()
+            raise
+        return self
+
+    def expected_frames(self, seconds: float, log_dt: float = 0.01) -> int:
+        """Frames a run of ``seconds`` gives: one at t = 0, then every 1/fps up to the last sample."""
+        return int(math.floor((seconds - log_dt) * self.settings.fps + 1e-9)) + 1
+
+    def __call__(self, sim) -> None:
+        """Render every frame whose time the simulation has reached (the ``on_sample`` hook)."""
+        if self._writer is None:
+            raise RuntimeError("VideoRecorder used outside its with-block")
+        if self._renderer is None or self._model is not sim.model:
+            if self._renderer is not None:
+                self._renderer.close()
+            self._renderer = FrameRenderer(sim.model, self.settings)
+            self._model = sim.model
+            if self.frames == 0:
+                self._t0 = sim.time
+        # Frame k belongs at t0 + k/fps; 1e-9 absorbs the float error of step * dt.
+        elapsed = sim.time - self._t0 + 1e-9
+        if elapsed >= self.frames / self.settings.fps:
+            frame = self._renderer.render(sim)
+            while elapsed >= self.frames / self.settings.fps:
+                self._writer.add_image(frame)
+                self.frames += 1
+                if self._bar is not None:
+                    self._bar.update(1)
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is not None:
+            self._abort()
+            return
+        try:
+            if self.frames == 0:
+                raise RhexError(f"no frames for {self.path}: the run was too short to film")
+            self._close_bar()
+            self._writer.close()
+            self._writer = None
+            os.replace(self._tmp, self.path)
+            self._tmp = None
+        except BaseException:
+            self._abort()
+            raise
+        finally:
+            self._close_renderer()
+
+    def _close_bar(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+    def _close_renderer(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def _abort(self) -> None:
+        """Stop ffmpeg without finishing the file, and delete the temporary file."""
+        self._close_bar()
+        self._close_renderer()
+        writer, self._writer = self._writer, None
+        if writer is not None:
+            proc = getattr(writer, "_proc", None)
+            if proc is not None:
+                proc.kill()
+            try:
+                writer.close()
+            except Exception:  # ffmpeg was killed: its complaint is expected
+                pass
+        if self._tmp is not None:
+            self._tmp.unlink(missing_ok=True)
+            self._tmp = None
+
+
+def recorder_for_cli(mission: str, path: str | Path | None, *, width: int, height: int,
+                     fps: float, seconds: float | None, progress: bool) -> VideoRecorder:
+    """The ``--video`` option's recorder; the progress bar's total comes from the mission file."""
+    from rhex_mj.config import MissionConfig
+
+    if seconds is None:
+        seconds = MissionConfig.load(mission).number("mission.seconds", positive=True)
+    settings = VideoSettings(width=width, height=height, fps=fps)
+    return VideoRecorder(path if path is not None else default_video_path(mission), settings,
+                         seconds=seconds, progress=progress)
+
+
+def record_mission(name: str, path: str | Path | None = None, overrides=None, *,
+                   settings: VideoSettings = VideoSettings(), seconds: float | None = None,
+                   progress: bool = False):
+    """Run a mission while filming it: (summary, log, sim), the video at ``path``."""
+    from rhex_mj.config import MissionConfig
+    from rhex_mj.mission import run_mission
+
+    path = Path(path) if path is not None else default_video_path(name)
+    if seconds is None:
+        seconds = MissionConfig.load(name, overrides).number("mission.seconds", positive=True)
+    with VideoRecorder(path, settings, seconds=seconds, progress=progress) as video:
+        result = run_mission(name, overrides, seconds=seconds, on_sample=video)
+    return result
+
+
+def still(sim, path: str | Path, settings: VideoSettings | None = None) -> Path:
+    """A PNG of the simulation now (default: 1280x720 at ``QUALITY``, no caption)."""
+    settings = settings or VideoSettings(width=1280, height=720, quality=QUALITY, caption=False)
+    with FrameRenderer(sim.model, settings.check("png")) as r:
+        return save_png(path, r.render_data(sim.data))
