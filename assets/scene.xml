@@ -1,5 +1,5 @@
 <!-- The robot on an endless flat floor: the ground mission's world (SPEC §4).
-     Open it as it is: python -m mujoco.viewer --mjcf assets/scene.xml -->
+     Open it as it is with MuJoCo's viewer (python -m mujoco.viewer, option mjcf). -->
 <mujoco model="rhex scene">
   <include file="rhex.xml"/>
 

@@ -7,6 +7,7 @@ viewer share.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import sys
 from collections.abc import Mapping, Sequence
@@ -14,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from rhex_mj.config import MissionConfig
-from rhex_mj.errors import ArgumentParser, RhexError, positive_float, run_cli
+from rhex_mj.errors import ArgumentParser, RhexError, positive_float, positive_int, run_cli
 from rhex_mj.output import write_json
 
 MISSIONS = {
@@ -25,24 +26,33 @@ started, nothing run) and ``run(config, *, seconds, progress, on_sample, log_hz)
 ``(summary: dict, log: Log, sim: Simulation)``."""
 
 
-def mission_module(name: str):
+def load_mission(name: str, overrides: Mapping[str, Any] | None = None):
+    """(module, config) for a mission name, or for a path to a mission file of one's own
+    (``[mission] name`` says which kind of mission it is)."""
+    if name.endswith(".toml"):
+        config = MissionConfig.load(Path(name), overrides)
+        kind = config.raw("mission.name")
+        if kind not in MISSIONS:
+            raise RhexError(f"{config.path}: mission.name {kind!r} is not a mission"
+                            f" (choose from {', '.join(MISSIONS)})")
+        return importlib.import_module(MISSIONS[kind]), config
     if name not in MISSIONS:
-        raise RhexError(f"unknown mission {name!r} (choose from {', '.join(MISSIONS)})")
-    return importlib.import_module(MISSIONS[name])
+        raise RhexError(f"unknown mission {name!r} (choose from {', '.join(MISSIONS)},"
+                        " or give a mission .toml file)")
+    return importlib.import_module(MISSIONS[name]), MissionConfig.load(name, overrides)
 
 
 def build_mission(name: str, overrides: Mapping[str, Any] | None = None, *, log_hz: float = 100.0):
     """The mission's ``Simulation``, ready to step (what the viewer drives)."""
-    module = mission_module(name)
-    return module.build(MissionConfig.load(name, overrides), log_hz=log_hz)
+    module, config = load_mission(name, overrides)
+    return module.build(config, log_hz=log_hz)
 
 
 def run_mission(name: str, overrides: Mapping[str, Any] | None = None, *,
                 seconds: float | None = None, progress: bool = False, on_sample=None,
                 log_hz: float = 100.0):
     """Load ``missions/NAME.toml`` with ``overrides`` and run it: (summary, log, sim)."""
-    module = mission_module(name)
-    config = MissionConfig.load(name, overrides)
+    module, config = load_mission(name, overrides)
     return module.run(config, seconds=seconds, progress=progress, on_sample=on_sample,
                       log_hz=log_hz)
 
@@ -61,20 +71,32 @@ def format_summary(summary: Mapping[str, Any]) -> str:
 def build_parser() -> ArgumentParser:
     p = ArgumentParser(prog="python -m rhex_mj.mission",
                        description="Run a mission headless and report how it went.")
-    p.add_argument("mission", help=f"which mission: {', '.join(MISSIONS)}")
+    p.add_argument("mission", help=f"which mission: {', '.join(MISSIONS)}, or a mission .toml file")
     p.add_argument("--seconds", type=positive_float, help="simulated time (default: the mission file's)")
     p.add_argument("--json", type=Path, metavar="PATH", help="write the summary as JSON")
     p.add_argument("--log", type=Path, metavar="PATH", help="write the time series as CSV (100 Hz)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    p.add_argument("--video", nargs="?", const="", metavar="PATH",
+                   help="film the run offscreen (EGL) through the tracking camera 'side' into "
+                        "PATH (.mp4 H.264 or .gif; default renders/<mission>.mp4); fast settings, "
+                        "no multisampling or shadows: ~12 ms a 640x480 frame here, ~60-100 ms with")
+    p.add_argument("--width", type=positive_int, default=640, help="video width, px (default 640)")
+    p.add_argument("--height", type=positive_int, default=480, help="video height, px (default 480)")
+    p.add_argument("--fps", type=positive_float, default=30.0, help="video frames per second (default 30)")
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if args.mission not in MISSIONS:
-        raise RhexError(f"unknown mission {args.mission!r} (choose from {', '.join(MISSIONS)})")
-    summary, log, _ = run_mission(args.mission, seconds=args.seconds,
-                                  progress=not args.quiet and sys.stderr.isatty())
+    video = None
+    if args.video is not None:  # imported only here: it picks MuJoCo's headless GL backend
+        from rhex_mj.render import recorder_for_cli
+        video = recorder_for_cli(args.mission, args.video or None, width=args.width,
+                                 height=args.height, fps=args.fps, seconds=args.seconds,
+                                 progress=not args.quiet and sys.stderr.isatty())
+    with video or contextlib.nullcontext():
+        summary, log, _ = run_mission(args.mission, seconds=args.seconds, on_sample=video,
+                                      progress=video is None and not args.quiet and sys.stderr.isatty())
     if args.json:
         write_json(args.json, summary)
     if args.log:

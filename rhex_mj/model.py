@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import re
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,7 +55,39 @@ def _compile_file(path: Path) -> mujoco.MjModel:
     try:
         return mujoco.MjModel.from_xml_path(str(path))
     except ValueError as exc:
-        raise ModelError(_one_line(path, str(exc))) from None
+        raise ModelError(_locate(path, str(exc))) from None
+
+
+def included_files(path: Path) -> list[Path]:
+    """Every file ``path`` pulls in through ``<include>``, depth first (well-formed files only)."""
+    found: list[Path] = []
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError):
+        return found
+    for node in root.iter("include"):
+        child = (path.parent / node.get("file", "")).resolve()
+        if child.is_file() and child not in found:
+            found += [child, *included_files(child)]
+    return found
+
+
+def _locate(path: Path, message: str) -> str:
+    """MuJoCo reports an error inside an included file at the ``<include>`` line of the top
+    file; find the file that is really broken, and its line."""
+    if "parse error" in message:
+        for part in [path, *included_files(path)]:
+            try:
+                ET.parse(part)
+            except ET.ParseError as exc:
+                what = str(exc).split(":")[0]
+                return f"{part} line {exc.position[0]}: XML is not well-formed ({what})"
+    for part in reversed(included_files(path)):
+        try:
+            mujoco.MjSpec.from_file(str(part))  # the schema check, on that file alone
+        except ValueError as exc:
+            return _one_line(part, str(exc))
+    return _one_line(path, message)
 
 
 _MODEL_CACHE: dict | None = None
@@ -86,7 +119,7 @@ def load_spec(path: str | Path) -> mujoco.MjSpec:
     try:
         return mujoco.MjSpec.from_file(str(path))
     except ValueError as exc:
-        raise ModelError(_one_line(path, str(exc))) from None
+        raise ModelError(_locate(path, str(exc))) from None
 
 
 def compile_spec(spec: mujoco.MjSpec, label: str = "model") -> mujoco.MjModel:

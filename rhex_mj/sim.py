@@ -26,6 +26,15 @@ LOG_COLUMNS = ("t", "x", "z", "pitch_deg", "yaw_deg", "vx", "vz", "thrust_n", "d
                "ground_contact")
 """The base columns of every log (SI units; x, z: world position of the body centre)."""
 
+_WARNING_WORDS = {
+    "mjWARN_BADQACC": "NaN or huge acceleration",
+    "mjWARN_BADQVEL": "NaN or huge velocity",
+    "mjWARN_BADQPOS": "NaN or huge position",
+    "mjWARN_BADCTRL": "NaN or huge control",
+    "mjWARN_CONTACTFULL": "contact buffer full",
+    "mjWARN_CNSTRFULL": "constraint buffer full",
+    "mjWARN_INERTIA": "bad inertia",
+}
 _WARNINGS = [(int(getattr(mujoco.mjtWarning, name)), name)
              for name in dir(mujoco.mjtWarning) if name.startswith("mjWARN_")]
 
@@ -126,10 +135,11 @@ class Simulation:
         d = self.data
         for k, (i, name) in enumerate(_WARNINGS):
             if d.warning[i].number > self._warned[k]:
-                what = name.replace("mjWARN_", "").lower()
+                what = _WARNING_WORDS.get(name, name)
                 raise DivergenceError(
-                    f"simulation diverged at t = {self.time:.3f} s: MuJoCo warning {what} "
-                    f"(info {d.warning[i].lastinfo}); try a smaller timestep or gentler gains")
+                    f"simulation diverged at t = {self.time:.3f} s: {what} (MuJoCo "
+                    f"{name.replace('mjWARN_', '')}, index {d.warning[i].lastinfo}); "
+                    "try a smaller timestep or gentler gains")
         if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             raise DivergenceError(f"simulation diverged at t = {self.time:.3f} s: NaN in the state")
 

@@ -1,0 +1,121 @@
+"""Bad input gets one clear line and exit status 2; a diverging simulation says when and what."""
+
+import math
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from rhex_mj.errors import DivergenceError, run_cli
+from rhex_mj.mission import main
+from rhex_mj.model import load_model
+from rhex_mj.paths import ASSETS_DIR, MISSIONS_DIR, ROBOT_XML
+from rhex_mj.sim import Simulation
+
+
+def _cli(capsys, *argv):
+    code = run_cli(main, list(argv))
+    err = capsys.readouterr().err.strip()
+    return code, err
+
+
+def test_unknown_mission(capsys):
+    code, err = _cli(capsys, "moon")
+    assert code == 2 and "unknown mission 'moon'" in err and "ground" in err
+    assert len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["ground", "--seconds", "-3"], "must be a positive number"),
+    (["ground", "--seconds", "abc"], "is not a number"),
+    (["ground", "--frobnicate"], "unrecognized arguments"),
+])
+def test_bad_options(capsys, argv, words):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    err = capsys.readouterr().err.strip()
+    assert exc.value.code == 2 and words in err and len(err.splitlines()) == 1
+
+
+def _mission_copy(tmp_path, xml_text=None, toml_edit=None):
+    """A copy of the robot, scene and ground mission in tmp_path, optionally edited."""
+    assets = tmp_path / "assets"
+    shutil.copytree(ASSETS_DIR, assets)
+    if xml_text is not None:
+        (assets / "rhex.xml").write_text(xml_text)
+    mission = tmp_path / "missions" / "ground.toml"
+    mission.parent.mkdir()
+    text = (MISSIONS_DIR / "ground.toml").read_text()
+    if toml_edit:
+        text = toml_edit(text)
+    mission.write_text(text)
+    return mission
+
+
+def test_broken_xml_names_file_and_line(tmp_path, capsys):
+    text = ROBOT_XML.read_text().splitlines()
+    line = next(i for i, l in enumerate(text) if 'name="shell_collision"' in l)
+    text[line] = text[line].replace("<geom", "<geom typo=\"1\"")
+    mission = _mission_copy(tmp_path, "\n".join(text) + "\n")
+    out = tmp_path / "s.json"
+    code, err = _cli(capsys, str(mission), "--json", str(out), "--quiet")
+    assert code == 2 and len(err.splitlines()) == 1
+    assert "rhex.xml" in err and f"line {line + 1}" in err and "typo" in err
+    assert not out.exists()  # nothing half-written
+
+
+def test_unclosed_tag_is_reported_not_raised(tmp_path, capsys):
+    text = ROBOT_XML.read_text().replace("</worldbody>", "", 1)
+    code, err = _cli(capsys, str(_mission_copy(tmp_path, text)), "--quiet")
+    assert code == 2 and "rhex.xml" in err and len(err.splitlines()) == 1
+
+
+def test_missing_xml(tmp_path, capsys):
+    mission = _mission_copy(tmp_path)
+    (tmp_path / "assets" / "scene.xml").unlink()
+    code, err = _cli(capsys, str(mission), "--quiet")
+    assert code == 2 and "scene.xml" in err and "no such" in err
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda t: t.replace("period_s = 0.25", "period_s = -0.25"), "gait.period_s must be > 0"),
+    (lambda t: t.replace("period_s = 0.25", 'period_s = "fast"'), "gait.period_s must be a number"),
+    (lambda t: t.replace("duty_factor = 0.62", "duty_factor = 1.5"), "gait.duty_factor"),
+    (lambda t: t.replace("[gait]", "[gait"), "ground.toml"),
+])
+def test_bad_mission_parameters(tmp_path, capsys, edit, words):
+    code, err = _cli(capsys, str(_mission_copy(tmp_path, toml_edit=edit)), "--quiet")
+    assert code == 2 and words in err and len(err.splitlines()) == 1
+
+
+class _Saboteur:
+    """A controller that breaks the state at a given step."""
+
+    def __init__(self, step, what):
+        self.at, self.what = step, what
+
+    def next_event(self, step):
+        return self.at if step <= self.at else None
+
+    def update(self, sim, step):
+        if self.what == "nan":
+            sim.data.qvel[0] = math.nan
+        else:
+            sim.data.ctrl[0] = math.nan  # MuJoCo warns about bad controls
+
+
+@pytest.mark.parametrize("what, words", [("nan", "NaN or huge velocity"), ("ctrl", "NaN or huge control")])
+def test_divergence_stops_with_when_and_what(what, words):
+    sim = Simulation(load_model(ROBOT_XML), controllers=[_Saboteur(500, what)])
+    with pytest.raises(DivergenceError) as exc:
+        sim.run(2.0)
+    msg = str(exc.value)
+    assert words in msg and "t = 0.5" in msg
+
+
+def test_real_entry_point_prints_no_traceback():
+    proc = subprocess.run([sys.executable, "-m", "rhex_mj.mission", "nowhere"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and proc.stderr.strip().startswith("error:")
