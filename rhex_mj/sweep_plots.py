@@ -1,0 +1,450 @@
+"""A sweep's results at a glance: summary.md and three plots.
+
+- ``success_map.png``: success over any two variables (a heat map of the success rate on a grid,
+  a scatter for sampled variables), one panel per mission, plus "every mission" for a setup;
+- ``cost_margin.png``: cost against the worst margin of each setup, with the Pareto front
+  (cheaper and safer: no other setup is both) among the setups that complete every mission;
+- ``sensitivity.png``: how much of each margin's spread each variable explains (the main-effect
+  index Var(E[margin | variable]) / Var(margin), from the runs themselves), with the direction
+  (Spearman sign).
+
+``python -m rhex_mj.sweep_plots DIR [--map X Y]`` redraws them from ``DIR/runs.jsonl``.
+A "setup" is one combination of the swept inputs (missions, seeds and disturbances aside).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections import Counter, defaultdict
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rhex_mj.errors import ArgumentParser, RhexError, run_cli
+from rhex_mj.output import atomic_write_text
+
+Z95 = 1.959964
+
+
+def wilson_interval(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval for a success rate k/n (good at small n and near 0 or 1)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z / denom * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
+    """Indices of the points no other point beats on both: lower cost (x) and higher margin (y)."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], -points[i][1]))
+    front, best = [], -math.inf
+    for i in order:
+        if points[i][1] > best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def input_names(rows: Sequence[Mapping[str, Any]], with_disturbances: bool = False) -> list[str]:
+    """The swept inputs present in the rows (dotted names), in a stable order."""
+    names = sorted({k for r in rows for k in r if "." in k})
+    if not with_disturbances:
+        names = [n for n in names if not n.startswith("mc.")]
+    return names
+
+
+def varied(rows, names) -> list[str]:
+    return [n for n in names if len({repr(r.get(n)) for r in rows}) > 1]
+
+
+def setup_key(row: Mapping[str, Any], names: Sequence[str]) -> tuple:
+    return tuple(repr(row.get(n)) for n in names)
+
+
+def row_cost(row: Mapping[str, Any], field: str | None) -> float | None:
+    """The setup's cost: the report's field, else a ``cost_eur`` the mission reported."""
+    for key in ([field] if field else []) + ["cost_eur", "design_cost_eur"]:
+        v = row.get(key)
+        if _is_number(v):
+            return float(v)
+    return None
+
+
+def setups(rows: Sequence[Mapping[str, Any]], spec) -> list[dict]:
+    """One entry per setup: its inputs, per-mission successes, worst margins, cost."""
+    names = input_names(rows)
+    groups: dict[tuple, list] = defaultdict(list)
+    for r in rows:
+        groups[setup_key(r, names)].append(r)
+    out = []
+    for key, members in groups.items():
+        first = members[0]
+        entry = {"inputs": {n: first.get(n) for n in names}, "rows": members, "missions": {}}
+        for mission in spec.missions:
+            mine = [r for r in members if r["mission"] == mission]
+            if mine:
+                entry["missions"][mission] = (sum(bool(r.get("success")) for r in mine), len(mine))
+        entry["complete"] = bool(entry["missions"]) and all(
+            k == n for k, n in entry["missions"].values()) and len(entry["missions"]) == len(spec.missions)
+        entry["margins"] = {}
+        for m in spec.report.margins:
+            vals = [r[m] for r in members if _is_number(r.get(m))]
+            entry["margins"][m] = min(vals) if vals and len(vals) == len(members) else None
+        costs = [c for c in (row_cost(r, spec.report.cost) for r in members) if c is not None]
+        entry["cost"] = max(costs) if costs else None
+        out.append(entry)
+    return out
+
+
+def main_effect(x: Sequence[Any], y: np.ndarray) -> float | None:
+    """Var(E[y | x]) / Var(y): the share of y's spread that x alone explains (0..1).
+
+    Grid values group as they are; a variable with many distinct numbers (a sample) is cut into
+    quantile bins (about sqrt(n) of them) first.
+    """
+    y = np.asarray(y, dtype=float)
+    if len(y) < 3 or np.var(y) <= 0:
+        return None
+    labels = [repr(v) for v in x]
+    if len(set(labels)) > 12 and all(_is_number(v) for v in x):
+        xs = np.asarray(x, dtype=float)
+        nbins = int(np.clip(round(math.sqrt(len(xs))), 2, 12))
+        edges = np.quantile(xs, np.linspace(0, 1, nbins + 1))
+        labels = list(np.clip(np.searchsorted(edges, xs, side="right") - 1, 0, nbins - 1))
+    means = defaultdict(list)
+    for lab, v in zip(labels, y):
+        means[lab].append(v)
+    if len(means) < 2:
+        return None
+    grand = y.mean()
+    between = sum(len(v) * (np.mean(v) - grand) ** 2 for v in means.values()) / len(y)
+    return float(between / np.var(y))
+
+
+def spearman_sign(x: Sequence[Any], y: np.ndarray) -> int:
+    if not all(_is_number(v) for v in x):
+        return 0
+    rx = np.argsort(np.argsort(np.asarray(x, dtype=float)))
+    ry = np.argsort(np.argsort(np.asarray(y, dtype=float)))
+    if np.std(rx) == 0 or np.std(ry) == 0:
+        return 0
+    c = np.corrcoef(rx, ry)[0, 1]
+    return 0 if abs(c) < 0.1 else (1 if c > 0 else -1)
+
+
+def sensitivities(rows, margins: Sequence[str]) -> dict[str, dict[str, tuple[float, int]]]:
+    """margin -> variable -> (main-effect index, direction) over the runs that ran."""
+    names = varied(rows, input_names(rows, with_disturbances=True))
+    out = {}
+    for m in margins:
+        mine = [r for r in rows if _is_number(r.get(m))]
+        y = np.array([r[m] for r in mine], dtype=float)
+        out[m] = {}
+        for n in names:
+            x = [r.get(n) for r in mine]
+            s = main_effect(x, y)
+            if s is not None:
+                out[m][n] = (s, spearman_sign(x, y))
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Plots
+# ---------------------------------------------------------------------------------------------
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return "" if v is None else str(v)
+
+
+def _short(name: str) -> str:
+    return name.split(".", 1)[1] if "." in name else name
+
+
+def plot_success_map(rows, x: str, y: str | None, path: Path, missions: Sequence[str]) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = [(m, [r for r in rows if r["mission"] == m]) for m in missions]
+    if len(missions) > 1:  # a setup succeeds when each of its runs does
+        names = input_names(rows, with_disturbances=True)
+        by = defaultdict(list)
+        for r in rows:
+            by[setup_key(r, names)].append(r)
+        merged = [dict(members[0], success=all(bool(r.get("success")) for r in members))
+                  for members in by.values()]
+        panels.append(("every mission", merged))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 4.0), squeeze=False)
+    for ax, (title, rs) in zip(axes[0], panels):
+        xv = [r.get(x) for r in rs]
+        yv = [r.get(y) for r in rs] if y else [0] * len(rs)
+        xs, ys = sorted(set(map(repr, xv))), sorted(set(map(repr, yv)))
+        lookup_x = {repr(v): v for v in xv}
+        lookup_y = {repr(v): v for v in yv}
+        xs.sort(key=lambda k: (not _is_number(lookup_x[k]), lookup_x[k] if _is_number(lookup_x[k]) else k))
+        ys.sort(key=lambda k: (not _is_number(lookup_y[k]), lookup_y[k] if _is_number(lookup_y[k]) else k))
+        if len(xs) <= 15 and len(ys) <= 15:
+            k = np.zeros((len(ys), len(xs)))
+            n = np.zeros_like(k)
+            for r, a, b in zip(rs, xv, yv):
+                i, j = ys.index(repr(b)), xs.index(repr(a))
+                n[i, j] += 1
+                k[i, j] += bool(r.get("success"))
+            rate = np.where(n > 0, k / np.maximum(n, 1), np.nan)
+            ax.imshow(rate, origin="lower", cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
+            for i in range(len(ys)):
+                for j in range(len(xs)):
+                    if n[i, j]:
+                        label = f"{int(k[i, j])}/{int(n[i, j])}" if n[i, j] > 1 else ("ok" if k[i, j] else "x")
+                        ax.text(j, i, label, ha="center", va="center", fontsize=8)
+            ax.set_xticks(range(len(xs)), [_fmt(lookup_x[s]) for s in xs], rotation=45, fontsize=8)
+            ax.set_yticks(range(len(ys)), [_fmt(lookup_y[s]) for s in ys] if y else [], fontsize=8)
+        else:
+            ok = np.array([bool(r.get("success")) for r in rs])
+            xa, ya = np.asarray(xv, dtype=float), np.asarray(yv, dtype=float)
+            ax.scatter(xa[ok], ya[ok], c="tab:green", marker="o", s=18, label="success")
+            ax.scatter(xa[~ok], ya[~ok], c="tab:red", marker="x", s=18, label="failed")
+            ax.legend(fontsize=7, loc="best")
+        ax.set_xlabel(_short(x))
+        if y:
+            ax.set_ylabel(_short(y))
+        ax.set_title(title)
+    fig.suptitle("success map (green: every run succeeded)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_cost_margin(entries, margin: str, path: Path) -> Path | None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pts = [(e["cost"], e["margins"].get(margin), e) for e in entries if e["cost"] is not None]
+    if not pts:
+        return None
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    good = [(c, m, e) for c, m, e in pts if e["complete"] and m is not None]
+    bad = [(c, m if m is not None else 0.0, e) for c, m, e in pts if not (e["complete"] and m is not None)]
+    if bad:
+        ax.scatter([p[0] for p in bad], [p[1] for p in bad], c="lightgray", marker="x",
+                   label="fails a mission")
+    if good:
+        ax.scatter([p[0] for p in good], [p[1] for p in good], c="tab:blue", label="completes all")
+        front = pareto_front([(c, m) for c, m, _ in good])
+        fx = [good[i][0] for i in front]
+        fy = [good[i][1] for i in front]
+        ax.step(fx, fy, where="post", c="tab:orange", lw=1.5, label="Pareto front")
+        for i in front:
+            ax.annotate(", ".join(_fmt(v) for v in good[i][2]["inputs"].values()),
+                        (good[i][0], good[i][1]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    ax.set_xlabel("cost (EUR)")
+    ax.set_ylabel(f"worst {margin}")
+    ax.set_title("cost against margin, per setup")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_sensitivity(sens: Mapping[str, Mapping[str, tuple[float, int]]], path: Path) -> Path | None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    margins = [m for m in sens if sens[m]]
+    if not margins:
+        return None
+    fig, axes = plt.subplots(1, len(margins), figsize=(4.4 * len(margins), 0.5 + 0.4 * max(
+        len(sens[m]) for m in margins) + 1.2), squeeze=False)
+    for ax, m in zip(axes[0], margins):
+        items = sorted(sens[m].items(), key=lambda kv: kv[1][0])
+        names = [_short(k) if not k.startswith("mc.") else k for k, _ in items]
+        vals = [v[0] for _, v in items]
+        colors = ["tab:green" if v[1] > 0 else "tab:red" if v[1] < 0 else "tab:gray" for _, v in items]
+        ax.barh(names, vals, color=colors)
+        ax.set_xlim(0, 1)
+        ax.set_xlabel("share of spread explained")
+        ax.set_title(m, fontsize=9)
+    fig.suptitle("sensitivity of margins (green: margin grows with the variable, red: shrinks)",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+# ---------------------------------------------------------------------------------------------
+# summary.md
+# ---------------------------------------------------------------------------------------------
+
+def _table(header: Sequence[str], body: Sequence[Sequence[Any]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(_fmt(c) for c in row) + " |" for row in body]
+    return lines
+
+
+def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) -> str:
+    ok = sum(1 for r in rows if r.get("success"))
+    raised = [r for r in rows if r.get("status") != "ok"]
+    lines = [f"# Sweep {spec.name}", "",
+             f"`{spec.path}`: missions {', '.join(spec.missions)}; {len(rows)} runs, {ok} succeeded,"
+             f" {len(rows) - ok - len(raised)} failed their mission, {len(raised)} raised or crashed.",
+             f"This invocation ran {ran} of them in {wall_s:.1f} s"
+             + (f" ({ran / wall_s:.2f} runs/s)." if ran and wall_s > 0 else ".")]
+    names = input_names(rows)
+    mc = spec.monte_carlo.active
+    if entries:
+        lines += ["", "## Setups", ""]
+        header = [_short(n) for n in names]
+        header += [f"{m} ok" for m in spec.missions] + [f"worst {m}" for m in spec.report.margins]
+        has_cost = any(e["cost"] is not None for e in entries)
+        if has_cost:
+            header.append("cost EUR")
+        header.append("all missions")
+        order = sorted(entries, key=lambda e: (not e["complete"],
+                                               e["cost"] if e["cost"] is not None else 0.0))
+        body = []
+        for e in order[:60]:
+            cells = [e["inputs"][n] for n in names]
+            for m in spec.missions:
+                k, n = e["missions"].get(m, (0, 0))
+                cells.append(f"{k}/{n}" if n else "-")
+            cells += [e["margins"][m] for m in spec.report.margins]
+            if has_cost:
+                cells.append(e["cost"])
+            cells.append("yes" if e["complete"] else "no")
+            body.append(cells)
+        lines += _table(header, body)
+        if len(order) > 60:
+            lines.append(f"\n({len(order) - 60} more setups in table.csv)")
+        complete = [e for e in entries if e["complete"]]
+        if has_cost:
+            lines += ["", "## Cheapest setup that completes every mission", ""]
+            priced = [e for e in complete if e["cost"] is not None]
+            if priced:
+                best = min(priced, key=lambda e: e["cost"])
+                desc = ", ".join(f"{_short(k)} = {_fmt(v)}" for k, v in best["inputs"].items())
+                lines.append(f"**{desc}**: {best['cost']:.0f} EUR"
+                             + (f" ({len(complete)} of {len(entries)} setups complete every mission)."))
+            else:
+                lines.append(f"None: no setup of the {len(entries)} completes every mission.")
+        if has_cost and spec.report.margins:
+            m = spec.report.margins[0]
+            good = [e for e in complete if e["cost"] is not None and e["margins"].get(m) is not None]
+            if good:
+                front = pareto_front([(e["cost"], e["margins"][m]) for e in good])
+                lines += ["", f"## Pareto front: cost against worst {m}", ""]
+                lines += _table([_short(n) for n in names] + ["cost EUR", f"worst {m}"],
+                                [[good[i]["inputs"][n] for n in names] + [good[i]["cost"], good[i]["margins"][m]]
+                                 for i in front])
+    if mc:
+        lines += ["", "## Monte-Carlo robustness", "",
+                  f"{spec.monte_carlo.runs} disturbed runs a setup and mission (seed "
+                  f"{spec.monte_carlo.seed}; thrust x N(1, {spec.monte_carlo.thrust_sigma:g}), "
+                  f"mass x N(1, {spec.monte_carlo.mass_sigma:g}), gust "
+                  f"{spec.monte_carlo.gust_speed_mps[0]:g}-{spec.monte_carlo.gust_speed_mps[1]:g} m/s"
+                  f" for {spec.monte_carlo.gust_duration_s:g} s). Success rate with its 95 % Wilson"
+                  " interval:", ""]
+        body = []
+        for e in entries:
+            for m, (k, n) in e["missions"].items():
+                lo, hi = wilson_interval(k, n)
+                body.append([e["inputs"][x] for x in names] + [m, f"{k}/{n}", f"{k / n:.0%}",
+                                                                f"{lo:.0%} - {hi:.0%}"])
+        lines += _table([_short(n) for n in names] + ["mission", "successes", "rate", "95 % CI"], body)
+    if any(sens.values()):
+        lines += ["", "## Sensitivity of the margins", "",
+                  "Share of each margin's spread that the variable alone explains"
+                  " (Var E[margin | variable] / Var margin; + grows with it, - shrinks):", ""]
+        vars_ = sorted({v for m in sens for v in sens[m]})
+        body = [[m] + [f"{sens[m][v][0]:.2f}{'+' if sens[m][v][1] > 0 else '-' if sens[m][v][1] < 0 else ''}"
+                       if v in sens[m] else "" for v in vars_] for m in sens]
+        lines += _table(["margin"] + vars_, body)
+    reasons = Counter()
+    for r in rows:
+        if not r.get("success"):
+            text = r.get("error") or r.get("failure_reason") or "failed"
+            reasons[(r["mission"], str(text).split(":")[0])] += 1
+    if reasons:
+        lines += ["", "## Why runs failed", ""]
+        lines += _table(["mission", "reason", "runs"], [[m, t, c] for (m, t), c in reasons.most_common(12)])
+    if plots:
+        lines += ["", "## Plots", ""] + [f"![{p.stem}]({p.name})" for p in plots]
+    return "\n".join(lines) + "\n"
+
+
+def report(spec, rows: Sequence[Mapping[str, Any]], out: Path, *, wall_s: float = 0.0,
+           ran: int = 0, map_vars: tuple[str, str] | None = None) -> Path:
+    """Write summary.md and the plots into ``out``; returns summary.md's path."""
+    out = Path(out)
+    rows = list(rows)
+    entries = setups(rows, spec)
+    sens = sensitivities([r for r in rows if r.get("status") == "ok"], spec.report.margins)
+    plots = []
+    names = varied(rows, input_names(rows, with_disturbances=True))
+    chosen = map_vars or spec.report.map
+    if chosen is None and names:
+        design = [n for n in names if not n.startswith("mc.")]
+        pick = (design + [n for n in names if n.startswith("mc.")])[:2]
+        chosen = (pick[0], pick[1] if len(pick) > 1 else None)
+    if chosen is not None and rows:
+        plots.append(plot_success_map(rows, chosen[0], chosen[1], out / "success_map.png", spec.missions))
+    if spec.report.margins:
+        p = plot_cost_margin(entries, spec.report.margins[0], out / "cost_margin.png")
+        if p:
+            plots.append(p)
+    p = plot_sensitivity(sens, out / "sensitivity.png")
+    if p:
+        plots.append(p)
+    return atomic_write_text(out / "summary.md", summary_markdown(spec, rows, entries, sens, plots,
+                                                                   wall_s, ran))
+
+
+def build_parser() -> ArgumentParser:
+    p = ArgumentParser(prog="python -m rhex_mj.sweep_plots",
+                       description="Redraw a sweep's summary.md and plots from its runs.jsonl.")
+    p.add_argument("dir", type=Path, help="the sweep's --out folder")
+    p.add_argument("--map", nargs=2, metavar=("X", "Y"), help="variables of the success map")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    import json
+
+    from rhex_mj.sweep import TABLE_NAME, load_sweep, read_table
+
+    args = build_parser().parse_args(argv)
+    meta = args.dir / "sweep.json"
+    if not meta.is_file():
+        raise RhexError(f"{args.dir}: no sweep.json (is it a sweep's --out folder?)")
+    spec = load_sweep(json.loads(meta.read_text())["sweep"])
+    rows = sorted(read_table(args.dir / TABLE_NAME), key=lambda r: r["run_id"])
+    if args.map:
+        known = input_names(rows, with_disturbances=True)
+        for v in args.map:
+            if v not in known:
+                raise RhexError(f"--map {v}: not an input of this sweep ({', '.join(known)})")
+    print(report(spec, rows, args.dir, map_vars=tuple(args.map) if args.map else None))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_cli(main))
