@@ -1,0 +1,136 @@
+"""Speed, measured: ``python -m rhex_mj.bench [--missions ground wall] [--repeat 3] [--json PATH]``.
+
+For each mission it runs the whole headless mission (our forces in the passive callback,
+controllers, logging, health checks) and then the same compiled model stepped natively by
+``mujoco.rollout`` (no Python per step, no callback) through the same number of steps with the
+same controls, and reports both speeds and their ratio. Targets (issue 2 and 4): ratio >= 0.7
+for the walk; every mission at >= 50x real time on the 2-core machine. The best of ``--repeat``
+runs is kept: these machines are noisy.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from rhex_mj.errors import ArgumentParser, positive_int, run_cli
+from rhex_mj.mission import MISSIONS, build_mission, run_mission
+from rhex_mj.output import write_json
+
+
+class _ControlRecorder:
+    """Runs after the mission's controllers at each of their events and keeps ``ctrl``."""
+
+    def __init__(self, controllers):
+        self.controllers = controllers
+        self.events: list[tuple[int, np.ndarray]] = []
+
+    def next_event(self, step):
+        times = [c.next_event(step) for c in self.controllers]
+        times = [t for t in times if t is not None]
+        return min(times) if times else None
+
+    def update(self, sim, step):
+        self.events.append((step, sim.data.ctrl.copy()))
+
+
+def recorded_controls(name: str, seconds: float) -> tuple[mujoco.MjModel, np.ndarray, np.ndarray]:
+    """The mission's model, its initial full state and its per-step controls (untimed run)."""
+    sim = build_mission(name)
+    state = np.empty(mujoco.mj_stateSize(sim.model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(sim.model, sim.data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    first_ctrl = sim.data.ctrl.copy()
+    recorder = _ControlRecorder(list(sim.controllers))
+    sim.controllers.append(recorder)
+    sim.run(seconds)
+    nstep = round(seconds / sim.dt)
+    ctrl = np.empty((nstep, sim.model.nu))
+    ctrl[:] = first_ctrl
+    for step, values in recorder.events:
+        if step < nstep:
+            ctrl[step:] = values
+    return sim.model, state, ctrl
+
+
+def bench_mission(name: str, seconds: float = 30.0, repeat: int = 3) -> dict:
+    """Our loop against native stepping for one mission: steps/s both ways and the ratio."""
+    ours = []
+    summary = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        summary, _, sim = run_mission(name, seconds=seconds)
+        ours.append(time.perf_counter() - t0)
+    steps = summary["steps"]
+    model, state, ctrl = recorded_controls(name, seconds)
+    data = mujoco.MjData(model)
+    previous = mujoco.get_mjcb_passive()
+    mujoco.set_mjcb_passive(None)  # native means native: no Python in the step
+    try:
+        native = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            rollout.rollout(model, data, state[None], ctrl[None])
+            native.append(time.perf_counter() - t0)
+    finally:
+        mujoco.set_mjcb_passive(previous)
+    ours_best, native_best = min(ours), min(native)
+    return {
+        "mission": name,
+        "sim_seconds": seconds,
+        "steps": steps,
+        "success": summary["success"],
+        "ours_wall_s": ours_best,
+        "ours_steps_per_s": steps / ours_best,
+        "ours_us_per_step": 1e6 * ours_best / steps,
+        "native_wall_s": native_best,
+        "native_steps_per_s": ctrl.shape[0] / native_best,
+        "native_us_per_step": 1e6 * native_best / ctrl.shape[0],
+        "ratio_ours_to_native": (steps / ours_best) / (ctrl.shape[0] / native_best),
+        "realtime_factor": seconds / ours_best,
+    }
+
+
+def format_row(r: dict) -> str:
+    return (f"{r['mission']:8s} {r['sim_seconds']:5.0f} s sim  ours {r['ours_us_per_step']:5.1f} us/step "
+            f"({r['realtime_factor']:5.0f}x real time)  native {r['native_us_per_step']:5.1f} us/step  "
+            f"ratio {r['ratio_ours_to_native']:.2f}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = ArgumentParser(prog="python -m rhex_mj.bench", description=__doc__.splitlines()[0])
+    p.add_argument("--missions", nargs="+", default=[m for m in ("ground", "wall", "pond") if m in MISSIONS],
+                   choices=sorted(MISSIONS), help="missions to time (default: all)")
+    p.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per mission (default 30)")
+    p.add_argument("--repeat", type=positive_int, default=3, help="runs per measurement; the best is kept")
+    p.add_argument("--render", action="store_true", help="also time `mission wall --video` against renderer+encoder alone")
+    p.add_argument("--sweep", action="store_true", help="also time sweeps: runs per second against workers")
+    p.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    args = p.parse_args(argv)
+    results = {"missions": []}
+    print("mission  sim time  our loop (forces + control + log)   MuJoCo alone (rollout)   ratio")
+    for name in args.missions:
+        row = bench_mission(name, args.seconds, args.repeat)
+        results["missions"].append(row)
+        print(format_row(row), flush=True)
+    if args.render:
+        from rhex_mj.render import render_benchmark
+
+        results["render"] = render_benchmark()
+        print("render:", results["render"])
+    if args.sweep:
+        from rhex_mj.sweep import sweep_benchmark
+
+        results["sweep"] = sweep_benchmark()
+        print("sweep:", results["sweep"])
+    if args.json:
+        write_json(args.json, results)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_cli(main))
