@@ -260,6 +260,8 @@ class VideoRecorder:
     def __init__(self, path: str | Path, settings: VideoSettings = VideoSettings(), *,
                  seconds: float | None = None, progress: bool = False):
         self.path = Path(path)
+        if self.path.is_dir():
+            raise RhexError(f"cannot write video {self.path}: it is a folder")
         self.codec = video_codec(self.path)
         self.settings = settings.check(self.codec)
         self.seconds = seconds

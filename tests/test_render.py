@@ -1,0 +1,167 @@
+"""Video: a short clip of the ground mission renders headless and shows a walking robot; an
+interrupted render leaves no file; bad options get one line and exit status 2."""
+
+import imageio_ffmpeg
+import numpy as np
+import pytest
+
+from rhex_mj import render  # first: it selects MuJoCo's EGL backend
+from rhex_mj.errors import RhexError, run_cli
+from rhex_mj.mission import build_mission, main, run_mission
+
+W, H, FPS, SECONDS = 160, 120, 30, 2.0
+
+
+def _read(path):
+    """(meta, frames as an array (n, H, W, 3)) through imageio-ffmpeg's own ffmpeg."""
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    w, h = meta["size"]
+    frames = [np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in reader]
+    return meta, np.array(frames)
+
+
+@pytest.fixture(scope="module")
+def clip(tmp_path_factory):
+    """Two seconds of walking, filmed through the command line at 160x120 with the caption."""
+    path = tmp_path_factory.mktemp("video") / "ground.mp4"
+    code = run_cli(main, ["ground", "--seconds", str(SECONDS), "--quiet", "--video", str(path),
+                          "--width", str(W), "--height", str(H), "--fps", str(FPS)])
+    assert code == 0
+    return path
+
+
+def test_clip_has_one_frame_per_frame_time(clip):
+    n, secs = imageio_ffmpeg.count_frames_and_secs(str(clip))
+    meta, frames = _read(clip)
+    assert n == len(frames) == round(SECONDS * FPS) == 60
+    assert secs == pytest.approx(SECONDS, abs=1 / FPS)
+    assert tuple(meta["size"]) == (W, H) and meta["fps"] == pytest.approx(FPS)
+    assert not any(p.name.startswith(".") for p in clip.parent.iterdir())  # no temporary left
+
+
+def _motion(frames):
+    """Mean absolute change between consecutive frames, below the caption strip (grey levels)."""
+    body = frames[:, render.Captioner(W, H).strip:].astype(float)
+    return np.abs(np.diff(body, axis=0)).mean(axis=(1, 2, 3))
+
+
+def test_frames_show_the_robot_and_change_as_it_walks(clip):
+    _, frames = _read(clip)
+    body = frames[:, render.Captioner(W, H).strip:].astype(float)  # below the caption
+    # Not blank: a lit scene with contrast (sky, floor checker, robot) in every frame.
+    assert (body.std(axis=(1, 2, 3)) > 15).all()
+    assert (body.mean(axis=(1, 2, 3)) > 20).all() and (body.mean(axis=(1, 2, 3)) < 235).all()
+    # The robot's light grey shell is in the middle of the picture (the camera tracks it).
+    middle = frames[:, H // 3: 2 * H // 3, W // 3: 2 * W // 3].astype(int)
+    shell = (middle.min(axis=3) > 150) & (np.ptp(middle, axis=3) < 40)
+    assert (shell.sum(axis=(1, 2)) > 20).all()
+    # Walking moves the floor past the camera and the legs around: the picture changes.
+    assert (_motion(frames)[5:] > 0.5).mean() > 0.9
+    assert np.abs(body[-1] - body[0]).mean() > 3
+
+
+def test_a_frozen_robot_gives_a_still_picture(tmp_path):
+    """The motion check above can fail: time runs on, the state does not, the frames stay put."""
+    sim = build_mission("ground")
+    path = tmp_path / "frozen.mp4"
+    with render.VideoRecorder(path, render.VideoSettings(width=W, height=H)) as video:
+        for k in range(60):
+            sim.step = round(k * 1000 / FPS)  # the clock only (1 ms steps), no physics
+            video(sim)
+    _, frames = _read(path)
+    assert len(frames) == 60 and _motion(frames).max() < 0.2
+
+
+def test_caption_is_drawn_and_costs_little():
+    sim = build_mission("ground")
+    settings = render.VideoSettings(width=W, height=H)
+    with render.FrameRenderer(sim.model, settings) as r:
+        plain = r.render_data(sim.data)
+        captioned = r.render(sim)
+    strip = render.Captioner(W, H).strip
+    assert np.abs(captioned[:strip].astype(int) - plain[:strip]).max() > 100  # white text
+    assert (captioned[strip:] == plain[strip:]).all()
+    assert render.caption_of(sim).startswith("t 0.00 s")
+
+
+def test_caption_reads_phase_and_throttle():
+    class Pilot:
+        phase = "climb"
+
+    sim = build_mission("ground")
+    sim.controllers.append(Pilot())
+    text = render.caption_of(sim)
+    assert "climb" in text and "throttle" not in text  # the ground robot has no thruster
+
+
+@pytest.mark.parametrize("error", [RuntimeError, KeyboardInterrupt])
+def test_interrupted_render_leaves_no_file(tmp_path, error):
+    path = tmp_path / "clip.mp4"
+    path.write_bytes(b"an older video")  # a failed render must not clobber it either
+
+    def hook(sim):
+        video(sim)
+        if video.frames >= 10:
+            raise error("stop")
+
+    with pytest.raises(error):
+        with render.VideoRecorder(path, render.VideoSettings(width=W, height=H)) as video:
+            run_mission("ground", seconds=SECONDS, on_sample=hook)
+    assert video.frames == 10
+    assert [p.name for p in tmp_path.iterdir()] == ["clip.mp4"]
+    assert path.read_bytes() == b"an older video"
+
+
+def _cli_error(capsys, *argv):
+    try:
+        code = run_cli(main, list(argv))
+    except SystemExit as exc:  # argparse's own usage errors
+        code = exc.code
+    return code, capsys.readouterr().err.strip()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--width", "0"], "must be a positive whole number"),
+    (["--height", "x"], "is not a whole number"),
+    (["--fps", "0"], "must be a positive number"),
+    (["--fps", "500"], "at most 100"),
+    (["--width", "161"], "must be even"),
+    (["--width", "99999"], "from 16 to 4096"),
+])
+def test_bad_video_options(capsys, tmp_path, argv, words):
+    code, err = _cli_error(capsys, "ground", "--video", str(tmp_path / "v.mp4"), *argv)
+    assert code == 2 and words in err and len(err.splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("name, words", [
+    ("a_file/v.mp4", "is a file, not a folder"),
+    ("v.avi", "must end in .mp4 or .gif"),
+    (".", "it is a folder"),
+])
+def test_unwritable_video_path(capsys, tmp_path, name, words):
+    (tmp_path / "a_file").write_text("not a folder")
+    target = tmp_path / name
+    code, err = _cli_error(capsys, "ground", "--seconds", "0.1", "--video", str(target))
+    assert code == 2 and words in err and len(err.splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_gif_and_still(tmp_path):
+    """A GIF for a README and a PNG still, through the same renderer."""
+    gif = tmp_path / "walk.gif"
+    with render.VideoRecorder(gif, render.VideoSettings(width=96, height=72, fps=10)) as video:
+        _, _, sim = run_mission("ground", seconds=1.0, on_sample=video)
+    n, _ = imageio_ffmpeg.count_frames_and_secs(str(gif))
+    assert n == video.frames == 10
+    png = render.still(sim, tmp_path / "still.png",
+                       render.VideoSettings(width=W, height=H, quality=render.QUALITY,
+                                            caption=False))
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_settings_checked_without_a_run():
+    with pytest.raises(RhexError, match="must be even"):
+        render.VideoSettings(width=641).check()
+    assert render.VideoSettings(width=641).check("gif").width == 641  # GIF has no chroma halving
