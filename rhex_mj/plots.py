@@ -1,0 +1,106 @@
+"""Figures of the flight tests and the design study (PNG, headless matplotlib).
+
+The flight figures are the thesis's set for each option (Figs. 3.15-3.87): body x and z (the
+thesis's y) as position, velocity and acceleration; pitch and yaw as angle, rate and
+acceleration; the vertical drag force. Mission plots live in ``rhex_mj.mission_plots``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from rhex_mj.sim import Log  # noqa: E402
+
+
+def _save(fig, path: Path) -> Path:
+    """Save through a temporary name, so an interrupted run leaves no half-written PNG."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+    return path
+
+
+def _stack(t, series: Sequence[tuple[str, np.ndarray]], title: str, path: Path,
+           overlay: dict[int, tuple[str, np.ndarray]] | None = None) -> Path:
+    fig, axes = plt.subplots(len(series), 1, figsize=(7, 2.1 * len(series) + 0.6), sharex=True,
+                             squeeze=False)
+    for k, (label, y) in enumerate(series):
+        ax = axes[k, 0]
+        ax.plot(t, y, lw=1.4, label="MuJoCo")
+        if overlay and k in overlay:
+            name, yo = overlay[k]
+            ax.plot(t, yo, "--", lw=1.2, color="k", label=name)
+            ax.legend(loc="best", fontsize=8)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("t (s)")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def flight_figures(log: Log, summary: dict, out_dir: str | Path) -> list[Path]:
+    """The thesis's flight figures for one test, as PNGs in ``out_dir``; returns their paths."""
+    from rhex_mj.flight import free_air_rise_m
+
+    out = Path(out_dir)
+    opt = summary["option"]
+    throttles = summary.get("throttles", [1.0])
+    tag = f"option{opt}" + ("" if min(throttles) >= 1.0 else f"_rear{min(throttles):g}")
+    head = f"Option {opt} ({summary['layout']}), throttle {'/'.join(f'{u:g}' for u in throttles)}"
+    t = log["t"]
+    z = log["z"] - log["z"][0]
+    overlay = None
+    if summary.get("vertical_only"):
+        k = summary.get("drag_coefficient")
+        if k is not None:
+            za = np.array([free_air_rise_m(summary["mass_kg"], summary["thrust_n"], ti, k) for ti in t])
+            overlay = {0: ("m z'' = T - mg - k z'|z'|", za)}
+    paths = [
+        _stack(t, [("x (m)", log["x"]), ("vx (m/s)", log["vx"]), ("ax (m/s²)", log["ax"])],
+               f"{head}: body x", out / f"{tag}_x.png"),
+        _stack(t, [("z rise (m)", z), ("vz (m/s)", log["vz"]), ("az (m/s²)", log["az"])],
+               f"{head}: body z (the thesis's y)", out / f"{tag}_z.png", overlay),
+        _stack(t, [("pitch (deg)", log["pitch_deg"]), ("pitch rate (deg/s)", log["pitch_rate_dps"]),
+                   ("pitch acc. (deg/s²)", log["pitch_acc_dps2"])],
+               f"{head}: pitch", out / f"{tag}_pitch.png"),
+        _stack(t, [("yaw (deg)", log["yaw_deg"]), ("yaw rate (deg/s)", log["yaw_rate_dps"]),
+                   ("yaw acc. (deg/s²)", log["yaw_acc_dps2"])],
+               f"{head}: yaw", out / f"{tag}_yaw.png"),
+        _stack(t, [("drag (N)", log["drag_n"])], f"{head}: vertical drag", out / f"{tag}_drag.png"),
+    ]
+    return paths
+
+
+def design_figure(rows: Sequence[dict], selected: dict, path: str | Path) -> Path:
+    """Thrust-to-weight against mass for every option and battery; the selection circled."""
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for r in rows:
+        color = "tab:green" if r["suitable"] else "tab:red"
+        ax.scatter(r["mass_kg"], r["thrust_to_weight"], color=color, s=30,
+                   marker="o" if r["suitable"] else "x")
+        ax.annotate(f"{r['option']}/{r['battery']}", (r["mass_kg"], r["thrust_to_weight"]),
+                    fontsize=7, xytext=(3, 3), textcoords="offset points")
+    ax.scatter(selected["mass_kg"], selected["thrust_to_weight"], s=180, facecolors="none",
+               edgecolors="k", label=f"selected: option {selected['option']}, battery "
+                                     f"{selected['battery']}")
+    from rhex_mj.design import MIN_THRUST_TO_WEIGHT
+
+    ax.axhline(MIN_THRUST_TO_WEIGHT, color="grey", ls="--", lw=1,
+               label=f"thrust/weight {MIN_THRUST_TO_WEIGHT:g}")
+    ax.set_xlabel("robot mass with legs (kg)")
+    ax.set_ylabel("full thrust / weight")
+    ax.set_title("Design table: option/battery (green: suitable, red: not)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    return _save(fig, Path(path))
