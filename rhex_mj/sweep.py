@@ -452,13 +452,55 @@ _WORKER_READY = False
 
 
 def _prepare_worker() -> None:
-    """Once per worker process: the model cache on (one compile per world and design)."""
-    global _WORKER_READY
-    if not _WORKER_READY:
-        from rhex_mj.model import set_model_cache
+    """Once per worker process: the model cache on (one compile per world and design).
 
-        set_model_cache(True)
-        _WORKER_READY = True
+    ``load_model`` consults the cache itself. ``rhex_mj.design.build_model`` does not (yet), so
+    in a worker, and only there, it is wrapped to go through ``cached_model`` keyed by the world
+    file and the (frozen, hashable) ``Design``; it must happen before a mission module imports
+    the name, which is why workers never import missions before this.
+    """
+    global _WORKER_READY
+    if _WORKER_READY:
+        return
+    from rhex_mj.model import set_model_cache
+
+    set_model_cache(True)
+    try:
+        from rhex_mj import design
+    except ImportError:
+        design = None
+    if design is not None and not getattr(design.build_model, "sweep_cached", False):
+        design.build_model = _cached_build_model(design.build_model)
+    _WORKER_READY = True
+
+
+def _cached_build_model(build):
+    """``design.build_model`` through the model cache (a fresh copy of the model per call)."""
+    from rhex_mj.model import cached_model
+
+    from rhex_mj.paths import ROBOT_XML
+
+    def build_model(design, xml=ROBOT_XML, catalog=None):
+        if catalog is not None:  # a catalog of the caller's own: not ours to key
+            return build(design, xml, catalog)
+        path = Path(xml).resolve()
+        key = ("design", str(path), path.stat().st_mtime_ns if path.exists() else 0, design)
+        thrusters = {}
+
+        def compile_design():
+            model, thrusters["list"] = build(design, xml)
+            _DESIGN_THRUSTERS[key] = list(thrusters["list"])
+            return model
+
+        model = cached_model(key, compile_design)
+        return model, list(_DESIGN_THRUSTERS[key])
+
+    build_model.sweep_cached = True
+    build_model.__doc__ = build.__doc__
+    return build_model
+
+
+_DESIGN_THRUSTERS: dict = {}
 
 
 def _jsonable(value: Any) -> Any:
@@ -593,8 +635,8 @@ def _worker_main(conn) -> None:
             if task is None:
                 return
             conn.send(run_one(task))
-    except KeyboardInterrupt:
-        return
+    except (KeyboardInterrupt, BrokenPipeError, EOFError, OSError):
+        return  # interrupted, or the sweep that fed this worker is gone
 
 
 class _PoolWorker:

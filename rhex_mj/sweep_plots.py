@@ -15,6 +15,7 @@ A "setup" is one combination of the swept inputs (missions, seeds and disturbanc
 from __future__ import annotations
 
 import math
+import numbers
 import sys
 from collections import Counter, defaultdict
 from collections.abc import Mapping, Sequence
@@ -37,7 +38,9 @@ def wilson_interval(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     denom = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
     half = z / denom * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    lo = 0.0 if k == 0 else max(0.0, centre - half)  # exact at the ends, not 1e-17 off
+    hi = 1.0 if k == n else min(1.0, centre + half)
+    return (lo, hi)
 
 
 def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
@@ -52,7 +55,8 @@ def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
 
 
 def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return (isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+            and math.isfinite(v))
 
 
 def input_names(rows: Sequence[Mapping[str, Any]], with_disturbances: bool = False) -> list[str]:

@@ -1,0 +1,302 @@
+"""Sweeps: expansion, the worker pool, resume after a kill, Dask giving the same table, determinism.
+
+Every sweep here walks the ground mission for a second or two of simulated time with 2 workers,
+so the whole file stays within a few tens of seconds on the 2-core machine.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rhex_mj import sweep as sw
+from rhex_mj import sweep_plots as sp
+from rhex_mj.errors import RhexError
+from rhex_mj.mission import run_mission
+
+GRID = """
+[sweep]
+name = "grid"
+missions = ["ground"]
+seconds = {seconds}
+[variables]
+"gait.period_s" = [0.2, 0.3]
+"gait.sweep_rad" = {{ start = 0.8, stop = 1.2, num = 2 }}
+"success.speed_window_s" = 1.0
+[report]
+margins = ["mean_speed_mps"]
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def cli(*args, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "rhex_mj.sweep", *map(str, args)],
+                          capture_output=True, text=True, timeout=300, **kw)
+
+
+# -- sweep files and expansion -----------------------------------------------------------------
+
+def test_expansion_grid_range_sample_and_stable_ids(tmp_path):
+    spec = sw.load_sweep(write(tmp_path, """
+[sweep]
+missions = ["ground"]
+samples = 8
+seed = 3
+[variables]
+"gait.period_s" = { start = 0.2, stop = 0.3, step = 0.05 }
+"gait.duty_factor" = [0.5, 0.6]
+"gait.sweep_rad" = { low = 0.8, high = 1.6 }
+"gait.offset_rad" = { choices = [0.0, 0.1] }
+"""))
+    tasks = sw.expand(spec)
+    assert len(tasks) == 3 * 2 * 8
+    periods = sorted({t["overrides"]["gait.period_s"] for t in tasks})
+    assert periods == [0.2, 0.25, 0.3]  # stop included, no float fuzz
+    # Latin hypercube: each of the 8 strata of [0.8, 1.6) holds exactly one sample
+    sweeps = sorted({t["overrides"]["gait.sweep_rad"] for t in tasks})
+    assert len(sweeps) == 8
+    assert sorted(int((s - 0.8) / 0.1) for s in sweeps) == list(range(8))
+    assert {t["overrides"]["gait.offset_rad"] for t in tasks} == {0.0, 0.1}
+    ids = [t["run_id"] for t in tasks]
+    assert len(set(ids)) == len(ids)
+    assert ids == [t["run_id"] for t in sw.expand(sw.load_sweep(spec.path))]  # stable
+    other_seed = sw.load_sweep(write(tmp_path, spec.path.read_text().replace("seed = 3", "seed = 4"),
+                                     "b.toml"))
+    assert {t["run_id"] for t in sw.expand(other_seed)} != set(ids)
+
+
+def test_latin_hypercube_strata():
+    u = sw.latin_hypercube(20, 3, seed=1)
+    assert u.shape == (20, 3) and (u >= 0).all() and (u < 1).all()
+    for j in range(3):
+        assert sorted((u[:, j] * 20).astype(int)) == list(range(20))
+
+
+@pytest.mark.parametrize("text, message", [
+    ('[sweep]\nmissions = ["nowhere"]\n', "unknown mission 'nowhere'"),
+    ('[variables]\n"gait.period_s" = { start = 0.2, stop = 0.1, step = 0.05 }\n', "does not go"),
+    ('[variables]\n"gait.period_s" = { low = 0.2, high = 0.3 }\n', "sweep.samples must be > 0"),
+    ('[variables]\nperiod = [1]\n', "must be a dotted"),
+    ('[sweep]\nmissions = ["ground"]\n[varables]\n', "is not a sweep section"),
+])
+def test_bad_sweep_file_is_one_line(tmp_path, text, message):
+    with pytest.raises(RhexError, match=message):
+        sw.load_sweep(write(tmp_path, text))
+
+
+def test_cli_bad_input_exit_2_and_nothing_written(tmp_path):
+    path = write(tmp_path, '[sweep]\nmissions = ["nowhere"]\n')
+    out = tmp_path / "out"
+    r = cli(path, "--out", out)
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+    assert not out.exists()
+    r = cli(path, "--workers", "0")
+    assert r.returncode == 2 and "--workers" in r.stderr
+
+
+# -- running ------------------------------------------------------------------------------------
+
+def test_grid_sweep_pool_matches_a_direct_run(tmp_path):
+    """A small grid on 2 workers: every run a row, the report written, numbers as run_mission's."""
+    spec = sw.load_sweep(write(tmp_path, GRID.format(seconds=1.5)))
+    result = sw.sweep(spec, tmp_path / "out", workers=2)
+    rows = result.rows
+    assert len(rows) == 4 and [r["run_id"] for r in rows] == sorted(r["run_id"] for r in rows)
+    assert all(r["status"] == "ok" and r["error"] is None for r in rows)
+    assert len({r["worker"] for r in rows}) == 2  # both workers took runs
+    for name in ("runs.jsonl", "table.csv", "summary.md", "success_map.png", "sensitivity.png"):
+        assert (tmp_path / "out" / name).is_file(), name
+    table = (tmp_path / "out" / "table.csv").read_text().splitlines()
+    assert len(table) == 5 and table[0].startswith("run_id,mission,status,success")
+    # the worker's cached model gives exactly the numbers of a fresh run in this process
+    r = next(r for r in rows if r["gait.period_s"] == 0.3 and r["gait.sweep_rad"] == 0.8)
+    summary, _, _ = run_mission("ground", {"gait.period_s": 0.3, "gait.sweep_rad": 0.8,
+                                           "success.speed_window_s": 1.0}, seconds=1.5)
+    for key in ("final_x_m", "final_z_m", "max_abs_pitch_deg", "mean_speed_mps", "steps"):
+        assert r[key] == summary[key], key
+    # a faster clock walks faster here: the sweep sees physics, not noise
+    by = {(r["gait.period_s"], r["gait.sweep_rad"]): r["mean_speed_mps"] for r in rows}
+    assert by[(0.2, 1.2)] > by[(0.3, 1.2)] and by[(0.2, 1.2)] > by[(0.2, 0.8)]
+    md = (tmp_path / "out" / "summary.md").read_text()
+    assert "| period_s | sweep_rad |" in md and "4 runs" in md
+
+
+def test_a_run_that_raises_is_a_failed_row(tmp_path):
+    spec = sw.load_sweep(write(tmp_path, """
+[sweep]
+missions = ["ground"]
+seconds = 0.5
+[variables]
+"gait.period_s" = [-1.0, 0.25]
+"""))
+    rows = sw.sweep(spec, tmp_path / "out", workers=2, report=True).rows
+    bad = next(r for r in rows if r["gait.period_s"] == -1.0)
+    good = next(r for r in rows if r["gait.period_s"] == 0.25)
+    assert bad["status"] == "error" and bad["success"] is False
+    assert "gait.period_s must be > 0" in bad["error"]
+    assert good["status"] == "ok"
+    assert "raised or crashed" in (tmp_path / "out" / "summary.md").read_text()
+
+
+def test_existing_table_needs_resume(tmp_path):
+    spec = sw.load_sweep(write(tmp_path, GRID.format(seconds=0.3)))
+    sw.sweep(spec, tmp_path / "out", workers=1, report=False)
+    with pytest.raises(RhexError, match="--resume"):
+        sw.sweep(spec, tmp_path / "out", workers=1)
+    again = sw.sweep(spec, tmp_path / "out", workers=1, resume=True, report=False)
+    assert again.ran == 0 and len(again.rows) == 4
+
+
+def _lines(path: Path) -> int:
+    return path.read_bytes().count(b"\n") if path.exists() else 0
+
+
+def test_resume_after_killed_sweep_loses_and_doubles_nothing(tmp_path):
+    """SIGKILL the sweep mid-run, tear its last line, then --resume: every run once."""
+    path = write(tmp_path, GRID.format(seconds=1.0).replace(
+        '"gait.period_s" = [0.2, 0.3]', '"gait.period_s" = { start = 0.2, stop = 0.34, step = 0.02 }'))
+    n = len(sw.expand(sw.load_sweep(path)))
+    assert n == 16
+    out = tmp_path / "out"
+    table = out / sw.TABLE_NAME
+    proc = subprocess.Popen([sys.executable, "-m", "rhex_mj.sweep", str(path), "--workers", "2",
+                             "--out", str(out), "--quiet"], stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while _lines(table) < 3 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    proc.kill()
+    proc.wait()
+    done = _lines(table)
+    assert 3 <= done < n, f"the kill came too late to test anything ({done} of {n} rows)"
+    with open(table, "ab") as fh:  # a row half-written when the process died
+        fh.write(b'{"run_id":"torn","mission":"gro')
+    r = cli(path, "--workers", "2", "--out", out, "--resume", "--quiet")
+    assert r.returncode == 0, r.stderr
+    rows = sw.read_table(table)
+    ids = [row["run_id"] for row in rows]
+    assert len(ids) == n and len(set(ids)) == n
+    assert set(ids) == {t["run_id"] for t in sw.expand(sw.load_sweep(path))}
+    assert all(row["status"] == "ok" for row in rows)
+    assert table.read_bytes().endswith(b"\n")
+
+
+def test_killed_worker_is_replaced_and_its_run_retried(tmp_path):
+    path = write(tmp_path, GRID.format(seconds=2.5))
+    out = tmp_path / "out"
+    table = out / sw.TABLE_NAME
+    proc = subprocess.Popen([sys.executable, "-m", "rhex_mj.sweep", str(path), "--workers", "2",
+                             "--out", str(out), "--quiet"], stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while _lines(table) < 1 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    worker = sw.read_table(table)[0]["worker"]
+    os.kill(worker, signal.SIGKILL)  # it has taken its next run by now
+    assert proc.wait(timeout=120) == 0
+    rows = sw.read_table(table)
+    assert len(rows) == 4 and len({r["run_id"] for r in rows}) == 4
+    assert all(r["status"] == "ok" for r in rows)
+    assert worker not in {r["worker"] for r in rows[1:]}
+
+
+def test_dask_local_cluster_gives_the_same_table(tmp_path):
+    pytest.importorskip("distributed")
+    spec = sw.load_sweep(write(tmp_path, GRID.format(seconds=1.0)))
+    pool = sw.sweep(spec, tmp_path / "pool", workers=2, report=False).rows
+    dask = sw.sweep(spec, tmp_path / "dask", workers=2, scheduler="local", report=False).rows
+    assert sw.comparable(pool) == sw.comparable(dask)
+    assert len(pool) == 4
+
+
+def test_determinism_same_sweep_same_numbers(tmp_path):
+    spec = sw.load_sweep(write(tmp_path, GRID.format(seconds=1.0)))
+    a = sw.sweep(spec, tmp_path / "a", workers=2, report=False).rows
+    b = sw.sweep(spec, tmp_path / "b", workers=1, report=False).rows
+    assert sw.comparable(a) == sw.comparable(b)
+
+
+# -- Monte Carlo --------------------------------------------------------------------------------
+
+MC = """
+[sweep]
+missions = ["ground"]
+seconds = 1.5
+[variables]
+"success.speed_window_s" = 1.0
+[monte_carlo]
+runs = 4
+seed = 11
+mass_sigma = 0.1
+gust_speed_mps = [{low}, {high}]
+gust_start_s = [0.2, 0.4]
+gust_duration_s = 1.0
+"""
+
+
+def test_monte_carlo_disturbances_are_seeded_and_act(tmp_path):
+    spec = sw.load_sweep(write(tmp_path, MC.format(low=25.0, high=30.0)))
+    tasks = sw.expand(spec)
+    assert len(tasks) == 4 and [t["seed"] for t in tasks] == [0, 1, 2, 3]
+    assert tasks == sw.expand(sw.load_sweep(spec.path))  # same seed, same draws
+    d = [t["disturbance"] for t in tasks]
+    assert all(25 <= abs(x["mc.gust_mps"]) <= 30 for x in d)
+    assert len({x["mc.mass_scale"] for x in d}) == 4
+    # a gust of v m/s pushes with 1/2 rho Cd A v|v| for its duration: the walk's distance
+    # changes by about F t^2 / 2m against an undisturbed walk (less: the resistance fights it)
+    base, _, _ = run_mission("ground", {"success.speed_window_s": 1.0}, seconds=1.5)
+    from rhex_mj.model import set_model_cache
+
+    set_model_cache(True)
+    try:
+        rows = [sw.run_one(t) for t in tasks]
+        again = sw.run_one(tasks[0])
+    finally:
+        set_model_cache(False)
+        sw._WORKER_READY = False
+    assert sw.comparable([rows[0]]) == sw.comparable([again])  # undo left the cached model clean
+    for row, dist in zip(rows, d):
+        shift = row["distance_m"] - base["distance_m"]
+        force = 0.5 * 1.225 * 2.17 * 0.12 * 0.07 * dist["mc.gust_mps"] * abs(dist["mc.gust_mps"])
+        assert np.sign(shift) == np.sign(force), (shift, force)
+        assert abs(shift) > 0.02
+
+
+def test_wilson_interval_and_report(tmp_path):
+    lo, hi = sp.wilson_interval(8, 10)
+    assert lo == pytest.approx(0.4902, abs=1e-3) and hi == pytest.approx(0.9433, abs=1e-3)
+    assert sp.wilson_interval(0, 5)[0] == 0.0 and sp.wilson_interval(5, 5)[1] == 1.0
+    spec = sw.load_sweep(write(tmp_path, MC.format(low=0.0, high=3.0)))
+    result = sw.sweep(spec, tmp_path / "out", workers=2)
+    md = (tmp_path / "out" / "summary.md").read_text()
+    k = sum(r["success"] for r in result.rows)
+    lo, hi = sp.wilson_interval(k, 4)
+    assert f"{k}/4" in md and f"{lo:.0%} - {hi:.0%}" in md
+
+
+# -- analysis helpers ---------------------------------------------------------------------------
+
+def test_pareto_front_and_main_effect():
+    pts = [(100, 1.0), (200, 0.5), (200, 2.0), (300, 2.0), (50, 0.1), (400, 3.0)]
+    assert sorted(sp.pareto_front(pts)) == [0, 2, 4, 5]
+    rng = np.random.default_rng(0)
+    a = rng.choice([1, 2, 3], 300)
+    b = rng.choice([1, 2, 3], 300)
+    y = 2.0 * a + 0.05 * rng.standard_normal(300)
+    assert sp.main_effect(list(a), y) > 0.95
+    assert sp.main_effect(list(b), y) < 0.05
+    x = rng.random(400)  # a sampled variable: binned
+    assert sp.main_effect(list(x), np.sin(3 * x)) > 0.9
+    assert sp.spearman_sign(list(a), y) == 1 and sp.spearman_sign(list(a), -y) == -1
