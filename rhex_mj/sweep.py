@@ -858,6 +858,13 @@ def write_report(result: SweepResult) -> None:
     sweep_plots.report(result.spec, result.rows, result.out, wall_s=result.wall_s, ran=result.ran)
 
 
+def sweep_benchmark(**kwargs) -> dict:
+    """Runs per second against workers and per-run overhead (``rhex_mj.bench_sweep``)."""
+    from rhex_mj.bench_sweep import sweep_benchmark as bench
+
+    return bench(**kwargs)
+
+
 # ---------------------------------------------------------------------------------------------
 # Command line
 # ---------------------------------------------------------------------------------------------

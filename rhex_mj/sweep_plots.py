@@ -113,6 +113,9 @@ def setups(rows: Sequence[Mapping[str, Any]], spec) -> list[dict]:
 def main_effect(x: Sequence[Any], y: np.ndarray) -> float | None:
     """Var(E[y | x]) / Var(y): the share of y's spread that x alone explains (0..1).
 
+    Estimated as epsilon squared (the between-group sum of squares less what the same number
+    of groups of pure noise would give), so a few runs a group do not read as an effect.
+
     Grid values group as they are; a variable with many distinct numbers (a sample) is cut into
     quantile bins (about sqrt(n) of them) first.
     """
@@ -130,9 +133,15 @@ def main_effect(x: Sequence[Any], y: np.ndarray) -> float | None:
         means[lab].append(v)
     if len(means) < 2:
         return None
+    n, k = len(y), len(means)
     grand = y.mean()
-    between = sum(len(v) * (np.mean(v) - grand) ** 2 for v in means.values()) / len(y)
-    return float(between / np.var(y))
+    ss_total = float(((y - grand) ** 2).sum())
+    ss_between = sum(len(v) * (np.mean(v) - grand) ** 2 for v in means.values())
+    if n <= k:  # one run a group: nothing left to tell the effect from the noise
+        return float(ss_between / ss_total)
+    ms_within = (ss_total - ss_between) / (n - k)
+    # epsilon squared: the share less what k groups of noise would explain by chance
+    return float(max(0.0, (ss_between - (k - 1) * ms_within) / ss_total))
 
 
 def spearman_sign(x: Sequence[Any], y: np.ndarray) -> int:
@@ -233,7 +242,7 @@ def plot_success_map(rows, x: str, y: str | None, path: Path, missions: Sequence
     return path
 
 
-def plot_cost_margin(entries, margin: str, path: Path) -> Path | None:
+def plot_cost_margin(entries, margin: str, path: Path, names: Sequence[str] = ()) -> Path | None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -255,7 +264,7 @@ def plot_cost_margin(entries, margin: str, path: Path) -> Path | None:
         fy = [good[i][1] for i in front]
         ax.step(fx, fy, where="post", c="tab:orange", lw=1.5, label="Pareto front")
         for i in front:
-            ax.annotate(", ".join(_fmt(v) for v in good[i][2]["inputs"].values()),
+            ax.annotate(", ".join(f"{_short(n)} {_fmt(good[i][2]['inputs'][n])}" for n in names),
                         (good[i][0], good[i][1]), fontsize=7, xytext=(3, 3), textcoords="offset points")
     ax.set_xlabel("cost (EUR)")
     ax.set_ylabel(f"worst {margin}")
@@ -310,11 +319,16 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
     raised = [r for r in rows if r.get("status") != "ok"]
     lines = [f"# Sweep {spec.name}", "",
              f"`{spec.path}`: missions {', '.join(spec.missions)}; {len(rows)} runs, {ok} succeeded,"
-             f" {len(rows) - ok - len(raised)} failed their mission, {len(raised)} raised or crashed.",
-             f"This invocation ran {ran} of them in {wall_s:.1f} s"
-             + (f" ({ran / wall_s:.2f} runs/s)." if ran and wall_s > 0 else ".")]
-    names = input_names(rows)
+             f" {len(rows) - ok - len(raised)} failed their mission, {len(raised)} raised or crashed."]
+    if ran:
+        lines.append(f"This invocation ran {ran} of them in {wall_s:.1f} s"
+                     + (f" ({ran / wall_s:.2f} runs/s)." if wall_s > 0 else "."))
+    all_names = input_names(rows)
+    names = varied(rows, all_names)
+    fixed = [n for n in all_names if n not in names and rows]
     mc = spec.monte_carlo.active
+    if fixed:
+        lines += ["", "Fixed for every run: " + ", ".join(f"{n} = {_fmt(rows[0].get(n))}" for n in fixed) + "."]
     if entries:
         lines += ["", "## Setups", ""]
         header = [_short(n) for n in names]
@@ -345,7 +359,7 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
             priced = [e for e in complete if e["cost"] is not None]
             if priced:
                 best = min(priced, key=lambda e: e["cost"])
-                desc = ", ".join(f"{_short(k)} = {_fmt(v)}" for k, v in best["inputs"].items())
+                desc = ", ".join(f"{_short(k)} = {_fmt(best['inputs'][k])}" for k in names) or "the one setup"
                 lines.append(f"**{desc}**: {best['cost']:.0f} EUR"
                              + (f" ({len(complete)} of {len(entries)} setups complete every mission)."))
             else:
@@ -412,7 +426,8 @@ def report(spec, rows: Sequence[Mapping[str, Any]], out: Path, *, wall_s: float 
     if chosen is not None and rows:
         plots.append(plot_success_map(rows, chosen[0], chosen[1], out / "success_map.png", spec.missions))
     if spec.report.margins:
-        p = plot_cost_margin(entries, spec.report.margins[0], out / "cost_margin.png")
+        p = plot_cost_margin(entries, spec.report.margins[0], out / "cost_margin.png",
+                             varied(rows, input_names(rows)))
         if p:
             plots.append(p)
     p = plot_sensitivity(sens, out / "sensitivity.png")
