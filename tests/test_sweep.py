@@ -212,13 +212,20 @@ def test_killed_worker_is_replaced_and_its_run_retried(tmp_path):
     assert worker not in {r["worker"] for r in rows[1:]}
 
 
-def test_dask_local_cluster_gives_the_same_table(tmp_path):
-    pytest.importorskip("distributed")
+def test_dask_gives_the_same_table_as_the_pool(tmp_path):
+    """--scheduler local (a LocalCluster) and tcp://... (a running cluster): row for row."""
+    distributed = pytest.importorskip("distributed")
     spec = sw.load_sweep(write(tmp_path, GRID.format(seconds=1.0)))
     pool = sw.sweep(spec, tmp_path / "pool", workers=2, report=False).rows
-    dask = sw.sweep(spec, tmp_path / "dask", workers=2, scheduler="local", report=False).rows
-    assert sw.comparable(pool) == sw.comparable(dask)
-    assert len(pool) == 4
+    local = sw.sweep(spec, tmp_path / "local", workers=2, scheduler="local", report=False).rows
+    assert len(pool) == 4 and all(r["status"] == "ok" for r in pool)
+    assert sw.comparable(pool) == sw.comparable(local)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True,
+                                  dashboard_address=None) as cluster:
+        # two threads in one worker process: the run lock keeps MuJoCo's callback to one run
+        remote = sw.sweep(spec, tmp_path / "tcp", scheduler=cluster.scheduler_address,
+                          report=False).rows
+    assert sw.comparable(pool) == sw.comparable(remote)
 
 
 def test_determinism_same_sweep_same_numbers(tmp_path):
