@@ -50,16 +50,30 @@ def stamp(path: Path) -> Stamp:
 
 
 def xml_files(path: Path) -> list[Path]:
-    """The XML and everything it pulls in (``<include>``s, meshes, textures), as MuJoCo sees it.
+    """The XML and everything it pulls in (``<include>``s, meshes, textures, height fields).
 
-    A file that does not parse yields only itself: watched all the same, so a fix is seen.
+    Includes come from MuJoCo's own scanner; asset files are resolved the way the compiler does
+    (against the top file's folder and the final ``meshdir``/``texturedir``), because the scanner
+    ignores a ``<compiler meshdir>`` given after an include. A file that does not parse yields
+    what can be found: it is watched all the same, so a fix is seen.
     """
     path = Path(path).resolve()
+    found = [path]
     try:
-        deps = mujoco.mju_getXMLDependencies(str(path))
+        deps = [Path(d) for d in mujoco.mju_getXMLDependencies(str(path))]
     except Exception:  # noqa: BLE001 - any parse failure: watch the file itself
         deps = []
-    return [path, *(Path(d).resolve() for d in deps)]
+    found += [d.resolve() for d in deps if d.suffix == ".xml" or d.is_file()]
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception:  # noqa: BLE001
+        return list(dict.fromkeys(found))
+    top = path.parent
+    for folder, files in ((spec.meshdir, [m.file for m in spec.meshes]),
+                          (spec.texturedir, [t.file for t in spec.textures]),
+                          (spec.meshdir, [h.file for h in spec.hfields])):
+        found += [(top / folder / f).resolve() for f in files if f]
+    return list(dict.fromkeys(found))
 
 
 def _named_files(node: Any, base: Path) -> Iterable[Path]:
