@@ -229,6 +229,7 @@ def summarize(option: int, sim: Simulation, log: Log, info: dict) -> dict:
         "t_pitch90_analytic_s": pitch90_time_s(pitch_inertia, pitch_torque),
         "pitch_inertia_kgm2": pitch_inertia, "pitch_torque_nm": pitch_torque,
         "max_abs_yaw_deg": float(np.abs(yaw).max()),
+        "yaw_1s_deg": float(np.interp(1.0, t, yaw)) if t[-1] >= 1.0 else None,
         "max_abs_pitch_deg": float(np.abs(pitch).max()),
         "max_abs_x_m": float(np.abs(log["x"]).max()),
         "vertical_only": bool(np.abs(pitch).max() < 1.0),

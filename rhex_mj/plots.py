@@ -48,8 +48,13 @@ def _stack(t, series: Sequence[tuple[str, np.ndarray]], title: str, path: Path,
     return _save(fig, path)
 
 
-def flight_figures(log: Log, summary: dict, out_dir: str | Path) -> list[Path]:
-    """The thesis's flight figures for one test, as PNGs in ``out_dir``; returns their paths."""
+FLIGHT_FIGURES = ("x", "z", "pitch", "yaw", "drag")
+
+
+def flight_figures(log: Log, summary: dict, out_dir: str | Path,
+                   which: Sequence[str] = FLIGHT_FIGURES) -> list[Path]:
+    """The thesis's flight figures for one test (those named in ``which``) as PNGs in
+    ``out_dir``; returns their paths."""
     from rhex_mj.flight import free_air_rise_m
 
     out = Path(out_dir)
@@ -65,19 +70,25 @@ def flight_figures(log: Log, summary: dict, out_dir: str | Path) -> list[Path]:
         if k is not None:
             za = np.array([free_air_rise_m(summary["mass_kg"], summary["thrust_n"], ti, k) for ti in t])
             overlay = {0: ("m z'' = T - mg - k z'|z'|", za)}
-    paths = [
-        _stack(t, [("x (m)", log["x"]), ("vx (m/s)", log["vx"]), ("ax (m/s²)", log["ax"])],
-               f"{head}: body x", out / f"{tag}_x.png"),
-        _stack(t, [("z rise (m)", z), ("vz (m/s)", log["vz"]), ("az (m/s²)", log["az"])],
-               f"{head}: body z (the thesis's y)", out / f"{tag}_z.png", overlay),
-        _stack(t, [("pitch (deg)", log["pitch_deg"]), ("pitch rate (deg/s)", log["pitch_rate_dps"]),
-                   ("pitch acc. (deg/s²)", log["pitch_acc_dps2"])],
-               f"{head}: pitch", out / f"{tag}_pitch.png"),
-        _stack(t, [("yaw (deg)", log["yaw_deg"]), ("yaw rate (deg/s)", log["yaw_rate_dps"]),
-                   ("yaw acc. (deg/s²)", log["yaw_acc_dps2"])],
-               f"{head}: yaw", out / f"{tag}_yaw.png"),
-        _stack(t, [("drag (N)", log["drag_n"])], f"{head}: vertical drag", out / f"{tag}_drag.png"),
-    ]
+    makers = {
+        "x": lambda: _stack(t, [("x (m)", log["x"]), ("vx (m/s)", log["vx"]),
+                                ("ax (m/s²)", log["ax"])], f"{head}: body x", out / f"{tag}_x.png"),
+        "z": lambda: _stack(t, [("z rise (m)", z), ("vz (m/s)", log["vz"]), ("az (m/s²)", log["az"])],
+                            f"{head}: body z (the thesis's y)", out / f"{tag}_z.png", overlay),
+        "pitch": lambda: _stack(t, [("pitch (deg)", log["pitch_deg"]),
+                                    ("pitch rate (deg/s)", log["pitch_rate_dps"]),
+                                    ("pitch acc. (deg/s²)", log["pitch_acc_dps2"])],
+                                f"{head}: pitch", out / f"{tag}_pitch.png"),
+        "yaw": lambda: _stack(t, [("yaw (deg)", log["yaw_deg"]), ("yaw rate (deg/s)", log["yaw_rate_dps"]),
+                                  ("yaw acc. (deg/s²)", log["yaw_acc_dps2"])],
+                              f"{head}: yaw", out / f"{tag}_yaw.png"),
+        "drag": lambda: _stack(t, [("drag (N)", log["drag_n"])], f"{head}: vertical drag",
+                               out / f"{tag}_drag.png"),
+    }
+    unknown = set(which) - set(makers)
+    if unknown:
+        raise ValueError(f"unknown flight figure(s): {', '.join(sorted(unknown))}")
+    paths = [makers[name]() for name in which]
     return paths
 
 
