@@ -123,6 +123,7 @@ class Report:
     margins: list[str] = field(default_factory=list)  # summary fields, larger is safer
     cost: str | None = None  # summary or row field; default: cost from the catalog
     map: tuple[str, str] | None = None  # the two variables of the success map
+    require: list[str] = field(default_factory=list)  # row fields that must be true too
 
 
 @dataclass
@@ -249,9 +250,17 @@ def load_sweep(path: str | Path) -> SweepSpec:
         missions = [missions]
     if not isinstance(missions, list) or not missions:
         raise _err(path, "sweep.missions", "must be a list of mission names")
-    for m in missions:
-        if m not in MISSIONS:
-            raise _err(path, "sweep.missions", f"names unknown mission {m!r} (known: {', '.join(MISSIONS)})")
+    for i, m in enumerate(missions):
+        if not isinstance(m, str):
+            raise _err(path, "sweep.missions", f"must be names or .toml files (got {m!r})")
+        if m.endswith(".toml"):  # a mission file of one's own, relative to the sweep file
+            file = (path.parent / m).resolve()
+            if not file.is_file():
+                raise _err(path, "sweep.missions", f"names {m!r}: no such mission file {file}")
+            missions[i] = str(file)
+        elif m not in MISSIONS:
+            raise _err(path, "sweep.missions", f"names unknown mission {m!r} (known: {', '.join(MISSIONS)},"
+                       " or a mission .toml file)")
     variables = [_variable(path, k, v, missions) for k, v in data.get("variables", {}).items()]
     spec = SweepSpec(path=path, name=str(head.get("name", path.stem)), missions=missions,
                      variables=variables)
@@ -287,7 +296,13 @@ def load_sweep(path: str | Path) -> SweepSpec:
         margins = [margins]
     if not isinstance(margins, list) or not all(isinstance(m, str) for m in margins):
         raise _err(path, "report.margins", "must be a list of summary field names")
-    spec.report = Report(margins=margins, cost=rep.get("cost"))
+    require = rep.get("require", [])
+    if not isinstance(require, list) or not all(isinstance(m, str) for m in require):
+        raise _err(path, "report.require", "must be a list of row field names (e.g. design_fits)")
+    unknown = set(rep) - {"margins", "cost", "map", "require"}
+    if unknown:
+        raise _err(path, f"report.{sorted(unknown)[0]}", "is not a report setting (margins, cost, map, require)")
+    spec.report = Report(margins=margins, cost=rep.get("cost"), require=require)
     if "map" in rep:
         m = rep["map"]
         names = [v.name for v in variables]
@@ -503,6 +518,80 @@ def _cached_build_model(build):
 _DESIGN_THRUSTERS: dict = {}
 
 
+_SELECTED = None
+
+
+def _selected_design():
+    global _SELECTED
+    if _SELECTED is None:
+        from rhex_mj.design import selected_design
+
+        _SELECTED = selected_design()
+    return _SELECTED
+
+
+def mission_design(module, config):
+    """The ``Design`` a mission file (with overrides) flies, or None for a mission without one.
+
+    The mission module's own ``design_from(config)`` if it has one; else the ``[design]`` keys
+    (option, battery, batteries, payload_kg), absent ones from the selected setup.
+    """
+    for name in ("design_from", "design_of", "design_from_config"):
+        fn = getattr(module, name, None)
+        if callable(fn):
+            return fn(config)
+    if not isinstance(config.raw("design", None), dict):
+        return None
+    from rhex_mj.design import Design
+
+    sel = _selected_design()
+    return Design.of(config.integer("design.option", sel.option),
+                     config.integer("design.battery", sel.battery),
+                     batteries=config.integer("design.batteries", sel.batteries, min=0),
+                     payload_kg=config.number("design.payload_kg", 0.0, min=0.0))
+
+
+def design_facts(design) -> dict:
+    """What the catalog says of a design and the physics cannot see: cost, fit, cell count.
+
+    ``design_fits`` is the thesis's size rule (rotor or duct within the 12 cm body, the packs in
+    their bays) and its "not suitable" cell-count rule; a sweep's ``[report] require`` can ask
+    for it beside mission success.
+    """
+    from rhex_mj import design as dm
+    from rhex_mj import layouts
+
+    parts = dm.resolve(design)
+    reasons = []
+    if not layouts.fits_width(parts.diameter_m):
+        reasons.append(f"{parts.unit.diameter_cm:g} cm rotor wider than the body")
+    packs = dm.battery_placements(parts, design.batteries)
+    if packs and not all(fit for *_, fit in packs):
+        reasons.append("packs do not fit the bays")
+    if parts.battery and parts.unit.cells is not None and parts.battery.cells != parts.unit.cells:
+        reasons.append(f"{parts.battery.cells}S pack for a {parts.unit.cells}S motor")
+    cost = dm.cost_eur(design)
+    return {"design_option": design.option, "design_battery": design.battery,
+            "design_units": design.units, "design_batteries": design.batteries,
+            "design_payload_kg": design.payload_kg,
+            "design_cost_eur": cost["thesis_rule_eur"],
+            "design_cost_all_pieces_eur": cost["all_pieces_eur"],
+            "design_mass_kg": dm.design_masses_kg(design)["with_legs_kg"],
+            "design_fits": not reasons, "design_fit_reason": "; ".join(reasons) or None}
+
+
+def _design_row_facts(task) -> dict:
+    """``design_facts`` of a task's mission file; {} where the mission has no design."""
+    from rhex_mj.mission import load_mission
+
+    try:
+        module, config = load_mission(task["mission"], task["overrides"])
+        design = mission_design(module, config)
+        return design_facts(design) if design is not None else {}
+    except RhexError as exc:
+        return {"design_fit_reason": f"no design: {exc}", "design_fits": False}
+
+
 def _jsonable(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -551,7 +640,9 @@ def run_one(task: Mapping[str, Any]) -> dict:
             if not isinstance(exc, RhexError):  # a bug, not a bad design: keep where it was
                 tb = traceback.extract_tb(exc.__traceback__)[-1]
                 text += f" ({Path(tb.filename).name}:{tb.lineno})"
-            return failed_row(task, "error", text, time.perf_counter() - t0) | {"worker": os.getpid()}
+            row = failed_row(task, "error", text, time.perf_counter() - t0)
+            row.update(_design_row_facts(task))
+            return row | {"worker": os.getpid()}
         finally:
             if disturbance is not None:
                 disturbance.undo()
@@ -559,6 +650,8 @@ def run_one(task: Mapping[str, Any]) -> dict:
         for key, value in summary.items():
             if key not in row:
                 row[key] = _jsonable(value)
+        for key, value in _design_row_facts(task).items():
+            row.setdefault(key, value)
         row.update({"status": "ok", "success": bool(summary.get("success", False)), "error": None,
                     "run_wall_s": time.perf_counter() - t0, "worker": os.getpid()})
         return row

@@ -77,7 +77,7 @@ def setup_key(row: Mapping[str, Any], names: Sequence[str]) -> tuple:
 
 def row_cost(row: Mapping[str, Any], field: str | None) -> float | None:
     """The setup's cost: the report's field, else a ``cost_eur`` the mission reported."""
-    for key in ([field] if field else []) + ["cost_eur", "design_cost_eur"]:
+    for key in ([field] if field else []) + ["cost_eur", "design_cost_eur"]:  # mission's, catalog's
         v = row.get(key)
         if _is_number(v):
             return float(v)
@@ -100,6 +100,9 @@ def setups(rows: Sequence[Mapping[str, Any]], spec) -> list[dict]:
                 entry["missions"][mission] = (sum(bool(r.get("success")) for r in mine), len(mine))
         entry["complete"] = bool(entry["missions"]) and all(
             k == n for k, n in entry["missions"].values()) and len(entry["missions"]) == len(spec.missions)
+        entry["unmet"] = sorted({f for f in spec.report.require for r in members if r.get(f) is not True})
+        if entry["unmet"]:  # e.g. design_fits: a rule the physics cannot see
+            entry["complete"] = False
         entry["margins"] = {}
         for m in spec.report.margins:
             vals = [r[m] for r in members if _is_number(r.get(m))]
@@ -181,6 +184,11 @@ def _fmt(v: Any) -> str:
     return "" if v is None else str(v)
 
 
+def mission_label(mission: str) -> str:
+    """A mission's name, or a mission file's stem (``/x/my_wall.toml`` -> ``my_wall``)."""
+    return Path(mission).stem if mission.endswith(".toml") else mission
+
+
 def _short(name: str) -> str:
     return name.split(".", 1)[1] if "." in name else name
 
@@ -191,7 +199,7 @@ def plot_success_map(rows, x: str, y: str | None, path: Path, missions: Sequence
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels = [(m, [r for r in rows if r["mission"] == m]) for m in missions]
+    panels = [(mission_label(m), [r for r in rows if r["mission"] == m]) for m in missions]
     if len(missions) > 1:  # a setup succeeds when each of its runs does
         names = input_names(rows, with_disturbances=True)
         by = defaultdict(list)
@@ -318,7 +326,7 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
     ok = sum(1 for r in rows if r.get("success"))
     raised = [r for r in rows if r.get("status") != "ok"]
     lines = [f"# Sweep {spec.name}", "",
-             f"`{spec.path}`: missions {', '.join(spec.missions)}; {len(rows)} runs, {ok} succeeded,"
+             f"`{spec.path}`: missions {', '.join(map(mission_label, spec.missions))}; {len(rows)} runs, {ok} succeeded,"
              f" {len(rows) - ok - len(raised)} failed their mission, {len(raised)} raised or crashed."]
     if ran:
         lines.append(f"This invocation ran {ran} of them in {wall_s:.1f} s"
@@ -332,7 +340,7 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
     if entries:
         lines += ["", "## Setups", ""]
         header = [_short(n) for n in names]
-        header += [f"{m} ok" for m in spec.missions] + [f"worst {m}" for m in spec.report.margins]
+        header += [f"{mission_label(m)} ok" for m in spec.missions] + [f"worst {m}" for m in spec.report.margins]
         has_cost = any(e["cost"] is not None for e in entries)
         if has_cost:
             header.append("cost EUR")
@@ -348,7 +356,10 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
             cells += [e["margins"][m] for m in spec.report.margins]
             if has_cost:
                 cells.append(e["cost"])
-            cells.append("yes" if e["complete"] else "no")
+            cells.append("yes" if e["complete"] else "no" if not e["unmet"] else
+                         "no: " + ", ".join(e["unmet"]) + " "
+                         + "; ".join(sorted({str(r.get("design_fit_reason")) for r in e["rows"]
+                                             if r.get("design_fit_reason")})))
             body.append(cells)
         lines += _table(header, body)
         if len(order) > 60:
@@ -385,7 +396,7 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
         for e in entries:
             for m, (k, n) in e["missions"].items():
                 lo, hi = wilson_interval(k, n)
-                body.append([e["inputs"][x] for x in names] + [m, f"{k}/{n}", f"{k / n:.0%}",
+                body.append([e["inputs"][x] for x in names] + [mission_label(m), f"{k}/{n}", f"{k / n:.0%}",
                                                                 f"{lo:.0%} - {hi:.0%}"])
         lines += _table([_short(n) for n in names] + ["mission", "successes", "rate", "95 % CI"], body)
     if any(sens.values()):
@@ -400,7 +411,7 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
     for r in rows:
         if not r.get("success"):
             text = r.get("error") or r.get("failure_reason") or "failed"
-            reasons[(r["mission"], str(text).split(":")[0])] += 1
+            reasons[(mission_label(r["mission"]), str(text).split(":")[0])] += 1
     if reasons:
         lines += ["", "## Why runs failed", ""]
         lines += _table(["mission", "reason", "runs"], [[m, t, c] for (m, t), c in reasons.most_common(12)])
