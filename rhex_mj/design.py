@@ -25,7 +25,7 @@ from pathlib import Path
 import mujoco
 
 from rhex_mj import layouts
-from rhex_mj.catalog import NOT_SUITABLE, Battery, Catalog, PropulsionUnit, default_catalog
+from rhex_mj.catalog import Battery, Catalog, PropulsionUnit, default_catalog
 from rhex_mj.errors import ArgumentParser, ModelError, RhexError, positive_int, run_cli
 from rhex_mj.forces import KGF_N, Thruster
 from rhex_mj.model import compile_spec, load_model, load_spec
@@ -101,8 +101,13 @@ def thrusters_of(design: Design, catalog: Catalog | None = None) -> list[Thruste
             for p in parts.layout.thrusters(parts.unit.thrust_kgf, parts.unit.torque_nm)]
 
 
+@lru_cache(maxsize=1)
 def selected_design() -> Design:
-    """The setup the design table picks by its criteria (thesis Table 3.15: option 6, battery 1)."""
+    """The setup the design table picks by its criteria (thesis Table 3.15: option 6, battery 1).
+
+    Derived, not typed in: ``design_rows`` weighs the shipped catalog, ``select`` applies
+    ``CRITERIA``. Cached: the catalog files are read once per process.
+    """
     return select(design_rows())["design"]
 
 
@@ -426,14 +431,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "export":
         design = Design.of(args.option, args.battery, batteries=args.batteries,
                            payload_kg=args.payload_kg)
-        path = export_xml(design, args.output, args.xml)
+        try:
+            path = export_xml(design, args.output, args.xml)
+        except OSError as exc:
+            raise RhexError(f"cannot write {args.output}: {exc.strerror or exc}") from None
         print(f"wrote {path}")
         return 0
 
     rows = design_rows()
     selected = select(rows)
     if args.json:
-        write_json(args.json, {"rows": [_jsonable(r) for r in rows], "selected": _jsonable(selected)})
+        try:
+            write_json(args.json, {"rows": [_jsonable(r) for r in rows],
+                                   "selected": _jsonable(selected)})
+        except OSError as exc:
+            raise RhexError(f"cannot write {args.json}: {exc.strerror or exc}") from None
     print(markdown_table(rows, selected) if args.markdown else _text_table(rows, selected))
     return 0
 

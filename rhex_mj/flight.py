@@ -266,15 +266,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     summary, log, _ = run_flight(args.option, args.rear_throttle, args.seconds,
                                  progress=sys.stderr.isatty())
-    if args.json:
-        write_json(args.json, summary)
-    if args.log:
-        log.write_csv(args.log)
-    if args.plot:
-        from rhex_mj.plots import flight_figures
+    try:
+        if args.json:
+            write_json(args.json, summary)
+        if args.log:
+            log.write_csv(args.log)
+        if args.plot:
+            from rhex_mj.plots import flight_figures
 
-        for path in flight_figures(log, summary, args.plot):
-            print(f"wrote {path}")
+            for path in flight_figures(log, summary, args.plot):
+                print(f"wrote {path}")
+    except OSError as exc:
+        raise RhexError(f"cannot write {exc.filename or 'output'}: {exc.strerror or exc}") from None
     s = summary
     yaw = f"{s['t_yaw45_s']:.3f} s" if s["t_yaw45_s"] is not None else "never"
     pitch = f"{s['t_pitch90_s']:.2f} s" if s["t_pitch90_s"] is not None else "never"

@@ -19,7 +19,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from rhex_mj.errors import ArgumentParser, run_cli
+from rhex_mj.errors import ArgumentParser, RhexError, run_cli
 from rhex_mj.paths import RENDERS_DIR, ROBOT_XML
 
 Value = float | int | str | bool | None
@@ -146,8 +146,9 @@ def ground_rows(ctx: Context) -> list[Row]:
     0.001 N m). A C-leg is half a planar leg: same lap time as the pair."""
     fast, inertia = ctx.lap(0.005)
     slow, _ = ctx.lap(0.001)
-    note = f"one C-leg, I_hip = {inertia:.3e} kg m², t = sqrt(4 pi I / tau) = " \
-           f"{math.sqrt(4 * math.pi * inertia / 0.005):.2f} s"
+    note = (f"thesis: a lap in its scripted ground model; ours: one free C-leg in MuJoCo, "
+            f"I_hip = {inertia:.3e} kg m², sqrt(4 pi I / tau) = "
+            f"{math.sqrt(4 * math.pi * inertia / 0.005):.2f} s")
     return [Row("§4 ground", "free-leg lap, 0.005 N·m", 1.0, fast, "s", note),
             Row("§4 ground", "free-leg lap, 0.001 N·m", 2.0, slow, "s",
                 f"t = {math.sqrt(4 * math.pi * inertia / 0.001):.2f} s by the formula"),
@@ -284,6 +285,7 @@ def build_report(out_dir: str | Path = RENDERS_DIR,
 
     out_dir = Path(out_dir)
     fig_dir = out_dir / "report"
+    fig_dir.mkdir(parents=True, exist_ok=True)  # an unwritable folder fails now, not after the runs
     ctx = Context(figures_dir=fig_dir)
     rows: list[Row] = []
     for build in builders if builders is not None else ROW_BUILDERS:
@@ -334,7 +336,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", default=str(RENDERS_DIR),
                         help="folder for REPORT.md (plots go to its report/ subfolder)")
     args = parser.parse_args(argv)
-    path = build_report(args.out)
+    try:
+        path = build_report(args.out)
+    except OSError as exc:
+        raise RhexError(f"cannot write the report under {args.out}: {exc.strerror or exc}") from None
     print(f"wrote {path}")
     return 0
 
