@@ -351,9 +351,18 @@ def _sample_points(spec: SweepSpec) -> list[dict]:
 
 def run_id(mission: str, overrides: Mapping[str, Any], seconds: float | None,
            disturbance: Mapping[str, Any] | None) -> str:
-    """A stable id: the same mission, inputs, length and disturbance give the same id anywhere."""
-    key = {"mission": mission, "overrides": dict(sorted(overrides.items())),
-           "seconds": seconds, "disturbance": dict(sorted((disturbance or {}).items()))}
+    """A stable id: the same mission, inputs, length and disturbance give the same id anywhere.
+
+    The inputs are the mission file as the run sees it (its parsed values with the overrides
+    applied), so an edit of the mission file makes new runs on ``--resume`` rather than reusing
+    rows of the old file, and a comment changes nothing. (World XML and catalog edits are not
+    seen: start a new ``--out`` after one.)
+    """
+    from rhex_mj.config import MissionConfig
+
+    config = MissionConfig.load(mission, overrides)
+    key = {"mission": mission, "config": config.data, "seconds": seconds,
+           "disturbance": dict(sorted((disturbance or {}).items()))}
     text = json.dumps(key, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 

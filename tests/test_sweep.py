@@ -307,3 +307,25 @@ def test_pareto_front_and_main_effect():
     x = rng.random(400)  # a sampled variable: binned
     assert sp.main_effect(list(x), np.sin(3 * x)) > 0.9
     assert sp.spearman_sign(list(a), y) == 1 and sp.spearman_sign(list(a), -y) == -1
+
+
+def test_own_mission_file_and_ids_follow_its_values(tmp_path):
+    """A sweep over a mission .toml of one's own; editing a value there makes new runs on
+    --resume, editing a comment does not."""
+    from rhex_mj.paths import MISSIONS_DIR, SCENE_XML
+
+    mission = tmp_path / "my_walk.toml"
+    text = (MISSIONS_DIR / "ground.toml").read_text().replace('"../assets/scene.xml"', f'"{SCENE_XML}"')
+    mission.write_text(text)
+    path = write(tmp_path, '[sweep]\nmissions = ["my_walk.toml"]\nseconds = 0.3\n'
+                           '[variables]\n"gait.period_s" = [0.25, 0.3]\n')
+    out = tmp_path / "out"
+    first = sw.sweep(sw.load_sweep(path), out, workers=1, report=False)
+    assert first.ran == 2 and first.rows[0]["mission"] == str(mission)
+    mission.write_text("# a new comment\n" + text)
+    assert sw.sweep(sw.load_sweep(path), out, workers=1, resume=True, report=False).ran == 0
+    mission.write_text(text.replace("ramp_s = 0.3", "ramp_s = 0.2"))
+    again = sw.sweep(sw.load_sweep(path), out, workers=1, resume=True, report=True)
+    assert again.ran == 2 and len(again.rows) == 2
+    assert {r["run_id"] for r in again.rows}.isdisjoint(r["run_id"] for r in first.rows)
+    assert "my_walk" in (out / "summary.md").read_text()
