@@ -240,9 +240,9 @@ def summarize(option: int, sim: Simulation, log: Log, info: dict) -> dict:
 
 def run_flight(option: int, rear_throttle: float = 1.0, seconds: float = 10.0,
                catalog: Catalog | None = None, log_hz: float = 100.0,
-               progress: bool = False) -> tuple[dict, Log, Simulation]:
-    """Fly the test; returns (summary, log, simulation)."""
-    sim, info = build_flight(option, rear_throttle, catalog, log_hz)
+               progress: bool = False, design: Design | None = None) -> tuple[dict, Log, Simulation]:
+    """Fly the test (default: the thesis's Table 3.2 robot); returns (summary, log, simulation)."""
+    sim, info = build_flight(option, rear_throttle, catalog, log_hz, design)
     log = sim.run(seconds, progress=progress)
     return summarize(option, sim, log, info), log, sim
 
@@ -257,6 +257,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rear-throttle", type=nonnegative_float, default=1.0,
                         help="tandem only: the rear rotor's throttle, 0..1 (thesis: 0.995)")
     parser.add_argument("--seconds", type=positive_float, default=10.0, help="simulated time")
+    parser.add_argument("--battery", type=positive_int,
+                        help="fly the whole setup instead: the pieces' masses and two packs of this "
+                             "battery (default: the thesis's Table 3.2 robot, thrust only)")
     parser.add_argument("--json", help="write the summary as JSON")
     parser.add_argument("--log", help="write the time series as CSV")
     parser.add_argument("--plot", metavar="DIR", help="draw the thesis's figures as PNGs in DIR")
@@ -264,8 +267,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.rear_throttle > 1.0:
         parser.error("--rear-throttle must be between 0 and 1")
 
+    design = Design.of(args.option, args.battery) if args.battery else None
     summary, log, _ = run_flight(args.option, args.rear_throttle, args.seconds,
-                                 progress=sys.stderr.isatty())
+                                 progress=sys.stderr.isatty(), design=design)
     try:
         if args.json:
             write_json(args.json, summary)

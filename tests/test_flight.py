@@ -177,3 +177,14 @@ def test_cli_bad_input_is_one_line_exit_2(argv, needle, capsys, tmp_path):
     assert rc == 2
     assert needle in err and "\n" not in err
     assert not (tmp_path / "x.json").exists()
+
+
+def test_the_selected_setup_flies_with_its_masses():
+    """The whole setup (fans and packs in place, 4.76 kg) still obeys the vertical equation."""
+    from rhex_mj.design import selected_design
+
+    summary, log, sim = flight.run_flight(6, seconds=5.0, design=selected_design())
+    assert summary["mass_kg"] == pytest.approx(4.75952)
+    k = AirAndGround().drag_coefficient
+    assert summary["z_end_m"] == pytest.approx(rk4_rise(4.75952, summary["thrust_n"], k, 5.0), rel=0.01)
+    assert summary["max_abs_pitch_deg"] < 0.01 and summary["max_abs_yaw_deg"] < 0.01
