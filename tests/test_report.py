@@ -46,7 +46,17 @@ def test_report_writes_markdown_and_plots(tmp_path):
     assert "| §4 ground | walking speed | 0.80 m/s | 0.81 m/s | +0.01 (+1 %) |" in text
     assert "option 6: lifts off | yes | yes | same" in text
     pngs = sorted(p.name for p in (tmp_path / "report").glob("*.png"))
-    assert pngs == ["design_table.png", "option6_yaw.png", "option6_z.png"]
+    assert pngs == ["design_option3.png", "design_selected.png", "design_table.png",
+                    "option6_yaw.png", "option6_z.png"]
     for name in pngs:
         assert f"](report/{name})" in text
     assert not list(tmp_path.rglob("*.tmp*"))
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(tmp_path / "report" / "design_selected.png")[..., :3]
+    h, w = img.shape[:2]
+    centre = img[h // 3: 2 * h // 3, w // 3: 2 * w // 3]
+    assert img.std() > 0.05  # not a blank frame
+    # the robot (yellow packs) sits in the middle of the picture
+    yellow = (centre[..., 0] > 0.6) & (centre[..., 1] > 0.5) & (centre[..., 2] < 0.35)
+    assert yellow.mean() > 0.005
