@@ -58,5 +58,5 @@ def test_report_writes_markdown_and_plots(tmp_path):
     centre = img[h // 3: 2 * h // 3, w // 3: 2 * w // 3]
     assert img.std() > 0.05  # not a blank frame
     # the robot (yellow packs) sits in the middle of the picture
-    yellow = (centre[..., 0] > 0.6) & (centre[..., 1] > 0.5) & (centre[..., 2] < 0.35)
-    assert yellow.mean() > 0.005
+    yellow = (centre[..., 0] - centre[..., 2] > 0.2) & (centre[..., 1] - centre[..., 2] > 0.15)
+    assert yellow.mean() > 0.01
