@@ -25,7 +25,8 @@ from pathlib import Path
 import mujoco
 
 from rhex_mj import layouts
-from rhex_mj.catalog import Battery, Catalog, PropulsionUnit, default_catalog
+from rhex_mj.catalog import (Battery, Catalog, PropulsionUnit, add_catalog_arguments,
+                             catalog_from_arguments, default_catalog)
 from rhex_mj.errors import ArgumentParser, ModelError, RhexError, positive_int, run_cli
 from rhex_mj.forces import KGF_N, Thruster
 from rhex_mj.model import compile_spec, load_model, load_spec
@@ -426,19 +427,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     tb = sub.add_parser("table", help="every option against every battery, and the selection")
     tb.add_argument("--json", help="write rows and the selection as JSON")
     tb.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    for p in (ex, tb):
+        add_catalog_arguments(p)
     args = parser.parse_args(argv)
+    catalog = catalog_from_arguments(args)
 
     if args.command == "export":
         design = Design.of(args.option, args.battery, batteries=args.batteries,
-                           payload_kg=args.payload_kg)
+                           payload_kg=args.payload_kg, catalog=catalog)
         try:
-            path = export_xml(design, args.output, args.xml)
+            path = export_xml(design, args.output, args.xml, catalog)
         except OSError as exc:
             raise RhexError(f"cannot write {args.output}: {exc.strerror or exc}") from None
         print(f"wrote {path}")
         return 0
 
-    rows = design_rows()
+    rows = design_rows(catalog)
     selected = select(rows)
     if args.json:
         try:

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from rhex_mj.catalog import Catalog
+from rhex_mj.catalog import Catalog, add_catalog_arguments, catalog_from_arguments
 from rhex_mj.design import Design, build_spec, resolve
 from rhex_mj.errors import (ArgumentParser, RhexError, nonnegative_float, positive_float,
                             positive_int, run_cli)
@@ -181,7 +181,8 @@ def build_flight(option: int, rear_throttle: float = 1.0, catalog: Catalog | Non
     sim = Simulation(model, forces, [HoldThrottle(throttles, angle)], log_hz=log_hz,
                      keyframe=TRIM_KEY, extra_columns=extra)
     box["sim"] = sim
-    info = {"design": design, "layout": resolve(design, catalog).layout.name, "thrusters": thrusters, "throttles": throttles,
+    info = {"design": design, "layout": resolve(design, catalog).layout.name,
+            "thrusters": thrusters, "throttles": throttles,
             "trim_angle_rad": angle, "thrust_centre_x_m": target}
     return sim, info
 
@@ -261,14 +262,16 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="fly the whole setup instead: the pieces' masses and two packs of this "
                              "battery (default: the thesis's Table 3.2 robot, thrust only)")
     parser.add_argument("--json", help="write the summary as JSON")
+    add_catalog_arguments(parser)
     parser.add_argument("--log", help="write the time series as CSV")
     parser.add_argument("--plot", metavar="DIR", help="draw the thesis's figures as PNGs in DIR")
     args = parser.parse_args(argv)
     if args.rear_throttle > 1.0:
         parser.error("--rear-throttle must be between 0 and 1")
 
-    design = Design.of(args.option, args.battery) if args.battery else None
-    summary, log, _ = run_flight(args.option, args.rear_throttle, args.seconds,
+    catalog = catalog_from_arguments(args)
+    design = Design.of(args.option, args.battery, catalog=catalog) if args.battery else None
+    summary, log, _ = run_flight(args.option, args.rear_throttle, args.seconds, catalog=catalog,
                                  progress=sys.stderr.isatty(), design=design)
     try:
         if args.json:

@@ -167,3 +167,36 @@ def test_cli_bad_input_exit_2(tmp_path, argv, needle):
     assert res.returncode == 2
     assert needle in res.stderr and res.stderr.count("\n") == 1
     assert not (tmp_path / "x.xml").exists()
+
+
+def test_a_user_catalog_extends_the_table_and_flies(tmp_path, capsys):
+    """A user adds option 8 to a copy of the catalog: the table weighs it, flight flies it."""
+    from rhex_mj import flight
+
+    extra = """
+[[unit]]
+option = 8
+table = "user"
+kind = "edf"
+layout = "coaxial_edf"
+motor = "Test 1500kv"
+rotor = "Test fan 80mm"
+diameter_cm = 8
+thrust_kgf = 4.0
+torque_nm = 0.6
+kv_rpm_per_v = 1500
+mass_g = 250
+cost_eur = 200
+cells = 5
+"""
+    units = tmp_path / "units.toml"
+    units.write_text(PROPULSION_TOML.read_text() + extra)
+    out = tmp_path / "t.json"
+    assert dz.main(["table", "--units-toml", str(units), "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert len(data["rows"]) == 8 * 3
+    assert (data["selected"]["option"], data["selected"]["battery"]) == (8, 1)  # lighter still
+    assert flight.main(["8", "--units-toml", str(units), "--seconds", "1",
+                        "--json", str(tmp_path / "f.json")]) == 0
+    f = json.loads((tmp_path / "f.json").read_text())
+    assert f["thrust_n"] == pytest.approx(4.0 * 1.4 * KGF_N) and f["lifts_off"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -69,7 +69,8 @@ class Battery:
     cost_eur: float
     c_rating: float | None = None
     thesis_inertia_kgm2: tuple[float, float] | None = None
-    thesis_endurance_s: dict[int, float | str] | None = None  # Table 3.14, by option
+    thesis_endurance_s: dict[int, float | str] | None = field(default=None, hash=False)
+    """Table 3.14, by option (left out of the hash: a dict is not hashable)."""
 
     @property
     def label(self) -> str:
@@ -242,6 +243,18 @@ def load_catalog(propulsion: str | Path = PROPULSION_TOML,
                  batteries: str | Path = BATTERIES_TOML) -> Catalog:
     """Load and check both catalog files."""
     return Catalog(load_units(propulsion), load_batteries(batteries))
+
+
+def add_catalog_arguments(parser) -> None:
+    """The ``--units-toml`` / ``--batteries-toml`` options every command that reads the catalog takes."""
+    parser.add_argument("--units-toml", default=str(PROPULSION_TOML),
+                        help="propulsion catalog to read (default: the shipped propulsion.toml)")
+    parser.add_argument("--batteries-toml", default=str(BATTERIES_TOML),
+                        help="battery catalog to read (default: the shipped batteries.toml)")
+
+
+def catalog_from_arguments(args) -> Catalog:
+    return load_catalog(args.units_toml, args.batteries_toml)
 
 
 @lru_cache(maxsize=1)
