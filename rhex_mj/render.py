@@ -321,10 +321,16 @@ class VideoRecorder:
         if elapsed >= self.frames / self.settings.fps:
             frame = self._renderer.render(sim)
             while elapsed >= self.frames / self.settings.fps:
-                self._writer.add_image(frame)
-                self.frames += 1
-                if self._bar is not None:
-                    self._bar.update(1)
+                self.write(frame)
+
+    def write(self, frame: np.ndarray) -> None:
+        """Send one frame to the encoder (the hook's way; also for frames rendered elsewhere)."""
+        if self._writer is None:
+            raise RuntimeError("VideoRecorder used outside its with-block")
+        self._writer.add_image(frame)
+        self.frames += 1
+        if self._bar is not None:
+            self._bar.update(1)
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is not None:

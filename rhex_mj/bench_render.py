@@ -1,0 +1,176 @@
+"""Benchmark of the video path: ``python -m rhex_mj.bench_render [MISSION] [--seconds S]``.
+
+Three numbers answer "is filming a mission as cheap as it can be?":
+
+- ms a frame at 640x480 for the fast video settings and for full quality (MSAA, shadows,
+  reflections), rendering alone;
+- render+encode: the time the renderer and the encoder alone need for the mission's frames
+  (states recorded by a headless run first, then rendered and streamed to ffmpeg, nothing else);
+- end to end: ``python -m rhex_mj.mission MISSION --video`` as a user runs it, process start to
+  exit (imports, model load, simulation, rendering, encoding, rename).
+
+Their ratio shows what the simulation, the hook and start-up add to the unavoidable part. Each
+part runs in a fresh process so the two do not share a warm GL context or MuJoCo's choice of
+backend. ``render_benchmark`` is what ``rhex_mj.bench`` calls.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from rhex_mj.errors import ArgumentParser, RhexError, positive_float, run_cli
+
+FRAME_COST_FRAMES = 60
+
+
+def _frame_costs(sim, n: int = FRAME_COST_FRAMES) -> dict:
+    """ms a 640x480 frame (render only, no caption) for each quality, on a walking robot."""
+    from rhex_mj import render
+
+    costs = {}
+    for name, quality in (("fast", render.FAST), ("quality", render.QUALITY)):
+        with render.FrameRenderer(sim.model, render.VideoSettings(quality=quality,
+                                                                  caption=False)) as r:
+            r.render_data(sim.data)  # first frame pays for uploading meshes and textures
+            t0 = time.perf_counter()
+            for _ in range(n):
+                sim.advance(33)
+                r.render_data(sim.data)
+            costs[f"ms_per_frame_{name}"] = 1e3 * (time.perf_counter() - t0) / n
+    return costs
+
+
+def baseline(mission: str, seconds: float | None = None) -> dict:
+    """Record the states a video would show, then time rendering and encoding them alone."""
+    from rhex_mj import render  # before mujoco: it selects the EGL backend
+
+    import mujoco
+
+    from rhex_mj.config import MissionConfig
+    from rhex_mj.mission import build_mission, run_mission
+
+    if seconds is None:
+        seconds = MissionConfig.load(mission).number("mission.seconds", positive=True)
+    settings = render.VideoSettings()
+    states = []
+
+    def keep(sim):  # the recorder's frame times, without rendering
+        if sim.time + 1e-9 >= len(states) / settings.fps:
+            state = (sim.data.qpos.copy(), render.caption_of(sim))
+            while sim.time + 1e-9 >= len(states) / settings.fps:
+                states.append(state)
+
+    t0 = time.perf_counter()
+    _, _, sim = run_mission(mission, seconds=seconds)
+    headless_s = time.perf_counter() - t0
+    _, _, sim = run_mission(mission, seconds=seconds, on_sample=keep)
+
+    m, d = sim.model, mujoco.MjData(sim.model)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        with (render.VideoRecorder(Path(tmp) / "baseline.mp4", settings) as video,
+              render.FrameRenderer(m, settings) as renderer):
+            for qpos, caption in states:
+                d.qpos[:] = qpos
+                mujoco.mj_fwdPosition(m, d)  # positions, cameras: all a frame needs
+                video.write(renderer.render_data(d, caption))
+        render_encode_s = time.perf_counter() - t0
+    result = {"mission": mission, "sim_seconds": seconds, "frames": len(states),
+              "headless_s": headless_s, "render_encode_s": render_encode_s}
+    build = build_mission(mission)
+    build.advance(1000)
+    result.update(_frame_costs(build))
+    return result
+
+
+def _run_part(argv: list[str]) -> dict:
+    out = subprocess.run([sys.executable, "-m", "rhex_mj.bench_render", *argv],
+                         capture_output=True, text=True)
+    if out.returncode != 0:
+        last = (out.stderr.strip().splitlines() or ["no output"])[-1]
+        raise RhexError(f"render benchmark part {' '.join(argv)} failed: {last}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def render_benchmark(mission: str = "wall", seconds: float | None = None) -> dict:
+    """Frame costs, render+encode alone, end to end and their ratio (targets: <= 1.3, < 45 s)."""
+    extra = ["--seconds", f"{seconds:g}"] if seconds is not None else []
+    result = _run_part(["--baseline", mission, *extra])
+    with tempfile.TemporaryDirectory() as tmp:
+        video = Path(tmp) / f"{mission}.mp4"
+        env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+        t0 = time.perf_counter()
+        out = subprocess.run([sys.executable, "-m", "rhex_mj.mission", mission, "--video",
+                              str(video), "--quiet", *extra], capture_output=True, text=True,
+                             env=env)
+        end_to_end_s = time.perf_counter() - t0
+        if out.returncode != 0:
+            last = (out.stderr.strip().splitlines() or ["no output"])[-1]
+            raise RhexError(f"mission {mission} --video failed: {last}")
+        import imageio_ffmpeg
+
+        frames, _ = imageio_ffmpeg.count_frames_and_secs(str(video))
+        size = video.stat().st_size
+    if frames != result["frames"]:
+        raise RhexError(f"the end-to-end video has {frames} frames, the baseline "
+                        f"{result['frames']}: they did not film the same run")
+    result.update(end_to_end_s=end_to_end_s, video_bytes=size,
+                  ratio=end_to_end_s / result["render_encode_s"],
+                  ms_per_frame_end_to_end=1e3 * end_to_end_s / frames,
+                  ok=end_to_end_s / result["render_encode_s"] <= 1.3 and end_to_end_s < 45.0,
+                  cpus=os.cpu_count())
+    return result
+
+
+def format_result(r: dict) -> str:
+    verdict = "meets" if r["ok"] else "MISSES"
+    return "\n".join([
+        f"video benchmark, {r['mission']} ({r['sim_seconds']:g} s simulated, {r['frames']} frames"
+        f" at 640x480, {r['cpus']} CPUs)",
+        f"  render 640x480 fast (no MSAA/shadows)  {r['ms_per_frame_fast']:7.1f} ms/frame",
+        f"  render 640x480 full quality            {r['ms_per_frame_quality']:7.1f} ms/frame",
+        f"  headless mission                       {r['headless_s']:7.2f} s",
+        f"  renderer + encoder alone               {r['render_encode_s']:7.2f} s",
+        f"  mission --video end to end             {r['end_to_end_s']:7.2f} s"
+        f"  ({r['ms_per_frame_end_to_end']:.1f} ms/frame, {r['video_bytes'] / 1e6:.1f} MB)",
+        f"  ratio end to end / render+encode       {r['ratio']:7.2f}"
+        f"  ({verdict} the targets: <= 1.3 and < 45 s)",
+    ])
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = ArgumentParser(prog="python -m rhex_mj.bench_render",
+                       description="Time filming a mission: frame costs, render+encode alone, "
+                                   "end to end.")
+    p.add_argument("mission", nargs="?", default="wall", help="which mission (default wall)")
+    p.add_argument("--seconds", type=positive_float, help="simulated time (default: the file's)")
+    p.add_argument("--json", type=Path, metavar="PATH", help="write the figures as JSON")
+    p.add_argument("--baseline", action="store_true", help=argparse_hidden())
+    args = p.parse_args(argv)
+    if args.baseline:  # the child process of render_benchmark
+        print(json.dumps(baseline(args.mission, args.seconds)))
+        return 0
+    result = render_benchmark(args.mission, args.seconds)
+    if args.json:
+        from rhex_mj.output import write_json
+
+        write_json(args.json, result)
+    print(format_result(result))
+    return 0
+
+
+def argparse_hidden() -> str:
+    import argparse
+
+    return argparse.SUPPRESS
+
+
+if __name__ == "__main__":
+    sys.exit(run_cli(main))
