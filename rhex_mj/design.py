@@ -122,7 +122,7 @@ def battery_placements(parts: Parts, count: int):
     """Each pack's (name, centre, oriented size, fits) in the bays fore and aft of the duct."""
     if parts.battery is None or count == 0:
         return []
-    ducted = parts.unit.kind == "edf" and parts.layout.central
+    ducted = parts.unit.kind == "edf" and parts.layout.central  # a duct cuts the body
     bays = layouts.battery_bays(parts.diameter_m if ducted else 0.0)
     dims = tuple(d / 1000.0 for d in parts.battery.dimensions_mm)
     if not bays:
@@ -159,16 +159,18 @@ def build_spec(design: Design, xml: str | Path = ROBOT_XML,
             torso.add_site(name=p.site, pos=list(p.pos_m), size=[0.01, 0, 0], **kw)
 
     duct = spec.geom("duct")
-    if parts.layout.central:
-        if duct is not None:  # draw the unit's duct or rotor disc at its size
+    ducted = parts.unit.kind == "edf" and parts.layout.central
+    if ducted:
+        if duct is not None:  # the fan's duct through the body, at its size
             duct.size[0] = d / 2
-    else:
+    else:  # propellers turn above the body: draw their discs there
         if duct is not None:
             spec.delete(duct)
-        for p in placements:  # rotor discs just above the body at each tandem site
-            torso.add_geom(default=visual, name=f"{p.site}_disc", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                           size=[d / 2, 0.003, 0], pos=[p.pos_m[0], 0, layouts.BODY_SIZE_M[2] / 2 + 0.01],
-                           rgba=[0.25, 0.4, 0.7, 0.4])
+        disc_z = layouts.BODY_SIZE_M[2] / 2 + 0.01
+        for p in placements:
+            torso.add_geom(default=visual, name=f"{p.site}_disc",
+                           type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[d / 2, 0.003, 0],
+                           pos=[p.pos_m[0], 0, disc_z], rgba=[0.25, 0.4, 0.7, 0.4])
 
     if design.component_masses:
         mass_kg = (parts.unit.mass_g or 0.0) / 1000.0
@@ -188,8 +190,8 @@ def build_spec(design: Design, xml: str | Path = ROBOT_XML,
                               size=[s / 2 for s in size], rgba=[0.85, 0.7, 0.1, 1])
         if design.payload_kg > 0:
             m, r = design.payload_kg, PAYLOAD_RADIUS_M
-            body = torso.add_body(name="payload", pos=[0, 0, 0], mass=m,
-                                  inertia=[0.4 * m * r * r] * 3, ipos=[0, 0, 0], explicitinertial=True)
+            body = torso.add_body(name="payload", pos=[0, 0, 0], mass=m, ipos=[0, 0, 0],
+                                  inertia=[0.4 * m * r * r] * 3, explicitinertial=True)
             body.add_geom(default=visual, name="payload_ball", type=mujoco.mjtGeom.mjGEOM_SPHERE,
                           size=[r, 0, 0], rgba=[0.8, 0.2, 0.2, 1])
 
