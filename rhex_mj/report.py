@@ -195,6 +195,12 @@ def flight_rows(ctx: Context) -> list[Row]:
                 f"thesis: 'almost 0.5 s', 'less than 0.5 s'; analytic sqrt(pi I / 2 tau) = "
                 f"{s['t_yaw45_analytic_s']:.3f} s with I = {s['yaw_inertia_kgm2']:.4f} kg m²"),
         ]
+    for option, stated in ((1, 110.0), (2, 102.0)):
+        s = ctx.flight(option)
+        rows.append(Row("§5 flight", f"option {option}: total rotation in 10 s", stated,
+                        s["max_abs_yaw_deg"] / 360.0, "turns",
+                        "the thesis gives no unit; read as turns (its ratio 110 : 102 matches "
+                        "ours); its own 45° at ~0.5 s would give ~50 turns", digits=1))
     s1 = ctx.flight(1)
     rows.append(Row("§5 flight", "option 1: yaw turned in the first second", 1000.0,
                     abs(s1["yaw_1s_deg"]), "deg",
