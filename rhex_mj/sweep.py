@@ -33,6 +33,7 @@ LocalCluster. Same seeds, same numbers, whichever backend.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import itertools
 import json
@@ -124,6 +125,61 @@ class Report:
     cost: str | None = None  # summary or row field; default: cost from the catalog
     map: tuple[str, str] | None = None  # the two variables of the success map
     require: list[str] = field(default_factory=list)  # row fields that must be true too
+    derived: dict[str, str] = field(default_factory=dict)  # margin name -> expression of fields
+
+
+_EXPR_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Add, ast.Sub, ast.Mult, ast.Div,
+               ast.USub, ast.UAdd, ast.Constant, ast.Name, ast.Load)
+
+
+def parse_margin(path: Path, text: str) -> tuple[str, str | None]:
+    """``"field"`` or ``"name = expression"`` (numbers, row fields, + - * /): (name, expression).
+
+    Margins are "larger is safer"; a figure where smaller is safer becomes one by subtraction,
+    e.g. ``"battery_left = 1 - battery_used_fraction"``.
+    """
+    name, _, expr = text.partition("=")
+    name, expr = name.strip(), expr.strip()
+    if not name.isidentifier():
+        raise _err(path, "report.margins", f"entry {text!r}: {name!r} is not a field name")
+    if not _:
+        return name, None
+    try:
+        tree = ast.parse(expr, mode="eval")
+    except SyntaxError:
+        raise _err(path, "report.margins", f"entry {text!r}: {expr!r} is not an expression") from None
+    for node in ast.walk(tree):
+        if not isinstance(node, _EXPR_NODES) or (isinstance(node, ast.Constant)
+                                                 and not isinstance(node.value, (int, float))):
+            raise _err(path, "report.margins", f"entry {text!r}: only numbers, field names and + - * /")
+    return name, expr
+
+
+def eval_margin(expr: str, row: Mapping[str, Any]) -> float | None:
+    """The value of a margin expression on a row; None where a field is missing or not a number."""
+    def ev(node):
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant):
+            return float(node.value)
+        if isinstance(node, ast.Name):
+            v = row.get(node.id)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise LookupError(node.id)
+            return float(v)
+        if isinstance(node, ast.UnaryOp):
+            return -ev(node.operand) if isinstance(node.op, ast.USub) else ev(node.operand)
+        a, b = ev(node.left), ev(node.right)
+        op = type(node.op)
+        if op is ast.Div:
+            return a / b if b != 0 else math.nan
+        return a + b if op is ast.Add else a - b if op is ast.Sub else a * b
+
+    try:
+        value = ev(ast.parse(expr, mode="eval"))
+    except LookupError:
+        return None
+    return value if math.isfinite(value) else None
 
 
 @dataclass
@@ -302,7 +358,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
     unknown = set(rep) - {"margins", "cost", "map", "require"}
     if unknown:
         raise _err(path, f"report.{sorted(unknown)[0]}", "is not a report setting (margins, cost, map, require)")
-    spec.report = Report(margins=margins, cost=rep.get("cost"), require=require)
+    parsed = [parse_margin(path, m) for m in margins]
+    spec.report = Report(margins=[n for n, _ in parsed], cost=rep.get("cost"), require=require,
+                         derived={n: e for n, e in parsed if e is not None})
     if "map" in rep:
         m = rep["map"]
         names = [v.name for v in variables]
@@ -956,7 +1014,9 @@ def write_report(result: SweepResult) -> None:
     """table.csv, summary.md and the plots."""
     from rhex_mj import sweep_plots
 
-    write_csv(result.out / "table.csv", result.rows)
+    derived = result.spec.report.derived
+    write_csv(result.out / "table.csv",
+              [{**r, **{n: eval_margin(e, r) for n, e in derived.items()}} for r in result.rows])
     sweep_plots.report(result.spec, result.rows, result.out, wall_s=result.wall_s, ran=result.ran)
 
 

@@ -423,8 +423,13 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
 def report(spec, rows: Sequence[Mapping[str, Any]], out: Path, *, wall_s: float = 0.0,
            ran: int = 0, map_vars: tuple[str, str] | None = None) -> Path:
     """Write summary.md and the plots into ``out``; returns summary.md's path."""
+    from rhex_mj.sweep import eval_margin
+
     out = Path(out)
-    rows = list(rows)
+    rows = [dict(r) for r in rows]
+    for r in rows:  # derived margins ("battery_left = 1 - battery_used_fraction")
+        for name, expr in spec.report.derived.items():
+            r[name] = eval_margin(expr, r)
     entries = setups(rows, spec)
     sens = sensitivities([r for r in rows if r.get("status") == "ok"], spec.report.margins)
     plots = []

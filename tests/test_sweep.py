@@ -329,3 +329,12 @@ def test_own_mission_file_and_ids_follow_its_values(tmp_path):
     assert again.ran == 2 and len(again.rows) == 2
     assert {r["run_id"] for r in again.rows}.isdisjoint(r["run_id"] for r in first.rows)
     assert "my_walk" in (out / "summary.md").read_text()
+
+
+def test_derived_margin_expressions(tmp_path):
+    name, expr = sw.parse_margin(tmp_path, "speed_left = mean_speed_mps - 0.5")
+    assert name == "speed_left" and sw.eval_margin(expr, {"mean_speed_mps": 0.8}) == pytest.approx(0.3)
+    assert sw.eval_margin(expr, {"mean_speed_mps": None}) is None
+    for bad in ("x = __import__('os')", "x = a.b", "x = 1 +"):
+        with pytest.raises(RhexError, match="report.margins"):
+            sw.parse_margin(tmp_path, bad)
