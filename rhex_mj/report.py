@@ -369,12 +369,15 @@ def build_report(out_dir: str | Path = RENDERS_DIR,
            "the fan pair plus two battery-1 packs (2 × 57 €); the design table follows that rule "
            "and also shows the cost with both fan pieces paid for.", "",
            "## Endurance: the thesis's figures against its formula", "",
-           "| option | battery | eq. 50-52 s | Table 3.14 s | ratio |", "|---|---|---|---|---|"]
+           "| option | battery | eq. 50-52 s | Table 3.14 s | ratio | eq. 50-52 × ln 2, rounded |",
+           "|---|---|---|---|---|---|"]
     md += [f"| {f['option']} | {f['battery']} | {f['ours_s']:.1f} | {f['thesis_s']:.0f} | "
-           f"{f['ratio']:.3f} |" for f in factors]
+           f"{f['ratio']:.3f} | {round(f['ours_s'] * math.log(2)):.0f} |" for f in factors]
+    hits = sum(round(f["ours_s"] * math.log(2)) == f["thesis_s"] for f in factors)
     md += ["", "The formula as the thesis writes it (K_t = 60 / (2 pi K_v), I = tau / K_t, "
            "life = capacity / I x 0.8) gives about 1.44 times each Table 3.14 figure; no single "
-           "factor reproduces all four exactly. We report both.", ""]
+           f"factor reproduces all four exactly (a factor ln 2 matches {hits} of {len(factors)} "
+           "after rounding: a guess, not the thesis's stated method). We report both.", ""]
     return atomic_write_text(out_dir / "REPORT.md", "\n".join(md))
 
 
