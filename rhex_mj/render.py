@@ -109,13 +109,26 @@ def _gl_backend_check() -> None:
 # -- frames -------------------------------------------------------------------------------------
 
 def phase_of(sim) -> str | None:
-    """The flight phase, from the first controller that has a ``phase`` (the pilot), if any."""
+    """The flight phase's name, from the first controller that has a ``phase`` (the pilot).
+
+    A phase may be a name, an enum, or an index into the ``PHASES`` tuple of the controller's
+    module (``rhex_mj.pilot``'s way); a ``phase_name`` attribute wins over all three.
+    """
     for c in getattr(sim, "controllers", ()):
+        name = getattr(c, "phase_name", None)
+        if isinstance(name, str):
+            return name
         phase = getattr(c, "phase", None)
-        if phase is not None:
-            phase = getattr(phase, "value", phase) if not isinstance(phase, str) else phase
-            name = getattr(phase, "name", phase)
-            return str(name).lower()
+        if phase is None:
+            continue
+        if isinstance(phase, str):
+            return phase
+        if hasattr(phase, "name"):
+            return str(phase.name).lower()
+        names = getattr(sys.modules.get(type(c).__module__), "PHASES", None)
+        if isinstance(phase, int) and names and 0 <= phase < len(names):
+            return str(names[phase])
+        return str(phase)
     return None
 
 
@@ -163,7 +176,8 @@ class FrameRenderer:
     only reads geometry from the model, so the copy draws the simulated data faithfully.
     """
 
-    def __init__(self, model: mujoco.MjModel, settings: VideoSettings = VideoSettings()):
+    def __init__(self, model: mujoco.MjModel, settings: VideoSettings = VideoSettings(), *,
+                 zoom: float = 1.0):
         _gl_backend_check()
         self.settings = settings
         m = copy.copy(model)
@@ -172,10 +186,14 @@ class FrameRenderer:
         g.offheight = max(int(g.offheight), settings.height)
         m.vis.quality.offsamples = settings.quality.multisamples
         self._model = m
-        if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, settings.camera) < 0:
+        cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, settings.camera)
+        if cam < 0:
             cams = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(m.ncam)]
             raise RhexError(f"no camera {settings.camera!r} in the model "
                             f"(cameras: {', '.join(c for c in cams if c) or 'none'})")
+        if zoom != 1.0:  # a longer lens on the same camera: same viewpoint, narrower view
+            half = math.radians(float(m.cam_fovy[cam])) / 2
+            m.cam_fovy[cam] = math.degrees(2 * math.atan(math.tan(half) / zoom))
         self._renderer = mujoco.Renderer(m, settings.height, settings.width)
         flags = self._renderer.scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = settings.quality.shadows
@@ -405,8 +423,62 @@ def record_mission(name: str, path: str | Path | None = None, overrides=None, *,
     return result
 
 
-def still(sim, path: str | Path, settings: VideoSettings | None = None) -> Path:
-    """A PNG of the simulation now (default: 1280x720 at ``QUALITY``, no caption)."""
-    settings = settings or VideoSettings(width=1280, height=720, quality=QUALITY, caption=False)
-    with FrameRenderer(sim.model, settings.check("png")) as r:
+STILL = VideoSettings(width=1280, height=720, quality=QUALITY, caption=False)
+"""A README picture: bigger, full quality (about 0.3 s a frame here, which a still can afford)."""
+
+
+def still(sim, path: str | Path, settings: VideoSettings = STILL, *, zoom: float = 1.0) -> Path:
+    """A PNG of the simulation now through the video camera, ``zoom`` times closer."""
+    with FrameRenderer(sim.model, settings.check("png"), zoom=zoom) as r:
         return save_png(path, r.render_data(sim.data))
+
+
+# -- the committed renders ---------------------------------------------------------------------
+
+CLIP_SECONDS = {"ground": 10.0}
+"""Clip length for renders/ where a whole mission would be long to watch (the rest: the whole)."""
+
+
+def make_renders(out: str | Path = RENDERS_DIR, missions=None, *, progress: bool = False) -> list[Path]:
+    """Regenerate ``renders/``: a clip of each mission and ``rhex.png`` (the README's picture)."""
+    from rhex_mj.mission import MISSIONS, build_mission
+
+    out = Path(out)
+    written = []
+    for name in missions or MISSIONS:
+        record_mission(name, out / f"{name}.mp4", seconds=CLIP_SECONDS.get(name),
+                       progress=progress)
+        written.append(out / f"{name}.mp4")
+    # The picture: mid-stride on the flat, three tripods' worth of walking in, a close side view.
+    sim = build_mission("ground")
+    sim.advance(round(STILL_AT_S / sim.dt))
+    written.append(still(sim, out / "rhex.png", zoom=STILL_ZOOM))
+    return written
+
+
+STILL_AT_S = 2.74
+STILL_ZOOM = 4.0
+
+
+def main(argv=None) -> int:
+    from rhex_mj.errors import ArgumentParser
+    from rhex_mj.mission import MISSIONS
+
+    p = ArgumentParser(prog="python -m rhex_mj.render",
+                       description="Regenerate the committed renders: a clip of each mission "
+                                   "and rhex.png (for videos of one run: mission --video).")
+    p.add_argument("missions", nargs="*", help=f"which clips (default: all of {', '.join(MISSIONS)})")
+    p.add_argument("--out", type=Path, default=RENDERS_DIR, help="folder (default renders/)")
+    args = p.parse_args(argv)
+    for name in args.missions:
+        if name not in MISSIONS:
+            raise RhexError(f"unknown mission {name!r} (choose from {', '.join(MISSIONS)})")
+    for path in make_renders(args.out, args.missions or None, progress=sys.stderr.isatty()):
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
+
+if __name__ == "__main__":
+    from rhex_mj.errors import run_cli
+
+    sys.exit(run_cli(main))

@@ -165,3 +165,21 @@ def test_settings_checked_without_a_run():
     with pytest.raises(RhexError, match="must be even"):
         render.VideoSettings(width=641).check()
     assert render.VideoSettings(width=641).check("gif").width == 641  # GIF has no chroma halving
+
+
+def test_zoom_brings_the_robot_closer():
+    sim = build_mission("ground")
+    settings = render.VideoSettings(width=W, height=H, caption=False)
+
+    def shell_pixels(zoom):
+        with render.FrameRenderer(sim.model, settings, zoom=zoom) as r:
+            f = r.render_data(sim.data).astype(int)
+        return ((f.min(axis=2) > 150) & (np.ptp(f, axis=2) < 40)).sum()
+
+    assert shell_pixels(3.0) > 6 * shell_pixels(1.0)  # area grows as zoom squared (9x)
+
+
+def test_renders_command_refuses_an_unknown_mission(capsys):
+    assert run_cli(render.main, ["moon"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "unknown mission 'moon'" in err and len(err.splitlines()) == 1
