@@ -356,7 +356,7 @@ def build_report(out_dir: str | Path = RENDERS_DIR,
     seen = set()
     for caption, path in ctx.figures:
         if caption not in seen:
-            md += [f"### {caption}", ""]
+            md += ["", f"### {caption}", ""]
             seen.add(caption)
         md.append(f"![{caption}: {path.stem}]({rel(path)})")
     md += ["", "## Design table (thesis §3.4-3.5)", "",
