@@ -119,7 +119,10 @@ class Source:
 
     @property
     def label(self) -> str:
-        return f"mission {self.mission}" if self.mission else str(self.xml)
+        if self.mission is None:
+            return _short(self.xml)
+        name = self.mission
+        return f"mission {_short(Path(name)) if name.endswith('.toml') else name}"
 
     def build(self, log_hz: float = 100.0) -> Simulation:
         """A fresh simulation at its start (keyframe), controllers started."""

@@ -271,6 +271,7 @@ def _arrow_geom(start, end) -> mujoco.MjvGeom:
 
 # -- MuJoCo Studio's web viewer ------------------------------------------------------------
 from mujoco.studio import messages, plugin  # noqa: E402 - the web front end's framework
+from mujoco.studio import app as studio_app  # noqa: E402
 from mujoco.studio import sim as studio_sim  # noqa: E402
 
 
@@ -293,10 +294,32 @@ class RhexPanel(plugin.ViewerPlugin):
     """The browser side: a status window with buttons, keys 7-9, thrust arrows."""
 
     status: RhexStatus = RhexStatus()
+    app = None  # Studio's App, for its camera mode
+    _follow = True  # point a tracking camera at the robot on the first frame
+
+    @messages.handler
+    def on_app(self, event: studio_app.InitEvent) -> None:
+        self.app = event.app
 
     @messages.handler
     def on_status(self, snapshot: RhexStatus) -> None:
         self.status = snapshot
+
+    def _follow_robot(self) -> None:
+        """A camera that tracks the torso from the side (the robot walks out of a fixed view)."""
+        model, cam = self.viewer.model, self.viewer.camera
+        torso = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "torso")
+        if torso < 0:
+            return
+        self._follow = False
+        cam.type = int(mujoco.mjtCamera.mjCAMERA_TRACKING)
+        cam.trackbodyid, cam.fixedcamid = torso, -1
+        cam.distance, cam.azimuth, cam.elevation = 1.3, -75.0, -12.0
+        cam.lookat[:] = self.viewer.data.xpos[torso]
+        if self.app is not None:
+            from mujoco.studio import ux
+
+            self.app.ux_state.camera_index = ux.TRACKING_CAMERA_IDX
 
     def _send(self, action: str) -> None:
         self.viewer.send_to_sim(RhexCommand(action=action))
@@ -310,6 +333,8 @@ class RhexPanel(plugin.ViewerPlugin):
                                 (imgui.Key.N9, "reload")):
                 if imgui.IsKeyChordPressed(key):
                     self._send(action)
+        if self._follow:
+            self._follow_robot()
         geoms = self.viewer.extra_geoms
         geoms.clear()
         for site, thrust_n in self.status.arrows:
@@ -321,8 +346,10 @@ class RhexPanel(plugin.ViewerPlugin):
     def on_build_gui(self, _: messages.BuildGuiEvent) -> None:
         from mujoco.studio.dear_imgui import dear_imgui as imgui
 
-        imgui.SetNextWindowPos(imgui.Vec2(200, 40), imgui.Cond.FirstUseEver)
-        imgui.SetNextWindowSize(imgui.Vec2(460, 230), imgui.Cond.FirstUseEver)
+        size = imgui.GetIO().DisplaySize
+        # Low on the left of the 3-D view, clear of the robot that the camera keeps centred.
+        imgui.SetNextWindowPos(imgui.Vec2(185, max(40.0, size.y - 235)), imgui.Cond.FirstUseEver)
+        imgui.SetNextWindowSize(imgui.Vec2(430, 175), imgui.Cond.FirstUseEver)
         visible, _open = imgui.Begin("RHex live")
         if visible:
             for line in self.status.lines:
@@ -433,7 +460,6 @@ def check_port(port: int) -> None:
 
 def launch_web(session: Session, port: int):
     """Start the web viewer thread; returns Studio's ``ViewerHandle`` (a context manager)."""
-    from mujoco.studio import app as studio_app
     from mujoco.studio import launch_thread, viewer_protocol
 
     check_port(port)

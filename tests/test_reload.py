@@ -275,3 +275,24 @@ def test_every_shipped_xml_compiles_with_plain_mujoco(path):
     assert np.isfinite(data.qpos).all()
     for dep in xml_files(path):
         assert dep.is_file()
+
+
+def test_view_command_line(capsys):
+    """--help lists the keys; a bad target is one line and exit status 2, before any viewer."""
+    from rhex_mj.errors import run_cli
+    from rhex_mj.view import KEYS, main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0
+    text = capsys.readouterr().out
+    for key, _ in KEYS:
+        assert key in text
+    assert "pause" in text and "thrust" in text and "phase" in text
+
+    assert run_cli(main, ["nowhere"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "unknown mission 'nowhere'" in err
+    with pytest.raises(SystemExit) as exit_info:
+        main(["ground", "--port", "70000"])
+    assert exit_info.value.code == 2

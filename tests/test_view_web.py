@@ -1,0 +1,274 @@
+"""End to end: ``python -m rhex_mj.view --web`` in headless Chromium, reloading on an XML edit.
+
+Starts the viewer on a free loopback port with a copy of ``assets/`` (never the committed
+files), opens it in Debian's ``chromium`` through the DevTools protocol, screenshots it, makes
+the robot's shell red in the copied ``rhex.xml`` and checks that the viewer reports the reload,
+the page is told to reload and fetches the new model, and the new screenshot is red where the robot is. A broken edit is
+reported with its line and does not reload the page. Everything has a timeout; the server and
+the browser are killed in ``finally``.
+"""
+
+from __future__ import annotations
+
+import base64
+import contextlib
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rhex_mj.paths import ASSETS_DIR
+
+CHROMIUM = shutil.which("chromium")
+CHROMIUM_FLAGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    # WebGL without a GPU is SwiftShader, which Chromium only enables when asked.
+    "--enable-unsafe-swiftshader", "--window-size=1000,700", "--remote-debugging-port=0",
+]
+SHELL = 'name="shell" rgba="0.75 0.78 0.82 1"'
+RED_SHELL = 'name="shell" rgba="1 0 0 1"'
+LOADED = "Model loaded and scene initialized successfully"
+RELOADING = "Model changed on the Python side"  # the page's own line when it refetches the model
+
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed "
+                                "(Debian: apt-get install -y chromium; .ci/run installs it)")
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Output:
+    """The viewer's stdout, collected on a thread so that waiting on it can time out."""
+
+    def __init__(self, proc: subprocess.Popen):
+        self.lines: list[str] = []
+        self._thread = threading.Thread(target=self._read, args=(proc,), daemon=True)
+        self._thread.start()
+
+    def _read(self, proc) -> None:
+        for line in proc.stdout:
+            self.lines.append(line.rstrip("\n"))
+
+    def wait_for(self, *needles: str, timeout: float, start: int = 0) -> str:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            for line in self.lines[start:]:
+                if all(n in line for n in needles):
+                    return line
+            time.sleep(0.05)
+        raise AssertionError(f"no line with {needles} within {timeout} s; got:\n"
+                             + "\n".join(self.lines[-30:]))
+
+
+class Browser:
+    """Headless Chromium driven over the DevTools protocol (websockets, a Studio dependency)."""
+
+    def __init__(self, profile: Path):
+        self.proc = subprocess.Popen([CHROMIUM, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
+                                      "about:blank"],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        port_file = profile / "DevToolsActivePort"
+        end = time.monotonic() + 30
+        while not (port_file.is_file() and port_file.read_text().count("\n") >= 1):
+            if time.monotonic() > end or self.proc.poll() is not None:
+                raise AssertionError("chromium did not open its DevTools port")
+            time.sleep(0.1)
+        port = port_file.read_text().split()[0]
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/json", timeout=10) as r:
+            page = next(t for t in json.load(r) if t["type"] == "page")
+        from websockets.sync.client import connect
+
+        self._stack = contextlib.ExitStack()
+        self.ws = self._stack.enter_context(
+            connect(page["webSocketDebuggerUrl"], max_size=None, open_timeout=10))
+        self.events: list[dict] = []
+        self._id = 0
+        self.call("Page.enable")
+        self.call("Runtime.enable")
+
+    def call(self, method: str, timeout: float = 30, **params) -> dict:
+        self._id += 1
+        self.ws.send(json.dumps({"id": self._id, "method": method, "params": params}))
+        end = time.monotonic() + timeout
+        while True:
+            message = json.loads(self.ws.recv(timeout=max(0.01, end - time.monotonic())))
+            if message.get("id") == self._id:
+                if "error" in message:
+                    raise AssertionError(f"{method}: {message['error']}")
+                return message["result"]
+            self.events.append(message)
+
+    def pump(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            try:
+                self.events.append(json.loads(self.ws.recv(timeout=min(0.2, end - time.monotonic()))))
+            except TimeoutError:
+                pass
+
+    def console(self, start: int = 0) -> list[str]:
+        out = []
+        for e in self.events[start:]:
+            if e.get("method") == "Runtime.consoleAPICalled":
+                out.append(" ".join(str(a.get("value", "")) for a in e["params"]["args"]))
+            elif e.get("method") == "Runtime.exceptionThrown":
+                out.append("EXCEPTION " + json.dumps(e["params"])[:300])
+        return out
+
+    def wait_console(self, needle: str, timeout: float, start: int = 0) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if any(needle in line for line in self.console(start)):
+                return True
+            self.pump(0.2)
+        return False
+
+    def screenshot(self, path: Path) -> np.ndarray:
+        data = base64.b64decode(self.call("Page.captureScreenshot", format="png")["data"])
+        path.write_bytes(data)
+        import matplotlib.image
+
+        return matplotlib.image.imread(str(path))[..., :3]
+
+    def close(self) -> None:
+        try:
+            self._stack.close()
+        finally:
+            self.proc.kill()
+            self.proc.wait(timeout=10)
+
+
+def red_pixels(image: np.ndarray) -> int:
+    """Pixels clearly redder than they are green or blue (nothing in the scene is, but the
+    edited shell)."""
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    return int((r - np.maximum(g, b) > 0.25).sum())
+
+
+def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
+    assets = tmp_path / "assets"
+    shutil.copytree(ASSETS_DIR, assets)
+    # The page downloads the compiled model on every reload; on 2 software-rendering cores the
+    # 4.7 MB gradient skybox alone takes ~10 s, so the copy gets a small one (same look).
+    scene = assets / "scene.xml"
+    scene.write_text(scene.read_text().replace('width="512" height="3072"', 'width="32" height="192"'))
+    robot = assets / "rhex.xml"
+    original = robot.read_text()
+    assert SHELL in original
+    port = free_port()
+    # HOME: Studio keeps its window layout in ~/.mujoco.ini; the test's stays in tmp_path.
+    env = dict(os.environ, PYTHONUNBUFFERED="1", HOME=str(tmp_path))
+    viewer = subprocess.Popen(
+        [sys.executable, "-m", "rhex_mj.view", str(assets / "scene.xml"), "--web",
+         "--port", str(port), "--seconds", "240"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=tmp_path)
+    out = Output(viewer)
+    browser = None
+    profile = Path(tempfile.mkdtemp(prefix="rhex-chromium-"))
+    try:
+        out.wait_for(f"http://127.0.0.1:{port}/", timeout=60)
+        url = f"http://127.0.0.1:{port}/"
+        with urllib.request.urlopen(url, timeout=10) as r:  # the page is served ...
+            assert r.status == 200 and b"<canvas" in r.read().lower()
+            assert r.headers["Cross-Origin-Opener-Policy"] == "same-origin"
+        outside = _non_loopback_address()  # ... on loopback only
+        if outside:
+            with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+                s.settimeout(2)
+                assert s.connect_ex((outside, port)) != 0, f"the viewer answers on {outside}"
+
+        browser = Browser(profile)
+        browser.call("Page.navigate", url=url)
+        drew = browser.wait_console(LOADED, timeout=90)
+        browser.pump(3.0)  # a few frames of the running simulation
+        before = browser.screenshot(tmp_path / "before.png")
+        why_not = _cannot_draw(browser, before, drew)
+
+        mark = len(browser.events)
+        printed = len(out.lines)
+        robot.write_text(original.replace(SHELL, RED_SHELL))
+        out.wait_for("rhex.xml changed", "reloaded", timeout=15, start=printed)
+        # Studio serves the new model and signals the page, which fetches it and rebuilds.
+        assert browser.wait_console(RELOADING, timeout=30, start=mark), \
+            "the page was not told to reload:\n" + "\n".join(browser.console(mark)[-20:])
+        assert browser.wait_console(LOADED, timeout=90, start=mark) or why_not, \
+            "the page did not load the new model:\n" + "\n".join(browser.console(mark)[-20:])
+        browser.pump(3.0)
+        after = browser.screenshot(tmp_path / "after.png")
+
+        # A broken edit: the compiler's line is printed, the page is not reloaded.
+        mark, printed = len(browser.events), len(out.lines)
+        lines = original.replace(SHELL, RED_SHELL).splitlines()
+        at = next(i for i, line in enumerate(lines) if '<geom name="shell"' in line)
+        lines[at] = lines[at].replace("<geom ", '<geom typo="1" ')
+        robot.write_text("\n".join(lines) + "\n")
+        out.wait_for(f"rhex.xml line {at + 1}", "typo", "keeping the last good model",
+                     timeout=15, start=printed)
+        browser.pump(2.0)
+        assert not any(RELOADING in line for line in browser.console(mark)), \
+            "a broken edit reloaded the page"
+        robot.write_text(original)
+        out.wait_for("reloaded", "(fixed)", timeout=15, start=printed)
+        assert viewer.poll() is None, "the viewer exited:\n" + "\n".join(out.lines[-30:])
+
+        if why_not:
+            pytest.skip(f"this machine's Chromium cannot draw the page's WebGL ({why_not}); "
+                        "checked: page served on loopback, reload printed and the page reloaded"
+                        ", broken edit reported without a reload")
+        assert red_pixels(after) > red_pixels(before) + 2000, (
+            f"the red shell is not on screen: {red_pixels(before)} red pixels before, "
+            f"{red_pixels(after)} after (screenshots in {tmp_path})")
+    finally:
+        if browser is not None:
+            browser.close()
+        if viewer.poll() is None:
+            viewer.send_signal(signal.SIGINT)
+            try:
+                viewer.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                viewer.kill()
+                viewer.wait(timeout=10)
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def _cannot_draw(browser: Browser, shot: np.ndarray, loaded: bool) -> str:
+    """Why the page shows no 3-D scene, or '' when it does."""
+    if not loaded:
+        messages = [m for m in browser.console() if "webgl" in m.lower() or "EXCEPTION" in m]
+        return "the model never loaded in the page" + (f": {messages[-1][:200]}" if messages else "")
+    webgl = browser.call("Runtime.evaluate", returnByValue=True, expression=(
+        "(() => { const g = document.createElement('canvas').getContext('webgl2');"
+        " return g ? g.getParameter(g.RENDERER) : ''; })()"))["result"].get("value", "")
+    if not webgl:
+        return "no WebGL 2 context"
+    h, w = shot.shape[:2]
+    middle = shot[h // 4: 3 * h // 4, w // 4: 3 * w // 4]
+    if middle.std() < 0.01:
+        return f"WebGL 2 ({webgl}) is there but the canvas stays blank"
+    return ""
+
+
+def _non_loopback_address() -> str | None:
+    """This machine's address on its network, if it has one (no packet is sent)."""
+    try:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            s.connect(("192.0.2.1", 9))  # TEST-NET-1: only picks the outgoing interface
+            address = s.getsockname()[0]
+    except OSError:
+        return None
+    return None if address.startswith("127.") else address
