@@ -397,13 +397,14 @@ class VideoRecorder:
 
 
 def recorder_for_cli(mission: str, path: str | Path | None, *, width: int, height: int,
-                     fps: float, seconds: float | None, progress: bool) -> VideoRecorder:
+                     fps: float, seconds: float | None, progress: bool,
+                     camera: str = "side") -> VideoRecorder:
     """The ``--video`` option's recorder; the progress bar's total comes from the mission file."""
     from rhex_mj.config import MissionConfig
 
     if seconds is None:
         seconds = MissionConfig.load(mission).number("mission.seconds", positive=True)
-    settings = VideoSettings(width=width, height=height, fps=fps)
+    settings = VideoSettings(width=width, height=height, fps=fps, camera=camera)
     return VideoRecorder(path if path is not None else default_video_path(mission), settings,
                          seconds=seconds, progress=progress)
 

@@ -138,12 +138,14 @@ def test_bad_video_options(capsys, tmp_path, argv, words):
 @pytest.mark.parametrize("name, words", [
     ("a_file/v.mp4", "is a file, not a folder"),
     ("v.avi", "must end in .mp4 or .gif"),
+    ("v.mp4 --camera nosuch", "no camera 'nosuch' in the model (cameras: side)"),
     (".", "it is a folder"),
 ])
 def test_unwritable_video_path(capsys, tmp_path, name, words):
     (tmp_path / "a_file").write_text("not a folder")
-    target = tmp_path / name
-    code, err = _cli_error(capsys, "ground", "--seconds", "0.1", "--video", str(target))
+    name, *more = name.split()
+    code, err = _cli_error(capsys, "ground", "--seconds", "0.1", "--video", str(tmp_path / name),
+                           *more)
     assert code == 2 and words in err and len(err.splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
 
