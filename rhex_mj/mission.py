@@ -83,6 +83,7 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--width", type=positive_int, default=640, help="video width, px (default 640)")
     p.add_argument("--height", type=positive_int, default=480, help="video height, px (default 480)")
     p.add_argument("--fps", type=positive_float, default=30.0, help="video frames per second (default 30)")
+    p.add_argument("--camera", default="side", help="the model's camera to film through (default side)")
     return p
 
 
@@ -92,7 +93,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.video is not None:  # imported only here: it picks MuJoCo's headless GL backend
         from rhex_mj.render import recorder_for_cli
         video = recorder_for_cli(args.mission, args.video or None, width=args.width,
-                                 height=args.height, fps=args.fps, seconds=args.seconds,
+                                 height=args.height, fps=args.fps, camera=args.camera,
+                                 seconds=args.seconds,
                                  progress=not args.quiet and sys.stderr.isatty())
     with video or contextlib.nullcontext():
         summary, log, _ = run_mission(args.mission, seconds=args.seconds, on_sample=video,
