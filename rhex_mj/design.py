@@ -293,19 +293,21 @@ CRITERIA = (
 def design_rows(catalog: Catalog | None = None, batteries: int = 2,
                 payload_kg: float = 0.0) -> list[dict]:
     """One row per propulsion option and battery: fit, mass, thrust, endurance, cost, verdict."""
-    from rhex_mj import endurance
-
     catalog = catalog or default_catalog()
     rows = []
     for option in sorted(catalog.units):
         for number in sorted(catalog.batteries):
             design = Design.of(option, number, batteries=batteries, payload_kg=payload_kg,
                                catalog=catalog)
-            rows.append(design_row(design, catalog, endurance))
+            rows.append(design_row(design, catalog))
     return rows
 
 
-def design_row(design: Design, catalog: Catalog, endurance) -> dict:
+def design_row(design: Design, catalog: Catalog | None = None) -> dict:
+    """The design weighed against ``CRITERIA``: every figure of the table and its verdict."""
+    from rhex_mj import endurance  # imports this module: load it when first needed
+
+    catalog = catalog or default_catalog()
     parts = resolve(design, catalog)
     unit, battery = parts.unit, parts.battery
     masses = design_masses_kg(design, catalog)
