@@ -10,11 +10,13 @@ from __future__ import annotations
 import math
 import time
 
+import mujoco
 import numpy as np
 
 from rhex_mj.config import MissionConfig
 from rhex_mj.gait import BuehlerClock, Gait
-from rhex_mj.model import load_model, robot_mass
+from rhex_mj.model import load_model, load_spec, robot_mass
+from rhex_mj.paths import ROBOT_XML
 from rhex_mj.sim import Log, Simulation
 
 
@@ -98,3 +100,31 @@ def run(config: MissionConfig, *, seconds: float | None = None, progress: bool =
         "realtime_factor": sim.time / wall if wall > 0 else math.inf,
     }
     return summary, log, sim
+
+
+def free_leg_lap_s(torque_nm: float, leg: str = "hip_fl") -> tuple[float, float]:
+    """One C-leg spun from rest by a constant torque, body fixed, no gravity (the thesis's free
+    leg, SPEC §4): (lap time in MuJoCo, the hip axis inertia)."""
+    spec = load_spec(ROBOT_XML)
+    for j in list(spec.body("torso").joints):
+        spec.delete(j)
+    for a in list(spec.actuators):
+        spec.delete(a)
+    for k in list(spec.keys):
+        spec.delete(k)
+    spec.option.gravity = [0, 0, 0]
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    hip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, leg)
+    dof, qadr = m.jnt_dofadr[hip], m.jnt_qposadr[hip]
+    m.dof_damping[dof] = 0.0
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    d.qfrc_applied[dof] = torque_nm
+    prev_t, prev_q = 0.0, 0.0
+    while d.qpos[qadr] < 2 * math.pi:
+        prev_t, prev_q = d.time, float(d.qpos[qadr])
+        mujoco.mj_step(m, d)
+    lap = prev_t + (2 * math.pi - prev_q) / (d.qpos[qadr] - prev_q) * (d.time - prev_t)
+    return float(lap), float(full[dof, dof])

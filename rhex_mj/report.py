@@ -24,7 +24,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from rhex_mj.errors import ArgumentParser, RhexError, run_cli  # noqa: E402
-from rhex_mj.paths import RENDERS_DIR, ROBOT_XML, SCENE_XML  # noqa: E402
+from rhex_mj.ground import free_leg_lap_s  # noqa: E402
+from rhex_mj.paths import RENDERS_DIR, SCENE_XML  # noqa: E402
 
 Value = float | int | str | bool | None
 
@@ -73,36 +74,6 @@ class Row:
 
 # -- measurements ---------------------------------------------------------------------------------
 
-def free_leg_lap_s(torque_nm: float, leg: str = "hip_fl") -> tuple[float, float]:
-    """One C-leg spun from rest by a constant torque, body fixed, no gravity (the thesis's free
-    leg, SPEC §4): (lap time in MuJoCo, the hip axis inertia)."""
-    from rhex_mj.model import load_spec
-
-    spec = load_spec(ROBOT_XML)
-    for j in list(spec.body("torso").joints):
-        spec.delete(j)
-    for a in list(spec.actuators):
-        spec.delete(a)
-    for k in list(spec.keys):
-        spec.delete(k)
-    spec.option.gravity = [0, 0, 0]
-    m = spec.compile()
-    d = mujoco.MjData(m)
-    hip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, leg)
-    dof, qadr = m.jnt_dofadr[hip], m.jnt_qposadr[hip]
-    m.dof_damping[dof] = 0.0
-    mujoco.mj_forward(m, d)
-    full = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d, full)
-    d.qfrc_applied[dof] = torque_nm
-    prev_t, prev_q = 0.0, 0.0
-    while d.qpos[qadr] < 2 * math.pi:
-        prev_t, prev_q = d.time, float(d.qpos[qadr])
-        mujoco.mj_step(m, d)
-    lap = prev_t + (2 * math.pi - prev_q) / (d.qpos[qadr] - prev_q) * (d.time - prev_t)
-    return float(lap), float(full[dof, dof])
-
-
 def design_picture(design, path: Path, width: int = 800, height: int = 450) -> Path:
     """A still of ``design`` standing on the floor, body shell see-through (fans and packs show).
 
@@ -134,6 +105,7 @@ class Context:
     _flights: dict = field(default_factory=dict)
     _design: tuple | None = None
     _laps: dict = field(default_factory=dict)
+    _missions: dict = field(default_factory=dict)
     figures: list[tuple[str, Path]] = field(default_factory=list)  # (caption, path)
 
     def flight(self, option: int, rear_throttle: float = 1.0) -> dict:
@@ -151,6 +123,14 @@ class Context:
                     self.figures.append((f"option {option}" + (f", rear {rear_throttle:g}"
                                                                if rear_throttle != 1.0 else ""), path))
         return self._flights[key]
+
+    def mission(self, name: str) -> dict:
+        """The mission's summary (run once, headless, as ``python -m rhex_mj.mission NAME``)."""
+        if name not in self._missions:
+            from rhex_mj.mission import run_mission
+
+            self._missions[name] = run_mission(name)[0]
+        return self._missions[name]
 
     def design(self) -> tuple[list[dict], dict]:
         if self._design is None:
@@ -181,6 +161,34 @@ def ground_rows(ctx: Context) -> list[Row]:
                 f"t = {math.sqrt(4 * math.pi * inertia / 0.001):.2f} s by the formula"),
             Row("§4 ground", "lap ratio 0.001 : 0.005 N·m", 2.0, slow / fast, "",
                 "constant torque: sqrt(5) = 2.24; the thesis's 1 s vs 2 s rounds it")]
+
+
+def walk_rows(ctx: Context) -> list[Row]:
+    """§4: the walk's settled speed. The thesis scripts a 1.5 N stance push; ours is contact."""
+    s = ctx.mission("ground")
+    return [Row("§4 ground", "walking speed, settled", 0.8, s["mean_speed_mps"], "m/s",
+                f"mean over the last 10 s of a 30 s walk; Buehler clock, contact-driven; "
+                f"max |pitch| {s['max_abs_pitch_deg']:.1f}°")]
+
+
+def mission_rows(ctx: Context) -> list[Row]:
+    """Chapter 4 (SPEC §8): what the thesis reports of the pond and wall flights."""
+    from rhex_mj.mission import MISSIONS
+
+    rows: list[Row] = []
+    if "pond" in MISSIONS:
+        s = ctx.mission("pond")
+        rows += [Row("§8 pond", "crossed and landed on the far bank", True, bool(s["success"]), "",
+                     s["failure_reason"] or "the thesis stops at 'passed over'"),
+                 Row("§8 pond", "time airborne", 8.0, s.get("airborne_s"), "s", "thesis: about 10 s to 18 s"),
+                 Row("§8 pond", "distance covered in the air", 12.0, s.get("flight_distance_m"), "m"),
+                 Row("§8 pond", "peak height", 10.0, s.get("max_height_m"), "m", "thesis: above 10 m")]
+    if "wall" in MISSIONS:
+        s = ctx.mission("wall")
+        rows += [Row("§8 wall", "passed over the 7 m wall", True, bool(s["success"]), "",
+                     s["failure_reason"] or "and landed on its top"),
+                 Row("§8 wall", "peak height", 7.0, s.get("max_height_m"), "m", "thesis: climbs above 7 m")]
+    return rows
 
 
 def flight_rows(ctx: Context) -> list[Row]:
@@ -275,8 +283,8 @@ def selection_rows(ctx: Context) -> list[Row]:
     ]
 
 
-ROW_BUILDERS: list[Callable[[Context], list[Row]]] = [ground_rows, flight_rows, endurance_rows,
-                                                       selection_rows]
+ROW_BUILDERS: list[Callable[[Context], list[Row]]] = [ground_rows, walk_rows, flight_rows,
+                                                       endurance_rows, selection_rows, mission_rows]
 """Each builder makes one section's rows; append your own to extend the report."""
 
 

@@ -9,7 +9,8 @@ import pytest
 from rhex_mj import forces
 from rhex_mj.forces import ForceModel, Thruster, installed
 from rhex_mj.gait import command_hip
-from rhex_mj.model import LEGS, load_model, load_spec
+from rhex_mj.ground import free_leg_lap_s
+from rhex_mj.model import LEGS, load_model
 from rhex_mj.paths import ROBOT_XML, SCENE_XML
 from rhex_mj.sim import Simulation
 
@@ -154,38 +155,9 @@ def test_single_rotor_yaw_reaches_45_degrees_in_analytic_time():
     assert t45 < 0.5  # the thesis: 45 deg in under half a second
 
 
-def _free_leg_lap_time(torque_nm: float) -> tuple[float, float]:
-    """Spin the front-left leg from rest with a constant torque, body held, no gravity (the
-    thesis's free-leg model); return (lap time, hip-axis inertia)."""
-    spec = load_spec(ROBOT_XML)
-    torso = spec.body("torso")
-    for j in list(torso.joints):
-        spec.delete(j)
-    for a in list(spec.actuators):
-        spec.delete(a)
-    for k in list(spec.keys):
-        spec.delete(k)
-    spec.option.gravity = [0, 0, 0]
-    m = spec.compile()
-    d = mujoco.MjData(m)
-    hip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "hip_fl")
-    dof, qadr = m.jnt_dofadr[hip], m.jnt_qposadr[hip]
-    m.dof_damping[dof] = 0.0
-    full = np.zeros((m.nv, m.nv))
-    mujoco.mj_forward(m, d)
-    mujoco.mj_fullM(m, d, full)
-    inertia = full[dof, dof]
-    d.qfrc_applied[dof] = torque_nm
-    while d.qpos[qadr] < 2 * math.pi:
-        prev_t, prev_q = d.time, d.qpos[qadr]
-        mujoco.mj_step(m, d)
-    lap = prev_t + (2 * math.pi - prev_q) / (d.qpos[qadr] - prev_q) * (d.time - prev_t)
-    return lap, inertia
-
-
 def test_free_leg_laps_match_constant_torque_kinematics():
-    lap_fast, inertia = _free_leg_lap_time(0.005)
-    lap_slow, _ = _free_leg_lap_time(0.001)
+    lap_fast, inertia = free_leg_lap_s(0.005)
+    lap_slow, _ = free_leg_lap_s(0.001)
     assert lap_fast == pytest.approx(math.sqrt(4 * math.pi * inertia / 0.005), rel=0.02)
     assert lap_slow == pytest.approx(math.sqrt(4 * math.pi * inertia / 0.001), rel=0.02)
     assert lap_slow / lap_fast == pytest.approx(math.sqrt(5), rel=0.02)  # thesis: 1 s vs 2 s
