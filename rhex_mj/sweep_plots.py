@@ -159,18 +159,40 @@ def spearman_sign(x: Sequence[Any], y: np.ndarray) -> int:
 
 
 def sensitivities(rows, margins: Sequence[str]) -> dict[str, dict[str, tuple[float, int]]]:
-    """margin -> variable -> (main-effect index, direction) over the runs that ran."""
+    """margin -> variable -> (main-effect index, direction) over the runs that ran.
+
+    A design variable's index is over the whole spread. A Monte-Carlo disturbance's (``mc.*``)
+    is taken within each setup and averaged (weighted by runs), so that neither a design
+    variable's large effect nor opposite effects in different setups hide what a disturbance
+    does; its direction is 0 where the setups disagree.
+    """
     names = varied(rows, input_names(rows, with_disturbances=True))
+    design = input_names(rows)
     out = {}
     for m in margins:
         mine = [r for r in rows if _is_number(r.get(m))]
         y = np.array([r[m] for r in mine], dtype=float)
+        groups = defaultdict(list)
+        for i, r in enumerate(mine):
+            groups[setup_key(r, design)].append(i)
         out[m] = {}
         for n in names:
             x = [r.get(n) for r in mine]
-            s = main_effect(x, y)
-            if s is not None:
-                out[m][n] = (s, spearman_sign(x, y))
+            if not n.startswith("mc."):
+                s = main_effect(x, y)
+                if s is not None:
+                    out[m][n] = (s, spearman_sign(x, y))
+                continue
+            parts = []
+            for idx in groups.values():
+                s = main_effect([x[i] for i in idx], y[idx])
+                if s is not None:
+                    parts.append((len(idx), s, spearman_sign([x[i] for i in idx], y[idx])))
+            if parts:
+                total = sum(k for k, _, _ in parts)
+                signs = {sg for _, s, sg in parts if s > 0.05}
+                out[m][n] = (sum(k * s for k, s, _ in parts) / total,
+                             signs.pop() if len(signs) == 1 else 0)
     return out
 
 
@@ -402,7 +424,9 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
     if any(sens.values()):
         lines += ["", "## Sensitivity of the margins", "",
                   "Share of each margin's spread that the variable alone explains"
-                  " (Var E[margin | variable] / Var margin; + grows with it, - shrinks):", ""]
+                  " (Var E[margin | variable] / Var margin, as epsilon squared; + grows with it,"
+                  " - shrinks; for a disturbance mc.*, the share of the spread within each setup, averaged,"
+                  " with no sign where setups disagree):", ""]
         vars_ = sorted({v for m in sens for v in sens[m]})
         body = [[m] + [f"{sens[m][v][0]:.2f}{'+' if sens[m][v][1] > 0 else '-' if sens[m][v][1] < 0 else ''}"
                        if v in sens[m] else "" for v in vars_] for m in sens]
