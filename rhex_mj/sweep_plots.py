@@ -315,8 +315,9 @@ def plot_sensitivity(sens: Mapping[str, Mapping[str, tuple[float, int]]], path: 
     margins = [m for m in sens if sens[m]]
     if not margins:
         return None
-    fig, axes = plt.subplots(1, len(margins), figsize=(4.4 * len(margins), 0.5 + 0.4 * max(
-        len(sens[m]) for m in margins) + 1.2), squeeze=False)
+    rows = max(len(sens[m]) for m in margins)
+    fig, axes = plt.subplots(1, len(margins), figsize=(max(7.0, 4.4 * len(margins)), 1.9 + 0.4 * rows),
+                             squeeze=False)
     for ax, m in zip(axes[0], margins):
         items = sorted(sens[m].items(), key=lambda kv: kv[1][0])
         names = [_short(k) if not k.startswith("mc.") else k for k, _ in items]
@@ -326,7 +327,7 @@ def plot_sensitivity(sens: Mapping[str, Mapping[str, tuple[float, int]]], path: 
         ax.set_xlim(0, 1)
         ax.set_xlabel("share of spread explained")
         ax.set_title(m, fontsize=9)
-    fig.suptitle("sensitivity of margins (green: margin grows with the variable, red: shrinks)",
+    fig.suptitle("sensitivity of margins (green: grows with the variable, red: shrinks, grey: mixed)",
                  fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
