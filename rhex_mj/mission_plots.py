@@ -1,0 +1,157 @@
+"""The thesis's mission figures (4.1-4.9) from a mission's log: ``mission ... --plot [DIR]``.
+
+Pond (thesis §4.2): x against time (Fig. 4.1), height against time (4.2), the x-z path (4.3),
+thrust (4.4). Wall (§4.3): x (4.5), height (4.6), the x-z path (4.7), pitch (4.8), thrust (4.9).
+Every mission gets all five plots (the thesis has no pitch figure for the pond) and one sheet
+with all of them. The obstacle's outline is read from the simulated model by geom name, so
+the picture shows what the robot flew over, not what a file says. Time plots shade the
+airborne span. Files are written to a temporary name and renamed: no half-written PNG.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+THESIS_FIGURES = {
+    "pond": {"x": "4.1", "z": "4.2", "path": "4.3", "thrust": "4.4"},
+    "wall": {"x": "4.5", "z": "4.6", "path": "4.7", "pitch": "4.8", "thrust": "4.9"},
+}
+PLOTS = ("x", "z", "path", "pitch", "thrust")
+
+
+def obstacle_outline(model) -> list[tuple[np.ndarray, np.ndarray, dict]]:
+    """Polylines (x, z, style) of the world's named boxes: banks, water, wall."""
+    import mujoco
+
+    from rhex_mj.hybrid import box_extent
+
+    out = []
+    styles = {"near_bank": dict(color="#4a7a2c", label="bank"), "far_bank": dict(color="#4a7a2c"),
+              "water": dict(color="#2a6fd6", label="water", fill=True),
+              "wall": dict(color="#8a4b32", label="wall")}
+    for name, style in styles.items():
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name) < 0:
+            continue
+        x0, x1, z0, z1 = box_extent(model, name)
+        xs = np.array([x0, x0, x1, x1, x0])
+        zs = np.array([z0, z1, z1, z0, z0])
+        out.append((xs, zs, style))
+    return out
+
+
+def _airborne(summary: dict) -> tuple[float, float] | None:
+    t0, t1 = summary.get("takeoff_time_s"), summary.get("landing_time_s")
+    if t0 is None:
+        return None
+    return (t0, t1 if t1 is not None else float("nan"))
+
+
+def _title(kind: str, summary: dict) -> str:
+    fig = THESIS_FIGURES.get(summary.get("mission", ""), {}).get(kind)
+    words = {"x": "body x against time", "z": "body height against time",
+             "path": "path in the x-z plane", "pitch": "body pitch", "thrust": "thrust"}[kind]
+    mission = summary.get("mission", "")
+    return f"{mission}: {words}" + (f" (thesis Fig. {fig})" if fig else "")
+
+
+def draw(ax, kind: str, summary: dict, log, model) -> None:
+    """One plot on ``ax``."""
+    t = log["t"]
+    span = _airborne(summary)
+    if kind != "path" and span is not None:
+        end = span[1] if np.isfinite(span[1]) else t[-1]
+        ax.axvspan(span[0], end, color="0.9", label="airborne")
+    if kind == "x":
+        ax.plot(t, log["x"], color="C0")
+        ax.set(xlabel="time (s)", ylabel="x (m)")
+    elif kind == "z":
+        ax.plot(t, log["z"], color="C1")
+        ax.set(xlabel="time (s)", ylabel="body height z (m)")
+    elif kind == "pitch":
+        ax.plot(t, log["pitch_deg"], color="C2", label="pitch")
+        if "pitch_target_deg" in log.columns:
+            ax.plot(t, log["pitch_target_deg"], color="C2", ls="--", lw=0.8, label="target")
+        ax.set(xlabel="time (s)", ylabel="pitch, nose up + (deg)")
+    elif kind == "thrust":
+        ax.plot(t, log["thrust_n"], color="C3", label="thrust")
+        cap = summary.get("thrust_to_weight"), summary.get("mass_kg")
+        if None not in cap:
+            weight = cap[1] * 9.81
+            ax.axhline(weight, color="0.4", ls=":", lw=0.8, label="weight")
+            ax.axhline(cap[0] * weight, color="C3", ls="--", lw=0.8, label="full thrust")
+        ax.set(xlabel="time (s)", ylabel="thrust (N)")
+    else:  # the path over the obstacle
+        for xs, zs, style in obstacle_outline(model):
+            if style.get("fill"):
+                ax.fill(xs, zs, color=style["color"], alpha=0.35, label=style.get("label"))
+            else:
+                ax.plot(xs, zs, color=style["color"], lw=1.5, label=style.get("label"))
+        ax.plot(log["x"], log["z"], color="C0", label="body centre")
+        if summary.get("touchdown_x_m") is not None:
+            i = int(np.searchsorted(t, summary["landing_time_s"]))
+            ax.plot(log["x"][min(i, len(t) - 1)], log["z"][min(i, len(t) - 1)], "v", color="k",
+                    label="touchdown")
+        x = log["x"]
+        ax.set_xlim(min(x.min(), 0.0) - 1.0, x.max() + 1.0)
+        ax.set_ylim(min(log["z"].min(), 0.0) - 0.5, max(log["z"].max(), 1.0) + 0.8)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set(xlabel="x (m)", ylabel="z (m)")
+    ax.set_title(_title(kind, summary), fontsize=9)
+    ax.grid(True, lw=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="best")
+
+
+def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_plots(summary: dict, log, sim, folder: str | Path) -> list[Path]:
+    """Write x.png, z.png, path.png, pitch.png, thrust.png and mission.png (all) into ``folder``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    written = []
+    for kind in PLOTS:
+        fig, ax = plt.subplots(figsize=(6.4, 3.6))
+        draw(ax, kind, summary, log, sim.model)
+        written.append(_save(fig, folder / f"{kind}.png"))
+        plt.close(fig)
+    fig, axes = plt.subplots(3, 2, figsize=(12, 10))
+    for ax, kind in zip(axes.flat, PLOTS):
+        draw(ax, kind, summary, log, sim.model)
+    verdict = "success" if summary.get("success") else f"failed: {summary.get('failure_reason')}"
+    axes.flat[-1].axis("off")
+    axes.flat[-1].text(0.0, 0.9, _facts(summary, verdict), va="top", family="monospace", fontsize=8,
+                       wrap=True)
+    fig.tight_layout()
+    written.append(_save(fig, folder / "mission.png"))
+    plt.close(fig)
+    return written
+
+
+def _facts(summary: dict, verdict: str) -> str:
+    keys = ("airborne_s", "max_height_m", "flight_distance_m", "touchdown_speed_mps",
+            "touchdown_pitch_deg", "min_clearance_m", "battery_used_fraction", "endurance_s")
+    lines = [f"{summary.get('mission', '')}: {verdict}"[:90]]
+    for k in keys:
+        v = summary.get(k)
+        if v is not None:
+            lines.append(f"{k:24s} {v:.3g}" if isinstance(v, float) else f"{k:24s} {v}")
+    return "\n".join(lines)
