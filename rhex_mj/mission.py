@@ -17,9 +17,12 @@ from typing import Any
 from rhex_mj.config import MissionConfig
 from rhex_mj.errors import ArgumentParser, RhexError, positive_float, positive_int, run_cli
 from rhex_mj.output import write_json
+from rhex_mj.paths import RENDERS_DIR
 
 MISSIONS = {
     "ground": "rhex_mj.ground",
+    "pond": "rhex_mj.hybrid",
+    "wall": "rhex_mj.hybrid",
 }
 """Mission name -> module with ``build(config, *, log_hz) -> Simulation`` (set up, controllers
 started, nothing run) and ``run(config, *, seconds, progress, on_sample, log_hz)`` returning
@@ -84,11 +87,32 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--height", type=positive_int, default=480, help="video height, px (default 480)")
     p.add_argument("--fps", type=positive_float, default=30.0, help="video frames per second (default 30)")
     p.add_argument("--camera", default="side", help="the model's camera to film through (default side)")
+    p.add_argument("--plot", nargs="?", const="", metavar="DIR",
+                   help="write the thesis's mission figures (4.1-4.9: x and z against time, the x-z "
+                        "path over the obstacle, pitch, thrust) as PNGs into DIR (default "
+                        "renders/plots/<mission>)")
+    p.add_argument("--option", type=positive_int, metavar="N",
+                   help="propulsion option of the catalog (overrides the mission file's design.option)")
+    p.add_argument("--battery", type=positive_int, metavar="N",
+                   help="battery of the catalog (overrides the mission file's design.battery)")
     return p
+
+
+def design_overrides(args) -> dict[str, Any]:
+    """``--option``/``--battery`` as mission-file overrides (only missions that fly have a design)."""
+    overrides = {}
+    if args.option is not None:
+        overrides["design.option"] = args.option
+    if args.battery is not None:
+        overrides["design.battery"] = args.battery
+    if overrides and MISSIONS.get(args.mission) == "rhex_mj.ground":
+        raise RhexError("--option and --battery apply to the missions that fly (pond, wall)")
+    return overrides
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    overrides = design_overrides(args)
     video = None
     if args.video is not None:  # imported only here: it picks MuJoCo's headless GL backend
         from rhex_mj.render import recorder_for_cli
@@ -97,12 +121,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                                  seconds=args.seconds,
                                  progress=not args.quiet and sys.stderr.isatty())
     with video or contextlib.nullcontext():
-        summary, log, _ = run_mission(args.mission, seconds=args.seconds, on_sample=video,
-                                      progress=video is None and not args.quiet and sys.stderr.isatty())
+        summary, log, sim = run_mission(args.mission, overrides, seconds=args.seconds,
+                                        on_sample=video, progress=video is None and not args.quiet
+                                        and sys.stderr.isatty())
     if args.json:
         write_json(args.json, summary)
     if args.log:
         log.write_csv(args.log)
+    if args.plot is not None:
+        from rhex_mj.mission_plots import write_plots
+
+        folder = Path(args.plot) if args.plot else RENDERS_DIR / "plots" / summary["mission"]
+        for path in write_plots(summary, log, sim, folder):
+            if not args.quiet:
+                print(f"wrote {path}")
     if not args.quiet:
         print(format_summary(summary))
     return 0
