@@ -126,6 +126,7 @@ class Report:
     map: tuple[str, str] | None = None  # the two variables of the success map
     require: list[str] = field(default_factory=list)  # row fields that must be true too
     derived: dict[str, str] = field(default_factory=dict)  # margin name -> expression of fields
+    show: list[str] = field(default_factory=list)  # more row fields in the setups table
 
 
 _EXPR_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Add, ast.Sub, ast.Mult, ast.Div,
@@ -355,12 +356,16 @@ def load_sweep(path: str | Path) -> SweepSpec:
     require = rep.get("require", [])
     if not isinstance(require, list) or not all(isinstance(m, str) for m in require):
         raise _err(path, "report.require", "must be a list of row field names (e.g. design_fits)")
-    unknown = set(rep) - {"margins", "cost", "map", "require"}
+    show = rep.get("show", [])
+    if not isinstance(show, list) or not all(isinstance(m, str) for m in show):
+        raise _err(path, "report.show", "must be a list of row field names (e.g. design_mass_kg)")
+    unknown = set(rep) - {"margins", "cost", "map", "require", "show"}
     if unknown:
-        raise _err(path, f"report.{sorted(unknown)[0]}", "is not a report setting (margins, cost, map, require)")
+        raise _err(path, f"report.{sorted(unknown)[0]}",
+                   "is not a report setting (margins, cost, map, require, show)")
     parsed = [parse_margin(path, m) for m in margins]
     spec.report = Report(margins=[n for n, _ in parsed], cost=rep.get("cost"), require=require,
-                         derived={n: e for n, e in parsed if e is not None})
+                         derived={n: e for n, e in parsed if e is not None}, show=show)
     if "map" in rep:
         m = rep["map"]
         names = [v.name for v in variables]

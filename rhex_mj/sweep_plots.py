@@ -67,6 +67,12 @@ def input_names(rows: Sequence[Mapping[str, Any]], with_disturbances: bool = Fal
     return names
 
 
+def in_spec_order(names: Sequence[str], spec) -> list[str]:
+    """The sweep file's order of its variables (then anything else, sorted)."""
+    order = {v.name: i for i, v in enumerate(spec.variables)}
+    return sorted(names, key=lambda n: (order.get(n, len(order)), n))
+
+
 def varied(rows, names) -> list[str]:
     return [n for n in names if len({repr(r.get(n)) for r in rows}) > 1]
 
@@ -103,6 +109,23 @@ def setups(rows: Sequence[Mapping[str, Any]], spec) -> list[dict]:
         entry["unmet"] = sorted({f for f in spec.report.require for r in members if r.get(f) is not True})
         if entry["unmet"]:  # e.g. design_fits: a rule the physics cannot see
             entry["complete"] = False
+        why = []
+        for mission in spec.missions:
+            bad = [r for r in members if r["mission"] == mission and not r.get("success")]
+            if bad:
+                text = bad[0].get("error") or bad[0].get("failure_reason") or "failed"
+                why.append(f"fails {mission_label(mission)} ({str(text).split(':')[0]})")
+        if entry["unmet"]:
+            notes = sorted({str(r["design_fit_reason"]) for r in members if r.get("design_fit_reason")})
+            why.append("; ".join(notes) if notes else "not " + ", ".join(entry["unmet"]))
+        entry["verdict"] = "yes" if entry["complete"] else "no: " + "; ".join(why)
+        entry["shown"] = {}
+        for f in spec.report.show:
+            vals = sorted({r.get(f) for r in members if r.get(f) is not None}, key=repr)
+            nums = [v for v in vals if _is_number(v)]
+            entry["shown"][f] = (vals[0] if len(vals) == 1 else
+                                 f"{_fmt(min(nums))} - {_fmt(max(nums))}" if nums and len(nums) == len(vals)
+                                 else ", ".join(map(_fmt, vals)) or None)
         entry["margins"] = {}
         for m in spec.report.margins:
             vals = [r[m] for r in members if _is_number(r.get(m))]
@@ -215,21 +238,25 @@ def _short(name: str) -> str:
     return name.split(".", 1)[1] if "." in name else name
 
 
-def plot_success_map(rows, x: str, y: str | None, path: Path, missions: Sequence[str]) -> Path:
+def plot_success_map(rows, x: str, y: str | None, path: Path, missions: Sequence[str],
+                     require: Sequence[str] = ()) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     panels = [(mission_label(m), [r for r in rows if r["mission"] == m]) for m in missions]
-    if len(missions) > 1:  # a setup succeeds when each of its runs does
+    if len(missions) > 1 or require:  # a setup counts when each of its runs does
         names = input_names(rows, with_disturbances=True)
         by = defaultdict(list)
         for r in rows:
             by[setup_key(r, names)].append(r)
-        merged = [dict(members[0], success=all(bool(r.get("success")) for r in members))
+        merged = [dict(members[0], success=all(bool(r.get("success")) and
+                                               all(r.get(f) is True for f in require)
+                                               for r in members))
                   for members in by.values()]
-        panels.append(("every mission", merged))
+        panels.append((" + ".join(["every mission" if len(missions) > 1 else mission_label(missions[0]),
+                                   *require]), merged))
     fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 4.0), squeeze=False)
     for ax, (title, rs) in zip(axes[0], panels):
         xv = [r.get(x) for r in rs]
@@ -286,14 +313,14 @@ def plot_cost_margin(entries, margin: str, path: Path, names: Sequence[str] = ()
     bad = [(c, m if m is not None else 0.0, e) for c, m, e in pts if not (e["complete"] and m is not None)]
     if bad:
         ax.scatter([p[0] for p in bad], [p[1] for p in bad], c="lightgray", marker="x",
-                   label="fails a mission")
+                   label="fails a mission or a rule")
     if good:
         ax.scatter([p[0] for p in good], [p[1] for p in good], c="tab:blue", label="completes all")
         front = pareto_front([(c, m) for c, m, _ in good])
         fx = [good[i][0] for i in front]
         fy = [good[i][1] for i in front]
         ax.step(fx, fy, where="post", c="tab:orange", lw=1.5, label="Pareto front")
-        for i in front:
+        for i in (range(len(good)) if len(good) <= 10 else front):
             ax.annotate(", ".join(f"{_short(n)} {_fmt(good[i][2]['inputs'][n])}" for n in names),
                         (good[i][0], good[i][1]), fontsize=7, xytext=(3, 3), textcoords="offset points")
     ax.set_xlabel("cost (EUR)")
@@ -354,7 +381,7 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
     if ran:
         lines.append(f"This invocation ran {ran} of them in {wall_s:.1f} s"
                      + (f" ({ran / wall_s:.2f} runs/s)." if wall_s > 0 else "."))
-    all_names = input_names(rows)
+    all_names = in_spec_order(input_names(rows), spec)
     names = varied(rows, all_names)
     fixed = [n for n in all_names if n not in names and rows]
     mc = spec.monte_carlo.active
@@ -367,8 +394,8 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
         has_cost = any(e["cost"] is not None for e in entries)
         if has_cost:
             header.append("cost EUR")
-        header.append("all missions")
-        order = sorted(entries, key=lambda e: (not e["complete"],
+        header += list(spec.report.show) + ["counts"]
+        order = sorted(entries, key=lambda e: (not e["complete"], e["cost"] is None,
                                                e["cost"] if e["cost"] is not None else 0.0))
         body = []
         for e in order[:60]:
@@ -379,23 +406,22 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
             cells += [e["margins"][m] for m in spec.report.margins]
             if has_cost:
                 cells.append(e["cost"])
-            cells.append("yes" if e["complete"] else "no" if not e["unmet"] else
-                         "no: " + ", ".join(e["unmet"]) + " "
-                         + "; ".join(sorted({str(r.get("design_fit_reason")) for r in e["rows"]
-                                             if r.get("design_fit_reason")})))
+            cells += [e["shown"][f] for f in spec.report.show]
+            cells.append(e["verdict"])
             body.append(cells)
         lines += _table(header, body)
         if len(order) > 60:
             lines.append(f"\n({len(order) - 60} more setups in table.csv)")
         complete = [e for e in entries if e["complete"]]
         if has_cost:
-            lines += ["", "## Cheapest setup that completes every mission", ""]
+            rules = f" and obeys {', '.join(spec.report.require)}" if spec.report.require else ""
+            lines += ["", f"## Cheapest setup that completes every mission{rules}", ""]
             priced = [e for e in complete if e["cost"] is not None]
             if priced:
                 best = min(priced, key=lambda e: e["cost"])
                 desc = ", ".join(f"{_short(k)} = {_fmt(best['inputs'][k])}" for k in names) or "the one setup"
                 lines.append(f"**{desc}**: {best['cost']:.0f} EUR"
-                             + (f" ({len(complete)} of {len(entries)} setups complete every mission)."))
+                             + f" ({len(complete)} of {len(entries)} setups count).")
             else:
                 lines.append(f"None: no setup of the {len(entries)} completes every mission.")
         if has_cost and spec.report.margins:
@@ -465,7 +491,8 @@ def report(spec, rows: Sequence[Mapping[str, Any]], out: Path, *, wall_s: float 
         pick = (design + [n for n in names if n.startswith("mc.")])[:2]
         chosen = (pick[0], pick[1] if len(pick) > 1 else None)
     if chosen is not None and rows:
-        plots.append(plot_success_map(rows, chosen[0], chosen[1], out / "success_map.png", spec.missions))
+        plots.append(plot_success_map(rows, chosen[0], chosen[1], out / "success_map.png",
+                                      spec.missions, spec.report.require))
     if spec.report.margins:
         p = plot_cost_margin(entries, spec.report.margins[0], out / "cost_margin.png",
                              varied(rows, input_names(rows)))
