@@ -25,7 +25,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from rhex_mj.errors import ArgumentParser, RhexError, positive_float, run_cli
+from rhex_mj.errors import ArgumentParser, RhexError, positive_float, positive_int, run_cli
 
 FRAME_COST_FRAMES = 60
 
@@ -99,10 +99,10 @@ def _run_part(argv: list[str]) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def render_benchmark(mission: str = "wall", seconds: float | None = None) -> dict:
-    """Frame costs, render+encode alone, end to end and their ratio (targets: <= 1.3, < 45 s)."""
-    extra = ["--seconds", f"{seconds:g}"] if seconds is not None else []
-    result = _run_part(["--baseline", mission, *extra])
+def _end_to_end(mission: str, extra: list[str]) -> tuple[float, int, int]:
+    """(seconds, frames, bytes) of ``python -m rhex_mj.mission MISSION --video`` as a user runs it."""
+    import imageio_ffmpeg
+
     with tempfile.TemporaryDirectory() as tmp:
         video = Path(tmp) / f"{mission}.mp4"
         env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
@@ -110,22 +110,39 @@ def render_benchmark(mission: str = "wall", seconds: float | None = None) -> dic
         out = subprocess.run([sys.executable, "-m", "rhex_mj.mission", mission, "--video",
                               str(video), "--quiet", *extra], capture_output=True, text=True,
                              env=env)
-        end_to_end_s = time.perf_counter() - t0
+        seconds = time.perf_counter() - t0
         if out.returncode != 0:
             last = (out.stderr.strip().splitlines() or ["no output"])[-1]
             raise RhexError(f"mission {mission} --video failed: {last}")
-        import imageio_ffmpeg
-
         frames, _ = imageio_ffmpeg.count_frames_and_secs(str(video))
-        size = video.stat().st_size
+        return seconds, frames, video.stat().st_size
+
+
+def render_benchmark(mission: str = "wall", seconds: float | None = None, repeat: int = 1) -> dict:
+    """Frame costs, render+encode alone, end to end and their ratio (targets: <= 1.3, < 45 s).
+
+    With ``repeat`` > 1 the two runs alternate and the fastest of each counts: other work on a
+    shared machine only ever adds time, so the minimum is the best estimate of the cost.
+    """
+    extra = ["--seconds", f"{seconds:g}"] if seconds is not None else []
+    parts, e2e = [], []
+    for _ in range(max(1, repeat)):
+        parts.append(_run_part(["--baseline", mission, *extra]))
+        e2e.append(_end_to_end(mission, extra))
+    result = min(parts, key=lambda r: r["render_encode_s"])
+    for key in ("ms_per_frame_fast", "ms_per_frame_quality", "headless_s"):
+        result[key] = min(r[key] for r in parts)
+    end_to_end_s, frames, size = min(e2e)
     if frames != result["frames"]:
         raise RhexError(f"the end-to-end video has {frames} frames, the baseline "
                         f"{result['frames']}: they did not film the same run")
-    result.update(end_to_end_s=end_to_end_s, video_bytes=size,
-                  ratio=end_to_end_s / result["render_encode_s"],
+    ratio = end_to_end_s / result["render_encode_s"]
+    result.update(end_to_end_s=end_to_end_s, video_bytes=size, ratio=ratio,
                   ms_per_frame_end_to_end=1e3 * end_to_end_s / frames,
-                  ok=end_to_end_s / result["render_encode_s"] <= 1.3 and end_to_end_s < 45.0,
-                  cpus=os.cpu_count())
+                  ok=ratio <= 1.3 and end_to_end_s < 45.0, cpus=os.cpu_count(),
+                  runs={"render_encode_s": [r["render_encode_s"] for r in parts],
+                        "end_to_end_s": [t for t, _, _ in e2e]},
+                  load_average=os.getloadavg()[0])
     return result
 
 
@@ -142,6 +159,9 @@ def format_result(r: dict) -> str:
         f"  ({r['ms_per_frame_end_to_end']:.1f} ms/frame, {r['video_bytes'] / 1e6:.1f} MB)",
         f"  ratio end to end / render+encode       {r['ratio']:7.2f}"
         f"  ({verdict} the targets: <= 1.3 and < 45 s)",
+        f"  runs (s): render+encode {', '.join(f'{t:.1f}' for t in r['runs']['render_encode_s'])};"
+        f" end to end {', '.join(f'{t:.1f}' for t in r['runs']['end_to_end_s'])};"
+        f" load average {r['load_average']:.1f}",
     ])
 
 
@@ -152,12 +172,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("mission", nargs="?", default="wall", help="which mission (default wall)")
     p.add_argument("--seconds", type=positive_float, help="simulated time (default: the file's)")
     p.add_argument("--json", type=Path, metavar="PATH", help="write the figures as JSON")
+    p.add_argument("--repeat", type=positive_int, default=1,
+                   help="alternate the two timed runs N times and keep the fastest of each")
     p.add_argument("--baseline", action="store_true", help=argparse_hidden())
     args = p.parse_args(argv)
     if args.baseline:  # the child process of render_benchmark
         print(json.dumps(baseline(args.mission, args.seconds)))
         return 0
-    result = render_benchmark(args.mission, args.seconds)
+    result = render_benchmark(args.mission, args.seconds, args.repeat)
     if args.json:
         from rhex_mj.output import write_json
 

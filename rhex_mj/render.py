@@ -301,10 +301,11 @@ class VideoRecorder:
         try:
             mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
             s = self.settings
-            # H.264 at qp 20 (mediapy's choice at 640x480): sharp, ~3 MB for 30 s of this scene.
-            # Preset veryfast: measured here 5% bigger than the default (medium) for less than
-            # half its CPU time, which matters with the renderer on the same two cores.
-            kwargs = {"qp": 20, "ffmpeg_args": "-preset veryfast"} if self.codec == "h264" else {}
+            # H.264 at qp 20 (mediapy's choice at 640x480): sharp, ~3.5 MB for 30 s of this scene.
+            # Preset superfast: measured here (300 frames, 640x480) 4 ms of CPU a frame and 14%
+            # bigger than the default medium's 19 ms (veryfast: 7 ms, +6%; ultrafast: 2.5 ms,
+            # twice the size). The encoder shares two cores with the renderer: CPU is the cost.
+            kwargs = {"qp": 20, "ffmpeg_args": "-preset superfast"} if self.codec == "h264" else {}
             self._writer = mediapy.VideoWriter(self._tmp, (s.height, s.width), codec=self.codec,
                                                fps=s.fps, **kwargs)
             self._writer.__enter__()
