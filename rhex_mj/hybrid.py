@@ -34,7 +34,8 @@ from rhex_mj.errors import RhexError
 from rhex_mj.forces import ForceModel
 from rhex_mj.ground import gait_from
 from rhex_mj.model import compile_spec, robot_mass
-from rhex_mj.pilot import FAILED, LAND, PHASES, REFUSED, STAND, WALK, Airframe, FlightPlan, Gains, Pilot, geom_bounds
+from rhex_mj.pilot import (FAILED, PHASES, REFUSED, STAND, WALK, Airframe, FlightPlan, Gains, Pilot,
+                           geom_bounds)
 from rhex_mj.sim import Simulation
 
 MISSION_KINDS = ("pond", "wall")
@@ -186,6 +187,10 @@ def gains_from(config: MissionConfig) -> Gains:
     for name in positive:
         kw[name] = n(f"pilot.{name}", getattr(Gains, name), positive=True)
     kw["reserve_fraction"] = n("battery.reserve_fraction", Gains.reserve_fraction, min=0.0, max=1.0)
+    check = config.raw("battery.check_before_flight", True)
+    if not isinstance(check, bool):
+        raise RhexError(f"{config.path}: battery.check_before_flight must be true or false")
+    kw["battery_check"] = check
     if kw["max_pitch_deg"] >= 60:
         raise RhexError(f"{config.path}: pilot.max_pitch_deg must be < 60")
     return Gains(**kw)
@@ -225,6 +230,18 @@ def plan_from(config: MissionConfig, obstacle, air: Airframe, start_x: float) ->
                       walk_on=isinstance(obstacle, Pond))
 
 
+def robot_reach(model: mujoco.MjModel, index) -> float:
+    """Radius about the body centre that holds every colliding geom, whatever the leg angles."""
+    reach = 0.0
+    for g in index.robot_geoms:
+        body = int(model.geom_bodyid[g])
+        extent = float(np.linalg.norm(model.geom_pos[g]) + model.geom_rbound[g])
+        if body != index.torso:  # a leg: its hip's distance plus the leg's reach about the hip
+            extent += float(np.linalg.norm(model.body_pos[body][[0, 2]]))
+        reach = max(reach, extent)
+    return reach
+
+
 # -- watching the obstacle -----------------------------------------------------------------------
 
 class Monitor:
@@ -245,7 +262,7 @@ class Monitor:
         self.landed = False
         self._wall_geom = (mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "wall")
                            if isinstance(obstacle, Wall) else -1)
-        self._robot = set(int(g) for g in self.geoms)
+        self.reach = robot_reach(model, index)
 
     def start(self, sim) -> None:
         self._every = max(1, round(1.0 / (self.hz * sim.dt)))
@@ -255,35 +272,42 @@ class Monitor:
         return self._next
 
     def update(self, sim, step: int) -> None:
+        """One look. The robot fits in a circle of radius ``reach`` about the body centre: the
+        exact bounding boxes are only worked out when that circle could beat the closest
+        approach so far or touch."""
         self._next = step + self._every
         d, ob = sim.data, self.obstacle
-        x = d.xpos[sim.index.torso][0]
+        pos = d.xpos[sim.index.torso]
+        x, z, r = pos[0], pos[2], self.reach
         if isinstance(ob, Pond):
-            if x < ob.x0 - 0.5 or x > ob.x1 + 0.5:
+            if x + r < ob.x0 or x - r > ob.x1:
+                return
+            coarse = z - r - ob.water_z
+            if coarse >= self.min_clearance:
                 return
             b = geom_bounds(self.model, d, self.geoms)
             over = (b[:, 1] > ob.x0) & (b[:, 0] < ob.x1)
             if over.any():
-                low = float(b[over, 2].min())
-                gap = low - ob.water_z
+                gap = float(b[over, 2].min()) - ob.water_z
                 self.min_clearance = min(self.min_clearance, gap)
                 if gap < 0 and self.wet is None:
                     self.wet = {"t": sim.time, "x": float(x), "depth_m": -gap}
             return
         if self.landed:
             return
-        z = d.xpos[sim.index.torso][2]
-        if x < ob.x - 1.0 or z > ob.height + 2.0:
+        if x - r > ob.x + 0.05:  # wholly over the top: from here on it is landing
+            self.landed = True
+            return
+        dx, dz = ob.x - x, z - ob.height
+        coarse = (math.hypot(dx, dz) if dx > 0 and dz > 0 else (dx if dx > 0 else dz)) - r
+        if coarse >= self.min_clearance:
             return
         b = geom_bounds(self.model, d, self.geoms)
-        if b[:, 0].min() > ob.x + 0.05:  # wholly over the top: from here on it is landing
-            self.landed = True
-        else:
-            dx = ob.x - b[:, 1]  # > 0: wholly before the face
-            dz = b[:, 2] - ob.height  # > 0: wholly above the top
-            gap = np.where((dx > 0) & (dz > 0), np.hypot(dx, dz), np.where(dx > 0, dx, dz))
-            self.min_clearance = min(self.min_clearance, float(gap.min()))
-        if d.ncon and self.face_touch is None:
+        dx = ob.x - b[:, 1]  # > 0: wholly before the face
+        dz = b[:, 2] - ob.height  # > 0: wholly above the top
+        gap = np.where((dx > 0) & (dz > 0), np.hypot(dx, dz), np.where(dx > 0, dx, dz))
+        self.min_clearance = min(self.min_clearance, float(gap.min()))
+        if d.ncon and self.face_touch is None and coarse < 0.05:
             for i in range(d.ncon):
                 c = d.contact[i]
                 if self._wall_geom in (c.geom1, c.geom2) and c.pos[2] < ob.height - 0.01:

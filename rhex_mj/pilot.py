@@ -14,20 +14,30 @@ the clock alone. In flight, at ``control_hz``:
   interval is an angular-momentum step tau dt, which the legs take as a speed step
   tau dt / (2 I_leg). The legs are speed servos (``gait.command_hip``).
 
-Three facts about flying with legs as reaction wheels (``shared/FLIGHT-NOTES.md``) shape the leg
-patterns, all computed from the model rather than typed in:
+Four facts about flying with legs as reaction wheels (``shared/FLIGHT-NOTES.md``, and what this
+simulator showed) shape the leg patterns, all computed from the model rather than typed in:
 
 - **trim**: with the legs standing the CoM is ~1 mm ahead of the thrust line; at full thrust that
   pitches the nose down. Before take-off the legs go to the angle that puts the CoM on the thrust
-  line (``Airframe.trim_angle``: each leg's CoM straight below its hip for a central thruster).
+  line (``Airframe.trim``: each leg's CoM straight below its hip for a central thruster).
 - **pairs half a turn apart**: a spinning leg is a pendulum under thrust, and its swinging CoM
-  torques the body. The two legs of a pair (left and right at one hip station) fly half a turn
+  torques the body. The two legs of the wheel pair (front left and right) fly half a turn
   apart, so their combined CoM stays on the hip axis whatever their common angle: the body feels
   no torque from their spinning, only the motors' torque.
-- **momentum**: a walking robot's legs carry angular momentum; stopping them in the air would
-  throw it into the body. Taking off from a walk, every pair keeps spinning at the common speed
-  that keeps the body's pitch rate where it was (a flywheel); before touchdown the legs glide
-  back into the gait's clock, whose mean speed that is, and walk on landing.
+- **momentum**: only thrust acting through a CoM offset can change the robot's angular momentum
+  in the air. The middle and rear pairs are *tabs*: tilted a little off the trim they move the
+  CoM off the thrust line and the thrust torques the body, which steers the robot's angular
+  momentum (MuJoCo's subtree momentum) to zero: the wheel legs neither run away (pitfall 2) nor
+  land spinning (pitfall 5). A take-off from a walk first catches the gait's leg momentum in the
+  front and middle pairs (spinning on at the speed that stops the body's pitch rate).
+- **yaw**: the fans' torques cancel and no force in the air has a yaw arm, so a yaw rate the
+  robot has at lift-off stays for the whole flight, and a yawed body's legs pitch it by only
+  cos(yaw) (the PD divides by it). Standing, the robot lifts off without one; walking, the
+  tripod gait's last ground forces leave ~0.1-0.4 rad/s however slowly the thrust takes the
+  weight off (``takeoff_ramp_s``), enough to turn it tens of degrees over the pond. So the pond
+  mission walks to its take-off point, stops, and takes off standing (``takeoff = "halt"``);
+  ``"walk"`` is the thesis's fans-on-while-walking, kept for study. Either way the robot lands
+  standing, hovering over its landing point, and walks on once its legs have stood up.
 """
 
 from __future__ import annotations
@@ -42,8 +52,8 @@ import numpy as np
 from rhex_mj.battery import Battery, current_share
 from rhex_mj.errors import RhexError
 from rhex_mj.forces import GRAVITY_MPS2, ForceModel
-from rhex_mj.gait import LEG_PHASE, TWO_PI, BuehlerClock, Gait, command_hip, nearest_turn
-from rhex_mj.model import LEGS, RobotIndex
+from rhex_mj.gait import TWO_PI, BuehlerClock, Gait, command_hip, nearest_turn
+from rhex_mj.model import RobotIndex
 
 PHASES = ("stand", "walk", "take-off", "climb", "cruise", "descend", "land", "refused", "failed")
 """Phase names; the log's ``phase`` column holds the index into this tuple."""
@@ -52,6 +62,13 @@ STAND, WALK, TAKEOFF, CLIMB, CRUISE, DESCEND, LAND, REFUSED, FAILED = range(len(
 TAKEOFFS = ("walk", "halt", "stand")
 """walk: the fans come on while walking; halt: walk, stop at the take-off point, take off from
 standing; stand: the mission starts standing."""
+
+SLOW_BEAT = 5
+"""In flight the flywheel and tab loops run every SLOW_BEAT-th event; the PD every event."""
+
+GROUND_BEAT = 4
+"""On the ground the pilot runs every GROUND_BEAT-th control interval (its glides are at constant
+speed, so they are exact at any beat)."""
 
 LIFT_M = 0.04
 """Lift-off: no contact and the body this much above its standing height (a walking robot's
@@ -232,6 +249,7 @@ class Gains:
     tab_speed_rad_s: float = 8.0
     min_thrust_to_weight: float = 1.05
     reserve_fraction: float = 0.15
+    battery_check: bool = True  # False: fly even if the estimate says the charge will not do
 
 
 # -- leg patterns --------------------------------------------------------------------------------
@@ -305,10 +323,16 @@ class Pairs:
             out[left], out[right] = c + s, c - s
         return out
 
-    def command(self, sim, t: float, dt: float) -> None:
+    def blending(self, t: float) -> bool:
+        return t - self.t0 < self.blend_s + 1e-9
+
+    def command(self, sim, t: float, dt: float, pairs=(0, 1, 2)) -> None:
+        """Command the legs of ``pairs`` (a pair not commanded turns on at its last speed, as
+        ``advance`` assumes)."""
         a0, a1 = self.angles(t), self.angles(t + dt)
-        for leg in range(6):
-            command_hip(sim, leg, a0[leg], (a1[leg] - a0[leg]) / dt)
+        for p in pairs:
+            for leg in PAIRS[p]:
+                command_hip(sim, leg, a0[leg], (a1[leg] - a0[leg]) / dt)
 
 
 # -- the pilot -----------------------------------------------------------------------------------
@@ -353,7 +377,7 @@ class Pilot:
                     f"{g.min_thrust_to_weight:g}: it cannot lift off, so it stayed on the ground")
         need = self.estimated_flight_share()
         have = self.battery.remaining - g.reserve_fraction
-        if need > have:
+        if need > have and g.battery_check:
             hover = air.weight_n / air.max_thrust_n
             return (f"not enough battery: {plan.description} needs about {100 * need:.0f} % of the "
                     f"charge ({self.estimated_flight_s():.0f} s of flight; the battery lasts "
@@ -427,8 +451,10 @@ class Pilot:
             if g is not None and g <= step:
                 gait.update(sim, step)
         if step >= self._next:
-            self._next = step + self._every
             self._control(sim)
+            # on the ground the pilot only watches (the gait drives the legs): a slower beat
+            slow = self.phase in (WALK, STAND, REFUSED, FAILED) and not isinstance(self._legs, Pairs)
+            self._next = step + (self._every * GROUND_BEAT if slow else self._every)
 
     # -- one control event --------------------------------------------------------------------
     def _set_phase(self, sim, phase: int) -> None:
@@ -466,7 +492,7 @@ class Pilot:
 
         # -- on the ground, before flying and after landing ---------------------------------
         if phase in (WALK, STAND, REFUSED):
-            if isinstance(self._legs, Glide) and self._legs.command(sim, t, self.ctrl_dt):
+            if isinstance(self._legs, Glide) and self._legs.command(sim, t, self.ctrl_dt * GROUND_BEAT):
                 self._legs = None
             if phase == REFUSED:
                 return
@@ -600,7 +626,14 @@ class Pilot:
         legs.speed[FRONT] = w = max(-cap, min(cap, w))
         if abs(w) > self.max_leg_speed:
             self.max_leg_speed = abs(w)
-        share = min(1.0, dt / g.share_s)
+        self._beat += 1
+        if self._beat < SLOW_BEAT and not legs.blending(sim.time):
+            legs.command(sim, sim.time, dt, (FRONT,))
+            return
+        # every SLOW_BEAT-th event: the flywheel and the tabs (slow loops), all legs commanded
+        self._beat = 0
+        span = dt * SLOW_BEAT
+        share = min(1.0, span / g.share_s)
         thrust = self.throttle * air.max_thrust_n
         tilt = 0.0
         if self._tab_slope and thrust > 0.3 * air.weight_n:
@@ -612,7 +645,7 @@ class Pilot:
             if role == FLYWHEEL:
                 legs.speed[p] += (w - legs.speed[p]) * share
             elif role == TAB:
-                legs.steer(p, self._tab_base[p] + tilt, dt, g.tab_speed_rad_s)
+                legs.steer(p, self._tab_base[p] + tilt, span, g.tab_speed_rad_s)
         legs.command(sim, sim.time, dt)
 
     # -- throttle ---------------------------------------------------------------------------------
@@ -676,4 +709,5 @@ class Pilot:
         self._tab_slope = air.com_slope(tab_legs, trim)
         self._h_target = 0.0  # land with the legs slow (FLIGHT-NOTES pitfall 5)
         self._legs = legs
+        self._beat = SLOW_BEAT
         self._fly_legs(sim, legs, float(d.qpos[idx.qpos_pitch]), float(d.qvel[idx.dof_pitch]))

@@ -1,0 +1,208 @@
+"""The hybrid missions, pond and wall (thesis chapter 4, SPEC §8), judged as a user would."""
+
+import json
+import tomllib
+
+import numpy as np
+import pytest
+
+from rhex_mj.config import MissionConfig
+from rhex_mj.errors import RhexError, run_cli
+from rhex_mj.hybrid import Pond, Wall, box_extent, build
+from rhex_mj.mission import main, run_mission
+from rhex_mj.model import load_model
+from rhex_mj.paths import MISSIONS_DIR
+
+JSON_FIELDS = ("takeoff_time_s", "landing_time_s", "airborne_s", "max_height_m", "flight_distance_m",
+               "final_x_m", "final_z_m", "min_clearance_m", "touchdown_speed_mps",
+               "battery_used_fraction", "endurance_s")
+
+
+@pytest.fixture(scope="module")
+def pond():
+    return run_mission("pond")
+
+
+@pytest.fixture(scope="module")
+def wall():
+    return run_mission("wall")
+
+
+def _airborne(log, summary):
+    t = log["t"]
+    return (t >= summary["takeoff_time_s"]) & (t <= summary["landing_time_s"])
+
+
+def test_pond_is_crossed_dry_and_the_robot_walks_on(pond):
+    summary, log, sim = pond
+    assert summary["success"], summary["failure_reason"]
+    for key in JSON_FIELDS + ("pond_x0_m", "pond_x1_m"):
+        assert summary[key] is not None, key
+    x0, x1 = summary["pond_x0_m"], summary["pond_x1_m"]
+    assert x1 - x0 == pytest.approx(5.0)
+    # no robot geom below the water surface over the pond (checked on every geom's bounding box)
+    assert summary["min_clearance_m"] > 0.3
+    assert sim.mission.monitor.wet is None
+    # and from the log alone: while the body is over the water it is high above it
+    over = (log["x"] > x0) & (log["x"] < x1)
+    assert over.any() and (log["z"][over] - sim.mission.airframe.reach_m).min() > summary["water_surface_z_m"]
+    # lands on the far bank, softly and upright, then walks on
+    assert summary["touchdown_x_m"] - 0.2 > x1
+    assert summary["touchdown_speed_mps"] <= 1.5 and abs(summary["touchdown_pitch_deg"]) < 30
+    assert summary["final_phase"] == "walk"
+    assert summary["final_x_m"] - summary["touchdown_x_m"] >= 1.0
+    after = log["t"] > summary["landing_time_s"] + 3.0
+    assert np.abs(log["pitch_deg"][after]).max() < 30
+    assert 0 < summary["battery_used_fraction"] < 0.5
+
+
+def test_pond_flight_against_the_thesis(pond):
+    """Thesis §4.2: ~8 s airborne covering ~12 m, peak above 10 m. Our pilot cruises 3 m above
+    the banks (pond.toml) and lands 3 m past the far edge, so its peak is lower by choice; the
+    flight is as long and as far as the thesis's within a factor of 1.5."""
+    summary, log, _ = pond
+    assert 8.0 / 1.5 < summary["airborne_s"] < 8.0 * 1.5
+    assert 12.0 / 1.5 < summary["flight_distance_m"] < 12.0 * 1.5
+    assert summary["max_height_m"] == pytest.approx(3.0 + 0.11, abs=0.3)
+    air = _airborne(log, summary)
+    # the thrust stays within the design's capacity and the flight within the battery
+    assert log["thrust_n"].max() <= 5.88 * 9.81 + 1e-6
+    assert summary["battery_used_fraction"] * summary["endurance_s"] < summary["airborne_s"]
+    assert np.abs(log["pitch_deg"][air]).max() < 20
+
+
+def test_wall_is_climbed_without_touching_its_face_and_landed_on(wall):
+    summary, log, sim = wall
+    assert summary["success"], summary["failure_reason"]
+    for key in JSON_FIELDS + ("wall_x_m", "wall_height_m"):
+        assert summary[key] is not None, key
+    assert sim.mission.monitor.face_touch is None
+    assert summary["min_clearance_m"] > 0.3
+    # climbs above 7 m (thesis Fig. 4.6) and lands on the 4 m deep top, softly and upright
+    assert summary["max_height_m"] > summary["wall_height_m"] + 0.5
+    wx, depth = summary["wall_x_m"], summary["wall_depth_m"]
+    assert wx + 0.2 < summary["touchdown_x_m"] < wx + depth - 0.2
+    assert summary["final_z_m"] > summary["wall_height_m"]
+    assert summary["touchdown_speed_mps"] <= 1.5 and abs(summary["touchdown_pitch_deg"]) < 30
+    assert summary["final_phase"] == "stand"
+    # the body never passes below the top while it is over the wall
+    over = (log["x"] > wx - 0.25) & (log["x"] < wx + depth)
+    assert (log["z"][over] > summary["wall_height_m"]).all()
+
+
+def test_wall_flight_has_the_thesis_shape(wall):
+    """Thesis §4.3: straight up first (no x motion), then pitched so x grows about linearly."""
+    summary, log, _ = wall
+    t, x, z = log["t"], log["x"], log["z"]
+    climbing = (t > summary["takeoff_time_s"]) & (z < summary["wall_height_m"])
+    assert np.ptp(x[climbing]) < 0.1  # no forward motion below the top
+    travel = x.max() - x[0]
+    mid = (x > x[0] + 0.25 * travel) & (x < x[0] + 0.75 * travel)
+    fit = np.polyfit(t[mid], x[mid], 1)
+    residual = x[mid] - np.polyval(fit, t[mid])
+    assert fit[0] > 0.5 and np.abs(residual).max() < 0.1  # about linear, at ~1 m/s
+    speeding_up = (x > x[0] + 0.02) & (x <= x[0] + 0.25 * travel)
+    assert log["pitch_deg"][speeding_up].min() < -3  # nose down pushes it forward (the PD's doing)
+    assert 5 < summary["airborne_s"] < 16  # the prototype of FLIGHT-NOTES: ~10 s
+
+
+def test_option_1_cannot_fly_the_wall_and_says_why(tmp_path):
+    out = tmp_path / "wall.json"
+    plots = tmp_path / "plots"
+    assert main(["wall", "--option", "1", "--quiet", "--json", str(out), "--plot", str(plots)]) == 0
+    summary = json.loads(out.read_text())
+    assert summary["success"] is False
+    assert "not enough thrust" in summary["failure_reason"]
+    assert "cannot lift off" in summary["failure_reason"]
+    assert summary["sim_time_s"] < 5.0  # decided up front, not after a long struggle
+    assert summary["takeoff_time_s"] is None and summary["max_height_m"] < 0.2
+    names = sorted(p.name for p in plots.iterdir())
+    assert names == ["mission.png", "path.png", "pitch.png", "thrust.png", "x.png", "z.png"]
+    assert all((plots / n).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for n in names)
+
+
+def test_option_1_stops_at_the_pond_instead_of_walking_in():
+    summary, log, sim = run_mission("pond", {"design.option": 1})
+    assert summary["success"] is False and "not enough thrust" in summary["failure_reason"]
+    assert summary["final_x_m"] < summary["pond_x0_m"] - 0.2
+    assert sim.mission.monitor.wet is None
+    assert summary["final_phase"] == "refused"
+
+
+def test_a_wall_taller_than_the_battery_is_refused():
+    summary, _, _ = run_mission("wall", {"world.wall_height_m": 150.0})
+    assert summary["success"] is False
+    assert summary["failure_reason"].startswith("not enough battery")
+    assert "150 m wall" in summary["failure_reason"]
+    assert summary["sim_time_s"] < 5.0
+
+
+def test_running_out_of_battery_in_the_air_is_a_failure():
+    summary, log, sim = run_mission("wall", {"battery.used_fraction": 0.95,
+                                             "battery.check_before_flight": False})
+    assert summary["success"] is False
+    assert summary["failure_reason"].startswith("battery exhausted at t = ")
+    assert summary["battery_used_fraction"] == pytest.approx(0.05)
+    battery = sim.mission.pilot.battery
+    t = log["t"]
+    after = t > battery.exhausted_at_s + 0.02
+    assert (log["thrust_n"][after] == 0).all()  # the fans stopped: it fell
+    assert summary["final_z_m"] < 0.3 and summary["sim_time_s"] < 15.0
+
+
+def _xml_box(path, name):
+    return box_extent(load_model(path), name)
+
+
+def test_world_xml_and_mission_file_agree():
+    pond_cfg = tomllib.loads((MISSIONS_DIR / "pond.toml").read_text())["world"]
+    near = _xml_box(MISSIONS_DIR / "pond.xml", "near_bank")
+    far = _xml_box(MISSIONS_DIR / "pond.xml", "far_bank")
+    water = _xml_box(MISSIONS_DIR / "pond.xml", "water")
+    assert near == pytest.approx((pond_cfg["near_bank_start_x_m"], pond_cfg["pond_x0_m"],
+                                  pond_cfg["pond_floor_z_m"], pond_cfg["bank_top_z_m"]))
+    assert far == pytest.approx((pond_cfg["pond_x1_m"], pond_cfg["far_bank_end_x_m"],
+                                 pond_cfg["pond_floor_z_m"], pond_cfg["bank_top_z_m"]))
+    assert water == pytest.approx((pond_cfg["pond_x0_m"], pond_cfg["pond_x1_m"],
+                                   pond_cfg["pond_floor_z_m"], pond_cfg["water_surface_z_m"]))
+    wall_cfg = tomllib.loads((MISSIONS_DIR / "wall.toml").read_text())["world"]
+    assert _xml_box(MISSIONS_DIR / "wall.xml", "wall") == pytest.approx(
+        (wall_cfg["wall_x_m"], wall_cfg["wall_x_m"] + wall_cfg["wall_depth_m"], 0.0,
+         wall_cfg["wall_height_m"]))
+    assert wall_cfg["wall_height_m"] == 7.0 and wall_cfg["wall_depth_m"] >= 3.0
+    assert pond_cfg["pond_x1_m"] - pond_cfg["pond_x0_m"] == 5.0
+    # the water is drawn, never collides
+    m = load_model(MISSIONS_DIR / "pond.xml")
+    g = [i for i in range(m.ngeom) if m.geom(i).name == "water"][0]
+    assert m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0
+
+
+def test_the_mission_file_moves_the_world():
+    sim = build(MissionConfig.load("wall", {"world.wall_height_m": 5.0, "world.wall_x_m": 1.5}))
+    assert box_extent(sim.model, "wall") == pytest.approx((1.5, 5.5, 0.0, 5.0))
+    assert isinstance(sim.mission.obstacle, Wall) and sim.mission.obstacle.surface(3.0) == 5.0
+    assert sim.mission.pilot.plan.safe_z_m > 5.0 + sim.mission.airframe.reach_m
+    pond = build(MissionConfig.load("pond", {"world.pond_x1_m": 15.5})).mission.obstacle
+    assert isinstance(pond, Pond) and pond.surface(15.0) == pond.floor_z and pond.surface(16.0) == 0.0
+
+
+@pytest.mark.parametrize("overrides, words", [
+    ({"world.pond_x1_m": 8.0}, "pond_x0_m < pond_x1_m"),
+    ({"pilot.takeoff": "jump"}, "pilot.takeoff"),
+    ({"pilot.climb_rate_mps": -1.0}, "pilot.climb_rate_mps must be > 0"),
+    ({"pilot.land_beyond_edge_m": 40.0}, "no far bank"),
+])
+def test_bad_mission_values_are_one_clear_error(overrides, words):
+    with pytest.raises(RhexError, match=words.replace("(", r"\(")):
+        build(MissionConfig.load("pond", overrides))
+
+
+def test_bad_command_line_exits_2_without_a_traceback(capsys, tmp_path):
+    assert run_cli(main, ["pond", "--option", "99", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error:") and "\n" not in err and "Traceback" not in err
+    assert run_cli(main, ["ground", "--option", "6", "--quiet"]) == 2
+    assert "pond, wall" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["wall", "--battery", "zero"])
+    assert exc.value.code == 2

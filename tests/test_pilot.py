@@ -1,0 +1,158 @@
+"""The hybrid controller's pieces (rhex_mj.pilot) against first principles, without a mission run."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from rhex_mj.battery import Battery
+from rhex_mj.design import Design, build_model
+from rhex_mj.forces import ForceModel
+from rhex_mj.gait import BuehlerClock, command_hip
+from rhex_mj.model import RobotIndex
+from rhex_mj.pilot import PAIRS, TAB, WHEEL, Airframe, FlightPlan, Gains, Pairs, Pilot
+
+
+@pytest.fixture(scope="module")
+def robot():
+    model, thrusters = build_model(Design.of(6, 1))
+    forces = ForceModel(model, thrusters)
+    return model, forces, Airframe.of(model, forces)
+
+
+def _posed(model, angles):
+    """MjData with the legs at ``angles`` (a free robot well above the floor)."""
+    idx = RobotIndex.of(model)
+    d = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, d, 0)
+    d.qpos[idx.qpos_z] = 1.0
+    for i, a in enumerate(angles):
+        d.qpos[idx.hip_qpos[i]] = a
+        d.act[idx.hip_act_state[i]] = a
+    mujoco.mj_forward(model, d)
+    return idx, d
+
+
+def _com_x_from_thrust_line(model, angles):
+    idx, d = _posed(model, angles)
+    return float(d.subtree_com[idx.torso][0] - d.xpos[idx.torso][0])
+
+
+def test_airframe_reads_the_selected_design(robot):
+    _, forces, air = robot
+    assert air.mass_kg == pytest.approx(4.76, abs=0.005)  # SPEC §7: with the legs
+    assert air.max_thrust_n == pytest.approx(5.88 * 9.81, rel=1e-3)
+    assert air.thrust_to_weight == pytest.approx(5.88 / 4.7595, rel=1e-3)
+    # a leg about its hip: centroidal 3.124e-5 + m r^2 with r = 0.06 m (SPEC §2)
+    assert air.leg_inertia == pytest.approx(3.124e-5 + 0.02592 * 0.06 ** 2, rel=0.01)
+    assert 0.0177 < air.pitch_inertia < 0.03  # the body's 0.0177 plus legs, fans, packs
+
+
+def test_trim_puts_the_com_on_the_thrust_line(robot):
+    model, _, air = robot
+    standing = _com_x_from_thrust_line(model, [0.0] * 6)
+    assert standing == pytest.approx(6 * 0.02592 * 0.0322 / air.mass_kg, rel=0.02)  # ~1 mm ahead
+    trimmed = _com_x_from_thrust_line(model, [air.trim_angle] * 6)
+    assert abs(trimmed) < 1e-6
+    # each leg's CoM then sits straight below its hip: angle atan(0.0322 / 0.0506)
+    assert air.trim_angle == pytest.approx(math.atan2(0.0322, 0.0506), abs=1e-6)
+    # the front pair half a turn apart keeps its CoM on the hip axis at any common angle
+    trim, residual = air.trim(range(2, 6))
+    for c in (0.0, 1.0, 2.5):
+        angles = [c + math.pi / 2, c - math.pi / 2] + [trim] * 4
+        assert abs(_com_x_from_thrust_line(model, angles)) < 1e-6
+    assert abs(residual) < 1e-9
+
+
+def test_trim_solves_an_offset_design():
+    """With something heavy ahead of the thruster the legs must pull the CoM back."""
+    legs = tuple((0.0322, -0.0506) for _ in range(6))
+    air = Airframe(mass_kg=5.0, max_thrust_n=60.0, pitch_inertia=0.03, leg_inertia=1.2e-4,
+                   reach_m=0.11, drag_k=0.04, leg_mass=(0.02592,) * 6, leg_com=legs,
+                   com_need=-5.0 * 0.0004)  # the rest sits 0.4 mm ahead: legs must give -0.4 mm
+    angle, residual = air.trim(range(6))
+    got = sum(m * (x * math.cos(angle) + z * math.sin(angle)) for m, (x, z) in zip(air.leg_mass, legs))
+    assert got == pytest.approx(air.com_need, abs=1e-12) and residual == pytest.approx(0.0, abs=1e-12)
+    assert angle > math.atan2(0.0322, 0.0506)  # swung further back than the symmetric trim
+    # more than the legs can give: the nearest they get, and the offset left, say so
+    far = Airframe(**{**air.__dict__, "com_need": -1.0})
+    _, left = far.trim(range(6))
+    assert left < 0
+    # d(CoM x)/d(angle) against a finite difference
+    a, h = 0.5, 1e-6
+    f = lambda t: sum(m * (x * math.cos(t) + z * math.sin(t)) for m, (x, z) in zip(air.leg_mass, legs)) / air.mass_kg
+    assert air.com_slope(range(6), a) == pytest.approx((f(a + h) - f(a - h)) / (2 * h), rel=1e-6)
+
+
+def test_a_legs_spin_pitches_the_body_the_other_way(robot):
+    """Momentum, no gravity: the front pair spun at w pitches the body at 2 I_leg w / I about the
+    same axis; the pilot's PD relies on this sign and size."""
+    _, _, air = robot
+    model = build_model(Design.of(6, 1))[0]  # a fresh copy: gravity off here only
+    model.opt.gravity[:] = 0.0
+    a = air.trim_angle
+    idx, d = _posed(model, [a + math.pi / 2, a - math.pi / 2] + [a] * 4)
+
+    class Sim:  # what command_hip needs
+        pass
+
+    sim = Sim()
+    sim.index, sim.data = idx, d
+    w = -20.0
+    for leg in (0, 1):
+        command_hip(sim, leg, float(d.act[idx.hip_act_state[leg]]), w)
+    mujoco.mj_step(model, d, nstep=50)
+    spin = float(np.mean(d.qvel[idx.hip_dof[:2]]))
+    assert spin == pytest.approx(w, rel=0.02)
+    rate = float(d.qvel[idx.dof_pitch])
+    assert rate == pytest.approx(2 * air.leg_inertia * spin / air.pitch_inertia, rel=0.03)
+    assert rate < 0  # legs spun backward: nose down
+    mujoco.mj_subtreeVel(model, d)
+    assert abs(d.subtree_angmom[idx.torso][1]) < 1e-6  # nothing external: momentum stays 0
+
+
+def test_pairs_fly_half_a_turn_apart_and_tabs_together():
+    angles = [0.3, 2.9, 1.0, 1.4, 0.2, 0.9]
+    p = Pairs(0.0, angles, (WHEEL, TAB, TAB), blend_s=0.25)
+    start = p.angles(0.0)
+    assert start == pytest.approx(angles)  # the switch itself moves no leg
+    p.speed[0] = 10.0
+    p.advance(0.5)
+    end = p.angles(0.5)
+    left, right = PAIRS[0]
+    assert abs(math.remainder(end[left] - end[right], 2 * math.pi)) == pytest.approx(math.pi)
+    for pair in PAIRS[1:]:
+        assert math.remainder(end[pair[0]] - end[pair[1]], 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+    # the split is equal and opposite: the pair's common angle only moved by the wheel's turn
+    assert (end[left] + end[right]) / 2 == pytest.approx((angles[0] + angles[1]) / 2 + 10.0 * 0.5)
+
+
+def _pilot(air, **gains):
+    plan = FlightPlan(takeoff="stand", takeoff_x_m=0.0, safe_z_m=7.8, cruise_z_m=8.1,
+                      descent_x_m=3.0, landing_speed_mps=0.0, surface=lambda x: 7.0 if x > 1 else 0.0,
+                      description="the flight over the 7 m wall")
+    return Pilot(plan, Gains(**gains), air, Battery(67.0), BuehlerClock())
+
+
+def test_pd_gains_come_from_the_inertia(robot):
+    _, _, air = robot
+    pilot = _pilot(air, pitch_natural_hz=0.8, pitch_damping_ratio=0.9)
+    w = 2 * math.pi * 0.8
+    assert pilot.kp == pytest.approx(air.pitch_inertia * w * w)
+    assert pilot.kd == pytest.approx(2 * 0.9 * w * air.pitch_inertia)
+
+
+def test_preflight_refuses_with_a_reason(robot):
+    _, _, air = robot
+    assert _pilot(air).refusal is None
+    weak = Airframe(**{**air.__dict__, "max_thrust_n": 16.1})
+    reason = _pilot(weak).refusal
+    assert "not enough thrust" in reason and "0.34" in reason
+    tired = _pilot(air)
+    tired.battery = Battery(67.0, used=0.9)
+    reason = tired.preflight()
+    assert reason.startswith("not enough battery") and "7 m wall" in reason
+    # the estimate is of the right size: a 7 m wall flight is ~10-20 s of near-hover thrust
+    assert 8.0 < tired.estimated_flight_s() < 25.0
+    assert 0.05 < tired.estimated_flight_share() < 0.4
