@@ -30,6 +30,13 @@ from rhex_mj.errors import ArgumentParser, RhexError, positive_float, positive_i
 FRAME_COST_FRAMES = 60
 
 
+def _cpu_s(*who: int) -> float:
+    """User + system CPU seconds of this process and/or its waited-for children."""
+    import resource
+
+    return sum(r.ru_utime + r.ru_stime for r in map(resource.getrusage, who))
+
+
 def _frame_costs(sim, n: int = FRAME_COST_FRAMES) -> dict:
     """ms a 640x480 frame (render only, no caption) for each quality, on a walking robot."""
     from rhex_mj import render
@@ -74,6 +81,9 @@ def baseline(mission: str, seconds: float | None = None) -> dict:
 
     m, d = sim.model, mujoco.MjData(sim.model)
     with tempfile.TemporaryDirectory() as tmp:
+        import resource
+
+        cpu0 = _cpu_s(resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         with (render.VideoRecorder(Path(tmp) / "baseline.mp4", settings) as video,
               render.FrameRenderer(m, settings) as renderer):
@@ -82,8 +92,10 @@ def baseline(mission: str, seconds: float | None = None) -> dict:
                 mujoco.mj_fwdPosition(m, d)  # positions, cameras: all a frame needs
                 video.write(renderer.render_data(d, caption))
         render_encode_s = time.perf_counter() - t0
+        render_encode_cpu_s = _cpu_s(resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN) - cpu0
     result = {"mission": mission, "sim_seconds": seconds, "frames": len(states),
-              "headless_s": headless_s, "render_encode_s": render_encode_s}
+              "headless_s": headless_s, "render_encode_s": render_encode_s,
+              "render_encode_cpu_s": render_encode_cpu_s}
     build = build_mission(mission)
     build.advance(1000)
     result.update(_frame_costs(build))
@@ -99,23 +111,27 @@ def _run_part(argv: list[str]) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _end_to_end(mission: str, extra: list[str]) -> tuple[float, int, int]:
-    """(seconds, frames, bytes) of ``python -m rhex_mj.mission MISSION --video`` as a user runs it."""
+def _end_to_end(mission: str, extra: list[str]) -> tuple[float, int, int, float]:
+    """(seconds, frames, bytes, CPU seconds) of ``python -m rhex_mj.mission MISSION --video``."""
+    import resource
+
     import imageio_ffmpeg
 
     with tempfile.TemporaryDirectory() as tmp:
         video = Path(tmp) / f"{mission}.mp4"
         env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+        cpu0 = _cpu_s(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         out = subprocess.run([sys.executable, "-m", "rhex_mj.mission", mission, "--video",
                               str(video), "--quiet", *extra], capture_output=True, text=True,
                              env=env)
         seconds = time.perf_counter() - t0
+        cpu = _cpu_s(resource.RUSAGE_CHILDREN) - cpu0  # the mission and its ffmpeg
         if out.returncode != 0:
             last = (out.stderr.strip().splitlines() or ["no output"])[-1]
             raise RhexError(f"mission {mission} --video failed: {last}")
         frames, _ = imageio_ffmpeg.count_frames_and_secs(str(video))
-        return seconds, frames, video.stat().st_size
+        return seconds, frames, video.stat().st_size, cpu
 
 
 def render_benchmark(mission: str = "wall", seconds: float | None = None, repeat: int = 1) -> dict:
@@ -130,9 +146,9 @@ def render_benchmark(mission: str = "wall", seconds: float | None = None, repeat
         parts.append(_run_part(["--baseline", mission, *extra]))
         e2e.append(_end_to_end(mission, extra))
     result = min(parts, key=lambda r: r["render_encode_s"])
-    for key in ("ms_per_frame_fast", "ms_per_frame_quality", "headless_s"):
+    for key in ("ms_per_frame_fast", "ms_per_frame_quality", "headless_s", "render_encode_cpu_s"):
         result[key] = min(r[key] for r in parts)
-    end_to_end_s, frames, size = min(e2e)
+    end_to_end_s, frames, size, _ = min(e2e)
     if frames != result["frames"]:
         raise RhexError(f"the end-to-end video has {frames} frames, the baseline "
                         f"{result['frames']}: they did not film the same run")
@@ -140,8 +156,9 @@ def render_benchmark(mission: str = "wall", seconds: float | None = None, repeat
     result.update(end_to_end_s=end_to_end_s, video_bytes=size, ratio=ratio,
                   ms_per_frame_end_to_end=1e3 * end_to_end_s / frames,
                   ok=ratio <= 1.3 and end_to_end_s < 45.0, cpus=os.cpu_count(),
+                  end_to_end_cpu_s=min(c for *_, c in e2e),
                   runs={"render_encode_s": [r["render_encode_s"] for r in parts],
-                        "end_to_end_s": [t for t, _, _ in e2e]},
+                        "end_to_end_s": [t for t, *_ in e2e]},
                   load_average=os.getloadavg()[0])
     return result
 
@@ -157,6 +174,9 @@ def format_result(r: dict) -> str:
         f"  renderer + encoder alone               {r['render_encode_s']:7.2f} s",
         f"  mission --video end to end             {r['end_to_end_s']:7.2f} s"
         f"  ({r['ms_per_frame_end_to_end']:.1f} ms/frame, {r['video_bytes'] / 1e6:.1f} MB)",
+        f"  CPU time (process + ffmpeg)            {r['render_encode_cpu_s']:7.2f} s alone,"
+        f" {r['end_to_end_cpu_s']:.2f} s end to end"
+        f" (ratio {r['end_to_end_cpu_s'] / r['render_encode_cpu_s']:.2f})",
         f"  ratio end to end / render+encode       {r['ratio']:7.2f}"
         f"  ({verdict} the targets: <= 1.3 and < 45 s)",
         f"  runs (s): render+encode {', '.join(f'{t:.1f}' for t in r['runs']['render_encode_s'])};"

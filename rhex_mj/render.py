@@ -320,9 +320,9 @@ class VideoRecorder:
             raise
         return self
 
-    def expected_frames(self, seconds: float, log_dt: float = 0.01) -> int:
-        """Frames a run of ``seconds`` gives: one at t = 0, then every 1/fps up to the last sample."""
-        return int(math.floor((seconds - log_dt) * self.settings.fps + 1e-9)) + 1
+    def expected_frames(self, seconds: float) -> int:
+        """Frames a run of ``seconds`` gives at most: one at t = 0, then one every 1/fps to the end."""
+        return int(math.floor(seconds * self.settings.fps + 1e-9)) + 1
 
     def __call__(self, sim) -> None:
         """Render every frame whose time the simulation has reached (the ``on_sample`` hook)."""
