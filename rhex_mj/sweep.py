@@ -127,6 +127,7 @@ class Report:
     require: list[str] = field(default_factory=list)  # row fields that must be true too
     derived: dict[str, str] = field(default_factory=dict)  # margin name -> expression of fields
     show: list[str] = field(default_factory=list)  # more row fields in the setups table
+    setup: list[str] = field(default_factory=list)  # the variables that make a setup (default: all)
 
 
 _EXPR_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Add, ast.Sub, ast.Mult, ast.Div,
@@ -359,13 +360,18 @@ def load_sweep(path: str | Path) -> SweepSpec:
     show = rep.get("show", [])
     if not isinstance(show, list) or not all(isinstance(m, str) for m in show):
         raise _err(path, "report.show", "must be a list of row field names (e.g. design_mass_kg)")
-    unknown = set(rep) - {"margins", "cost", "map", "require", "show"}
+    setup = rep.get("setup", [])
+    names = [v.name for v in variables]
+    if not isinstance(setup, list) or not all(n in names for n in setup):
+        raise _err(path, "report.setup", f"must list variables of the sweep ({', '.join(names)})")
+    unknown = set(rep) - {"margins", "cost", "map", "require", "show", "setup"}
     if unknown:
         raise _err(path, f"report.{sorted(unknown)[0]}",
-                   "is not a report setting (margins, cost, map, require, show)")
+                   "is not a report setting (margins, cost, map, require, show, setup)")
     parsed = [parse_margin(path, m) for m in margins]
     spec.report = Report(margins=[n for n, _ in parsed], cost=rep.get("cost"), require=require,
-                         derived={n: e for n, e in parsed if e is not None}, show=show)
+                         derived={n: e for n, e in parsed if e is not None}, show=show,
+                         setup=setup)
     if "map" in rep:
         m = rep["map"]
         names = [v.name for v in variables]
@@ -1036,6 +1042,20 @@ def sweep_benchmark(**kwargs) -> dict:
 # Command line
 # ---------------------------------------------------------------------------------------------
 
+def unknown_keys(spec: SweepSpec) -> list[str]:
+    """Variables that name no value of their mission file: a default in the code, or a typo."""
+    from rhex_mj.config import MissionConfig
+
+    notes = []
+    for mission in spec.missions:
+        config = MissionConfig.load(mission)
+        for var in spec.variables:
+            if var.applies(mission) and config.raw(var.name, None) is None:
+                notes.append(f"{var.name} is not in {config.path.name} (a default of the code,"
+                             " or a typo?)")
+    return notes
+
+
 def build_parser() -> ArgumentParser:
     p = ArgumentParser(prog="python -m rhex_mj.sweep",
                        description="Run a parametric sweep of missions in parallel (resumable).")
@@ -1054,6 +1074,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     spec = load_sweep(args.sweep)
     if args.scheduler and not (args.scheduler == "local" or "://" in args.scheduler):
         raise RhexError(f"--scheduler {args.scheduler!r}: give tcp://HOST:PORT or 'local'")
+    if not args.quiet:
+        for note in unknown_keys(spec):
+            print(f"note: {note}", file=sys.stderr)
     out = args.out or Path("sweeps") / spec.name
     result = sweep(spec, out, workers=args.workers, resume=args.resume, scheduler=args.scheduler,
                    progress=not args.quiet and sys.stderr.isatty())

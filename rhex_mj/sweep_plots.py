@@ -90,9 +90,19 @@ def row_cost(row: Mapping[str, Any], field: str | None) -> float | None:
     return None
 
 
+def setup_names(rows, spec) -> list[str]:
+    """The inputs that make a setup: ``[report] setup``, else every swept input (not mc.*)."""
+    return list(spec.report.setup) if spec.report.setup else input_names(rows)
+
+
 def setups(rows: Sequence[Mapping[str, Any]], spec) -> list[dict]:
-    """One entry per setup: its inputs, per-mission successes, worst margins, cost."""
-    names = input_names(rows)
+    """One entry per setup: its inputs, per-mission successes, worst margins, cost.
+
+    The rows of a setup are every run with its inputs: the missions, the Monte-Carlo seeds and
+    any swept input that is not part of the setup (a wall height, say): a setup counts when it
+    succeeds in all of them.
+    """
+    names = setup_names(rows, spec)
     groups: dict[tuple, list] = defaultdict(list)
     for r in rows:
         groups[setup_key(r, names)].append(r)
@@ -232,6 +242,10 @@ def _fmt(v: Any) -> str:
 def mission_label(mission: str) -> str:
     """A mission's name, or a mission file's stem (``/x/my_wall.toml`` -> ``my_wall``)."""
     return Path(mission).stem if mission.endswith(".toml") else mission
+
+
+def _sortable(v: Any) -> tuple:
+    return (0, float(v), "") if _is_number(v) else (1, 0.0, repr(v))
 
 
 def _short(name: str) -> str:
@@ -382,11 +396,15 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
         lines.append(f"This invocation ran {ran} of them in {wall_s:.1f} s"
                      + (f" ({ran / wall_s:.2f} runs/s)." if wall_s > 0 else "."))
     all_names = in_spec_order(input_names(rows), spec)
-    names = varied(rows, all_names)
-    fixed = [n for n in all_names if n not in names and rows]
+    fixed = [n for n in all_names if n not in varied(rows, all_names) and rows]
+    names = varied(rows, in_spec_order(setup_names(rows, spec), spec))
+    conditions = [n for n in varied(rows, all_names) if n not in names]
     mc = spec.monte_carlo.active
     if fixed:
         lines += ["", "Fixed for every run: " + ", ".join(f"{n} = {_fmt(rows[0].get(n))}" for n in fixed) + "."]
+    if conditions and spec.report.setup:
+        lines += ["", "A setup is " + ", ".join(names) + "; it counts when it succeeds over every "
+                  + ", ".join(conditions) + " of the sweep (the counts below are over those runs)."]
     if entries:
         lines += ["", "## Setups", ""]
         header = [_short(n) for n in names]
@@ -396,7 +414,8 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
             header.append("cost EUR")
         header += list(spec.report.show) + ["counts"]
         order = sorted(entries, key=lambda e: (not e["complete"], e["cost"] is None,
-                                               e["cost"] if e["cost"] is not None else 0.0))
+                                               e["cost"] if e["cost"] is not None else 0.0,
+                                               [_sortable(e["inputs"][n]) for n in names]))
         body = []
         for e in order[:60]:
             cells = [e["inputs"][n] for n in names]
@@ -413,6 +432,7 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
         if len(order) > 60:
             lines.append(f"\n({len(order) - 60} more setups in table.csv)")
         complete = [e for e in entries if e["complete"]]
+        has_cost = len({e["cost"] for e in entries if e["cost"] is not None}) > 1  # a choice
         if has_cost:
             rules = f" and obeys {', '.join(spec.report.require)}" if spec.report.require else ""
             lines += ["", f"## Cheapest setup that completes every mission{rules}", ""]
@@ -495,7 +515,7 @@ def report(spec, rows: Sequence[Mapping[str, Any]], out: Path, *, wall_s: float 
                                       spec.missions, spec.report.require))
     if spec.report.margins:
         p = plot_cost_margin(entries, spec.report.margins[0], out / "cost_margin.png",
-                             varied(rows, input_names(rows)))
+                             varied(rows, setup_names(rows, spec)))
         if p:
             plots.append(p)
     p = plot_sensitivity(sens, out / "sensitivity.png")

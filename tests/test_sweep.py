@@ -338,3 +338,23 @@ def test_derived_margin_expressions(tmp_path):
     for bad in ("x = __import__('os')", "x = a.b", "x = 1 +"):
         with pytest.raises(RhexError, match="report.margins"):
             sw.parse_margin(tmp_path, bad)
+
+
+def test_example_sweeps_load_and_expand():
+    """Every sweep shipped in missions/sweeps/ parses and names real mission-file values."""
+    from rhex_mj.config import MissionConfig
+    from rhex_mj.paths import MISSIONS_DIR
+
+    files = sorted((MISSIONS_DIR / "sweeps").glob("*.toml"))
+    assert any(f.stem == "thesis_choice" for f in files)
+    for f in files:
+        spec = sw.load_sweep(f)
+        tasks = sw.expand(spec)
+        assert tasks, f.name
+        for var in spec.variables:  # a typo in a dotted name would silently add a new key
+            for mission in spec.missions:
+                if var.applies(mission):
+                    config = MissionConfig.load(mission)
+                    section = var.name.split(".")[0]
+                    assert section == "design" or config.raw(var.name, None) is not None, \
+                        f"{f.name}: {var.name} is not in the {mission} mission file"
