@@ -358,3 +358,20 @@ def test_example_sweeps_load_and_expand():
                     section = var.name.split(".")[0]
                     assert section == "design" or config.raw(var.name, None) is not None, \
                         f"{f.name}: {var.name} is not in the {mission} mission file"
+
+
+def test_a_run_past_its_timeout_is_a_failed_row(tmp_path):
+    spec = sw.load_sweep(write(tmp_path, """
+[sweep]
+missions = ["ground"]
+run_timeout_s = 4.0
+[variables]
+"mission.seconds" = [0.2, 2000.0]
+"""))
+    t0 = time.monotonic()
+    rows = sw.sweep(spec, tmp_path / "out", workers=2, report=False).rows
+    assert time.monotonic() - t0 < 30  # the 2000 s walk (40 s of CPU at best) was cut short
+    slow = next(r for r in rows if r["mission.seconds"] == 2000.0)
+    fast = next(r for r in rows if r["mission.seconds"] == 0.2)
+    assert slow["status"] == "timeout" and "longer than 4 s" in slow["error"]
+    assert fast["status"] == "ok"
