@@ -422,6 +422,10 @@ def judge(config: MissionConfig, sim: Simulation, log) -> dict:
     if reason is None and isinstance(ob, Wall) and monitor.face_touch is not None:
         f = monitor.face_touch
         reason = f"touched the wall's face at t = {f['t']:.2f} s, {f['z']:.2f} m up"
+    if reason is None and pilot.collision is not None:
+        c = pilot.collision
+        reason = (f"hit something while flying ({c['phase']}) at t = {c['t']:.2f} s, "
+                  f"x = {c['x']:.2f} m, z = {c['z']:.2f} m")
     flip = np.flatnonzero(np.abs(pitch) > 90.0)
     if reason is None and flip.size:
         reason = f"flipped over: pitch reached {pitch[flip[0]]:+.0f} deg at t = {t[flip[0]]:.2f} s"
@@ -479,6 +483,8 @@ def judge(config: MissionConfig, sim: Simulation, log) -> dict:
         "touchdown_pitch_deg": td["pitch_deg"] if td else None,
         "touchdown_x_m": td["x"] if td else None,
         "max_abs_pitch_deg": float(np.abs(pitch).max()),
+        "max_abs_yaw_deg": float(np.abs(log["yaw_deg"]).max()),
+        "distance_m": float(x[-1] - x[0]),
         "max_abs_pitch_in_flight_deg": float(np.abs(pitch[flying]).max()) if flying.any() else None,
         "max_leg_speed_rad_s": pilot.max_leg_speed,
         "battery_used_fraction": pilot.battery.used - n("battery.used_fraction", 0.0),

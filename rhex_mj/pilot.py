@@ -63,6 +63,10 @@ TAKEOFFS = ("walk", "halt", "stand")
 """walk: the fans come on while walking; halt: walk, stop at the take-off point, take off from
 standing; stand: the mission starts standing."""
 
+STAND_UP_S = 1.0
+"""Once the thrust is off after touchdown the legs stand up over this long (the wheel pair's
+raised leg first joins its partner in half of it)."""
+
 SLOW_BEAT = 5
 """In flight the flywheel and tab loops run every SLOW_BEAT-th event; the PD every event."""
 
@@ -358,6 +362,7 @@ class Pilot:
         self.pitch_target = 0.0
         self.touchdown: dict | None = None  # first contact after flying: t, x, z, vz, vx, pitch
         self.liftoff_t: float | None = None
+        self.collision: dict | None = None  # first contact while climbing or cruising
         self.phase_times: dict[str, float] = {}
         self.done_at: float | None = None  # when the robot went into its last phase
         self.max_leg_speed = 0.0  # the front (wheel) legs' fastest set-speed in flight, rad/s
@@ -539,22 +544,30 @@ class Pilot:
                 self._set_throttle(0.0)
                 self._finish(sim, FAILED)
                 return
+        elif phase in (CLIMB, CRUISE) and contact and self.collision is None:
+            # touching anything while flying to the landing point is not a landing
+            self.collision = {"t": t, "x": float(x), "z": float(z), "phase": PHASES[phase]}
         elif phase == DESCEND and contact:
             self.touchdown = {"t": t, "x": float(x), "z": float(z), "vz": float(vz),
                               "vx": float(vx), "pitch_deg": math.degrees(qpos[idx.qpos_pitch])}
             self._set_phase(sim, LAND)
             self._land_throttle = self.throttle
+            self._paired_up = False
             self._hold(sim)  # the wheel legs stop where they are (slow by now: momentum ~0)
             phase = LAND
 
-        if phase == LAND:  # thrust down, then stand (or walk on: the gait is running)
+        if phase == LAND:  # thrust down while the legs stand up; then walk on or stay
             ramp = 1.0 - (t - self._phase_t) / g.land_ramp_s
             self._set_throttle(max(0.0, self._land_throttle * ramp))
-            if isinstance(self._legs, Glide):
-                self._legs.command(sim, t, self.ctrl_dt)
-            if ramp <= 0.0:  # the weight is on the legs: stand up straight, then walk on or stay
-                self._glide(sim, self._nearest(sim, [0.0] * 6), 1.0)
-                self._finish(sim, WALK if plan.walk_on else STAND)
+            if isinstance(self._legs, Glide) and self._legs.command(sim, t, self.ctrl_dt):
+                self._legs = None
+            if ramp <= 0.0 and self._legs is None:  # the weight is on the legs: stand up
+                if not self._paired_up:  # first the wheel pair's raised leg joins its partner
+                    self._paired_up = True
+                    self._glide(sim, self._pair_up(sim), STAND_UP_S / 2)
+                else:  # then every leg straight down, each pair's two legs turning together
+                    self._glide(sim, self._nearest(sim, [0.0] * 6), STAND_UP_S)
+                    self._finish(sim, WALK if plan.walk_on else STAND)
             return
 
         # -- vertical: height -> climb rate -> thrust ----------------------------------------
@@ -662,6 +675,19 @@ class Pilot:
     def _nearest(self, sim, angles) -> list[float]:
         """``angles`` shifted by whole turns to be nearest each leg's present set-angle."""
         return [nearest_turn(a, q) for a, q in zip(angles, self._set_angles(sim))]
+
+    def _pair_up(self, sim) -> list[float]:
+        """Each pair's raised leg (of two half a turn apart) onto its partner's angle.
+
+        Standing both up at once would send them opposite ways, and with the lower toe on the
+        ground that is a yaw couple; the raised leg moves in the air alone instead."""
+        now = self._set_angles(sim)
+        out = list(now)
+        for left, right in PAIRS:
+            if abs(math.remainder(now[left] - now[right], TWO_PI)) > 0.3:
+                down, up = sorted((left, right), key=lambda i: abs(math.remainder(now[i], TWO_PI)))
+                out[up] = nearest_turn(now[down], now[up])
+        return out
 
     def _glide(self, sim, target, seconds: float) -> None:
         self._legs = Glide(sim.time, self._set_angles(sim), target, seconds)
