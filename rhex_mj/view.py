@@ -261,6 +261,18 @@ def arrow_ends(model: mujoco.MjModel, data: mujoco.MjData, site: str, thrust_n: 
     return start, start + axis * thrust_n * ARROW_M_PER_N
 
 
+def follow_camera(cam: mujoco.MjvCamera, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+    """Track the torso from the side, a little ahead (the robot walks out of a fixed view)."""
+    torso = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "torso")
+    if torso < 0:
+        return False
+    cam.type = int(mujoco.mjtCamera.mjCAMERA_TRACKING)
+    cam.trackbodyid, cam.fixedcamid = torso, -1
+    cam.distance, cam.azimuth, cam.elevation = 1.3, -75.0, -12.0
+    cam.lookat[:] = data.xpos[torso]
+    return True
+
+
 def _arrow_geom(start, end) -> mujoco.MjvGeom:
     geom = mujoco.MjvGeom()
     mujoco.mjv_initGeom(geom, int(mujoco.mjtGeom.mjGEOM_ARROW), np.zeros(3), np.zeros(3),
@@ -306,16 +318,9 @@ class RhexPanel(plugin.ViewerPlugin):
         self.status = snapshot
 
     def _follow_robot(self) -> None:
-        """A camera that tracks the torso from the side (the robot walks out of a fixed view)."""
-        model, cam = self.viewer.model, self.viewer.camera
-        torso = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "torso")
-        if torso < 0:
+        if not follow_camera(self.viewer.camera, self.viewer.model, self.viewer.data):
             return
         self._follow = False
-        cam.type = int(mujoco.mjtCamera.mjCAMERA_TRACKING)
-        cam.trackbodyid, cam.fixedcamid = torso, -1
-        cam.distance, cam.azimuth, cam.elevation = 1.3, -75.0, -12.0
-        cam.lookat[:] = self.viewer.data.xpos[torso]
         if self.app is not None:
             from mujoco.studio import ux
 
@@ -492,6 +497,9 @@ def run_web(session: Session, port: int, seconds: float | None) -> None:
     end = None if seconds is None else time.monotonic() + seconds
     try:
         with launch_web(session, port) as handle:
+            if session.paused:  # --paused: Studio's pause button shows it
+                handle.send_to_viewer(messages.RequestPauseEvent(
+                    pause_state=studio_sim.PauseState.NORMAL_PAUSED))
             next_status = 0.0
             while handle.is_running() and (end is None or time.monotonic() < end):
                 t0 = time.monotonic()
@@ -531,7 +539,10 @@ def run_desktop(session: Session, seconds: float | None) -> None:
         data = mujoco.MjData(model)
         state = np.empty(mujoco.mj_stateSize(model, sig))
         with mujoco.viewer.launch_passive(model, data, key_callback=keys.put) as viewer:
-            if camera is not None:
+            if camera is None:
+                with viewer.lock():
+                    follow_camera(viewer.cam, model, data)
+            else:
                 viewer.cam.type, viewer.cam.trackbodyid = camera[0], camera[1]
                 viewer.cam.lookat[:], viewer.cam.distance = camera[2], camera[3]
                 viewer.cam.azimuth, viewer.cam.elevation = camera[4], camera[5]
@@ -551,7 +562,8 @@ def run_desktop(session: Session, seconds: float | None) -> None:
                         mujoco.mj_getState(sim.model, sim.data, state, sig)
                         mujoco.mj_setState(model, data, state, sig)
                         mujoco.mj_forward(model, data)
-                    _desktop_overlay(viewer, session, model, data)
+                    _desktop_arrows(viewer, session, model, data)
+                _desktop_texts(viewer, session)
                 viewer.sync()
                 time.sleep(max(0.0, 1 / 60 - (time.monotonic() - t0)))
             else:
@@ -561,12 +573,8 @@ def run_desktop(session: Session, seconds: float | None) -> None:
                       cam.elevation)
 
 
-def _desktop_overlay(viewer, session: Session, model, data) -> None:
-    help_lines = "\n".join(f"{k}: {what.split(':')[0].split(' (')[0]}" for k, what in KEYS)
-    viewer.set_texts([(mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos.mjGRID_TOPLEFT,
-                       "\n".join(session.status()), ""),
-                      (mujoco.mjtFontScale.mjFONTSCALE_100, mujoco.mjtGridPos.mjGRID_BOTTOMLEFT,
-                       help_lines, "")])
+def _desktop_arrows(viewer, session: Session, model, data) -> None:
+    """Thrust arrows into the viewer's user scene (call holding ``viewer.lock()``)."""
     scn = viewer.user_scn
     scn.ngeom = 0
     for site, thrust_n in session.thrust_arrows():
@@ -578,6 +586,15 @@ def _desktop_overlay(viewer, session: Session, model, data) -> None:
             mujoco.mjv_connector(scn.geoms[scn.ngeom], int(mujoco.mjtGeom.mjGEOM_ARROW), 0.012,
                                  ends[0], ends[1])
             scn.ngeom += 1
+
+
+def _desktop_texts(viewer, session: Session) -> None:
+    """Status top left, keys bottom left (``set_texts`` locks by itself: not under lock())."""
+    keys = "\n".join(f"{k}: {what.split(':')[0].split(' (')[0]}" for k, what in KEYS)
+    viewer.set_texts([(mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos.mjGRID_TOPLEFT,
+                       "\n".join(session.status()), ""),
+                      (mujoco.mjtFontScale.mjFONTSCALE_100, mujoco.mjtGridPos.mjGRID_BOTTOMLEFT,
+                       keys, "")])
 
 
 # -- command line --------------------------------------------------------------------------

@@ -1,4 +1,5 @@
-"""End to end: ``python -m rhex_mj.view --web`` in headless Chromium, reloading on an XML edit.
+"""End to end: ``python -m rhex_mj.view --web`` in headless Chromium, reloading on an XML edit;
+the fallback to the web viewer without a display; the desktop viewer on Xvfb where there is one.
 
 Starts the viewer on a free loopback port with a copy of ``assets/`` (never the committed
 files), opens it in Debian's ``chromium`` through the DevTools protocol, screenshots it, makes
@@ -42,8 +43,8 @@ RED_SHELL = 'name="shell" rgba="1 0 0 1"'
 LOADED = "Model loaded and scene initialized successfully"
 RELOADING = "Model changed on the Python side"  # the page's own line when it refetches the model
 
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed "
-                                "(Debian: apt-get install -y chromium; .ci/run installs it)")
+needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed "
+                                    "(Debian: apt-get install -y chromium; .ci/run installs it)")
 
 
 def free_port() -> int:
@@ -160,6 +161,7 @@ def red_pixels(image: np.ndarray) -> int:
     return int((r - np.maximum(g, b) > 0.25).sum())
 
 
+@needs_chromium
 def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
     assets = tmp_path / "assets"
     shutil.copytree(ASSETS_DIR, assets)
@@ -272,3 +274,67 @@ def _non_loopback_address() -> str | None:
     except OSError:
         return None
     return None if address.startswith("127.") else address
+
+
+def run_view(args: list[str], env: dict, cwd: Path, timeout: float) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "rhex_mj.view", *args], env=env, cwd=cwd,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_without_a_display_it_falls_back_to_the_web_viewer(tmp_path):
+    """MuJoCo's desktop viewer would end the process without DISPLAY: it is never tried."""
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env.update(HOME=str(tmp_path), PYTHONUNBUFFERED="1")
+    port = free_port()
+    done = run_view(["ground", "--port", str(port), "--seconds", "2"], env, tmp_path, 60)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "no DISPLAY" in done.stdout and f"http://127.0.0.1:{port}/" in done.stdout
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+XVFB = shutil.which("Xvfb")
+
+
+@pytest.mark.skipif(XVFB is None, reason="Xvfb is not installed (apt-get install -y xvfb): "
+                    "no display to open MuJoCo's desktop viewer on")
+def test_desktop_viewer_reloads_on_an_edit(tmp_path):
+    """MuJoCo's desktop viewer on a virtual display: an edit reopens it on the new model, a
+    broken edit is reported, the fix loads."""
+    display = f":{free_port() % 400 + 100}"
+    xvfb = subprocess.Popen([XVFB, display, "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    assets = tmp_path / "assets"
+    shutil.copytree(ASSETS_DIR, assets)
+    robot = assets / "rhex.xml"
+    original = robot.read_text()
+    viewer = None
+    try:
+        time.sleep(1.0)
+        assert xvfb.poll() is None, "Xvfb did not start"
+        env = dict(os.environ, DISPLAY=display, HOME=str(tmp_path), PYTHONUNBUFFERED="1")
+        viewer = subprocess.Popen([sys.executable, "-m", "rhex_mj.view", str(assets / "scene.xml"),
+                                   "--seconds", "60"], stdout=subprocess.PIPE,
+                                  stderr=subprocess.STDOUT, text=True, env=env, cwd=tmp_path)
+        out = Output(viewer)
+        out.wait_for("watching", timeout=30)
+        time.sleep(3.0)  # the window opens and the robot walks
+        printed = len(out.lines)
+        robot.write_text(original.replace(SHELL, RED_SHELL))
+        out.wait_for("rhex.xml changed", "reloaded", timeout=20, start=printed)
+        robot.write_text(original.replace("<geom name=\"shell\"", "<geom typo=\"1\" name=\"shell\""))
+        out.wait_for("line", "typo", "keeping the last good model", timeout=20, start=printed)
+        robot.write_text(original)
+        out.wait_for("(fixed)", timeout=20, start=printed)
+        time.sleep(1.0)
+        assert viewer.poll() is None, "the viewer exited:\n" + "\n".join(out.lines[-20:])
+        assert not any("Traceback" in line for line in out.lines), "\n".join(out.lines)
+    finally:
+        if viewer is not None and viewer.poll() is None:
+            viewer.send_signal(signal.SIGINT)
+            try:
+                viewer.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                viewer.kill()
+                viewer.wait(timeout=10)
+        xvfb.kill()
+        xvfb.wait(timeout=10)
