@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 import sys
 from collections import Counter, defaultdict
 from collections.abc import Mapping, Sequence
@@ -123,8 +124,10 @@ def setups(rows: Sequence[Mapping[str, Any]], spec) -> list[dict]:
         for mission in spec.missions:
             bad = [r for r in members if r["mission"] == mission and not r.get("success")]
             if bad:
-                text = bad[0].get("error") or bad[0].get("failure_reason") or "failed"
-                why.append(f"fails {mission_label(mission)} ({str(text).split(':')[0]})")
+                kinds = Counter(reason_kind(r) for r in bad)
+                top, k = kinds.most_common(1)[0]
+                more = f"; {len(bad) - k} other" if len(bad) > k else ""
+                why.append(f"fails {mission_label(mission)} ({top}{more})")
         if entry["unmet"]:
             notes = sorted({str(r["design_fit_reason"]) for r in members if r.get("design_fit_reason")})
             why.append("; ".join(notes) if notes else "not " + ", ".join(entry["unmet"]))
@@ -242,6 +245,19 @@ def _fmt(v: Any) -> str:
 def mission_label(mission: str) -> str:
     """A mission's name, or a mission file's stem (``/x/my_wall.toml`` -> ``my_wall``)."""
     return Path(mission).stem if mission.endswith(".toml") else mission
+
+
+_NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def reason_kind(row: Mapping[str, Any]) -> str:
+    """Why a run failed, without its numbers, so that like failures count together
+    ("touched the wall's face at t = 10.74 s, 0.91 m up" -> "... at t = # s, # m up"); a mission's
+    "too slow: 0.26 m/s ..." keeps its head ("too slow"); an error keeps its whole message."""
+    if row.get("error"):
+        return _NUMBER.sub("#", str(row["error"]))
+    text = str(row.get("failure_reason") or "failed")
+    return _NUMBER.sub("#", text.split(": ", 1)[0] if ": " in text[:40] else text)
 
 
 def _sortable(v: Any) -> tuple:
@@ -481,8 +497,7 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
     reasons = Counter()
     for r in rows:
         if not r.get("success"):
-            text = r.get("error") or r.get("failure_reason") or "failed"
-            reasons[(mission_label(r["mission"]), str(text).split(":")[0])] += 1
+            reasons[(mission_label(r["mission"]), reason_kind(r))] += 1
     if reasons:
         lines += ["", "## Why runs failed", ""]
         lines += _table(["mission", "reason", "runs"], [[m, t, c] for (m, t), c in reasons.most_common(12)])
@@ -513,7 +528,7 @@ def report(spec, rows: Sequence[Mapping[str, Any]], out: Path, *, wall_s: float 
     if chosen is not None and rows:
         plots.append(plot_success_map(rows, chosen[0], chosen[1], out / "success_map.png",
                                       spec.missions, spec.report.require))
-    if spec.report.margins:
+    if spec.report.margins and len({e["cost"] for e in entries if e["cost"] is not None}) > 1:
         p = plot_cost_margin(entries, spec.report.margins[0], out / "cost_margin.png",
                              varied(rows, setup_names(rows, spec)))
         if p:
