@@ -60,7 +60,8 @@ TIMING_FIELDS = frozenset({"run_wall_s", "wall_time_s", "realtime_factor", "work
 """Row fields that measure the machine, not the robot: left out when comparing tables."""
 ROW_FIELDS = ("run_id", "mission", "status", "success", "failure_reason", "error", "seed",
               "run_wall_s", "worker")
-DISTURBANCE_PREFIX = "mc."
+MC_KEYS = ("mc.thrust_scale", "mc.mass_scale", "mc.gust_mps", "mc.gust_start_s")
+"""The disturbance inputs of a Monte-Carlo row, in the order the success map prefers them."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -374,7 +375,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
                          setup=setup)
     if "map" in rep:
         m = rep["map"]
-        names = [v.name for v in variables]
+        names = [v.name for v in variables] + (list(MC_KEYS) if spec.monte_carlo.active else [])
         if not (isinstance(m, list) and len(m) == 2 and all(x in names for x in m)):
             raise _err(path, "report.map", f"must name two variables of the sweep ({', '.join(names)})")
         spec.report.map = (m[0], m[1])

@@ -523,7 +523,9 @@ def report(spec, rows: Sequence[Mapping[str, Any]], out: Path, *, wall_s: float 
     chosen = map_vars or spec.report.map
     if chosen is None and names:
         design = [n for n in names if not n.startswith("mc.")]
-        pick = (design + [n for n in names if n.startswith("mc.")])[:2]
+        from rhex_mj.sweep import MC_KEYS
+
+        pick = (design + [n for n in MC_KEYS if n in names])[:2]
         chosen = (pick[0], pick[1] if len(pick) > 1 else None)
     if chosen is not None and rows:
         plots.append(plot_success_map(rows, chosen[0], chosen[1], out / "success_map.png",
