@@ -106,6 +106,24 @@ def _gl_backend_check() -> None:
                         "import rhex_mj.render first or run with MUJOCO_GL=egl")
 
 
+CHASE = "chase"
+"""MuJoCo's own tracking camera, farther out than the robot's ``side`` camera and looking down:
+the robot is smaller, but the water or ground under it stays in view when it flies high."""
+CHASE_DISTANCE_M = 4.5
+CHASE_ELEVATION_DEG = -30.0  # measured: over mid-pond 3 m up, water fills ~8% of the frame
+
+
+def chase_camera(model: mujoco.MjModel, body: str = "torso") -> mujoco.MjvCamera:
+    """A tracking camera on ``body`` from the side (looking along +y, x to the right)."""
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    cam.trackbodyid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+    if cam.trackbodyid < 0:
+        raise RhexError(f"the chase camera follows body {body!r}, which is not in the model")
+    cam.distance, cam.azimuth, cam.elevation = CHASE_DISTANCE_M, 90.0, CHASE_ELEVATION_DEG
+    return cam
+
+
 # -- frames -------------------------------------------------------------------------------------
 
 def phase_of(sim) -> str | None:
@@ -187,13 +205,23 @@ class FrameRenderer:
         m.vis.quality.offsamples = settings.quality.multisamples
         self._model = m
         cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, settings.camera)
-        if cam < 0:
+        if cam >= 0:
+            self._camera: str | mujoco.MjvCamera = settings.camera
+            fovy = m.cam_fovy[cam:cam + 1]
+        elif settings.camera == CHASE:
+            self._camera = chase_camera(m)
+            fovy = m.vis.global_.fovy  # free and tracking cameras share the model's fovy
+        else:
             cams = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(m.ncam)]
-            raise RhexError(f"no camera {settings.camera!r} in the model "
-                            f"(cameras: {', '.join(c for c in cams if c) or 'none'})")
+            raise RhexError(f"no camera {settings.camera!r} in the model (cameras: "
+                            f"{', '.join([c for c in cams if c] + [CHASE])})")
         if zoom != 1.0:  # a longer lens on the same camera: same viewpoint, narrower view
-            half = math.radians(float(m.cam_fovy[cam])) / 2
-            m.cam_fovy[cam] = math.degrees(2 * math.atan(math.tan(half) / zoom))
+            half = math.radians(float(np.asarray(fovy).flat[0])) / 2
+            narrow = math.degrees(2 * math.atan(math.tan(half) / zoom))
+            if cam >= 0:
+                m.cam_fovy[cam] = narrow
+            else:
+                m.vis.global_.fovy = narrow
         self._renderer = mujoco.Renderer(m, settings.height, settings.width)
         flags = self._renderer.scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = settings.quality.shadows
@@ -206,11 +234,25 @@ class FrameRenderer:
                                 else caption)
 
     def render_data(self, data: mujoco.MjData, caption: str | None = None) -> np.ndarray:
-        self._renderer.update_scene(data, self.settings.camera)
+        self._renderer.update_scene(data, self._camera)
         frame = self._renderer.render()
         if caption and self._caption is not None:
             self._caption(frame, caption)
         return frame
+
+    def geom_pixels(self, data: mujoco.MjData) -> dict[str, int]:
+        """How many pixels each named geom covers in the frame (what the camera shows)."""
+        r = self._renderer
+        r.enable_segmentation_rendering()
+        try:
+            r.update_scene(data, self._camera)
+            seg = r.render()
+        finally:
+            r.disable_segmentation_rendering()
+        ids, counts = np.unique(seg[..., 0][seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM], return_counts=True)
+        m = self._model
+        return {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(i)) or f"geom {i}": int(c)
+                for i, c in zip(ids, counts)}
 
     def close(self) -> None:
         self._renderer.close()
@@ -439,6 +481,8 @@ def still(sim, path: str | Path, settings: VideoSettings = STILL, *, zoom: float
 
 CLIP_SECONDS = {"ground": 10.0}
 """Clip length for renders/ where a whole mission would be long to watch (the rest: the whole)."""
+CLIP_CAMERA = {"pond": CHASE}
+"""The pond from the ``side`` camera is sky and mud while the robot flies 3 m up: chase it."""
 
 
 def make_renders(out: str | Path = RENDERS_DIR, missions=None, *, progress: bool = False) -> list[Path]:
@@ -449,6 +493,7 @@ def make_renders(out: str | Path = RENDERS_DIR, missions=None, *, progress: bool
     written = []
     for name in missions or MISSIONS:
         record_mission(name, out / f"{name}.mp4", seconds=CLIP_SECONDS.get(name),
+                       settings=VideoSettings(camera=CLIP_CAMERA.get(name, "side")),
                        progress=progress)
         written.append(out / f"{name}.mp4")
     # The picture: mid-stride on the flat, three tripods' worth of walking in, a close side view.

@@ -138,7 +138,7 @@ def test_bad_video_options(capsys, tmp_path, argv, words):
 @pytest.mark.parametrize("name, words", [
     ("a_file/v.mp4", "is a file, not a folder"),
     ("v.avi", "must end in .mp4 or .gif"),
-    ("v.mp4 --camera nosuch", "no camera 'nosuch' in the model (cameras: side)"),
+    ("v.mp4 --camera nosuch", "no camera 'nosuch' in the model (cameras: side, chase)"),
     (".", "it is a folder"),
 ])
 def test_unwritable_video_path(capsys, tmp_path, name, words):
@@ -185,3 +185,26 @@ def test_renders_command_refuses_an_unknown_mission(capsys):
     assert run_cli(render.main, ["moon"]) == 2
     err = capsys.readouterr().err.strip()
     assert "unknown mission 'moon'" in err and len(err.splitlines()) == 1
+
+
+def test_chase_camera_shows_the_pond_under_a_flying_robot():
+    """3 m over the middle of the pond the side camera sees mud and sky; chase sees the water."""
+    import mujoco
+
+    from rhex_mj.config import MissionConfig
+
+    world = MissionConfig.load("pond")
+    sim = build_mission("pond")
+    sim.data.qpos[sim.index.qpos_x] = (world.number("world.pond_x0_m")
+                                       + world.number("world.pond_x1_m")) / 2
+    sim.data.qpos[sim.index.qpos_z] += 3.0
+    mujoco.mj_forward(sim.model, sim.data)
+    seen = {}
+    for camera in ("side", "chase"):
+        with render.FrameRenderer(sim.model, render.VideoSettings(width=W, height=H,
+                                                                  camera=camera)) as r:
+            seen[camera] = r.geom_pixels(sim.data)
+    assert seen["side"].get("water", 0) == 0
+    assert seen["chase"]["water"] > 0.05 * W * H
+    for camera, pixels in seen.items():  # the robot is in both pictures
+        assert pixels.get("shell", 0) > 3, camera
