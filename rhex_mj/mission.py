@@ -86,7 +86,9 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--width", type=positive_int, default=640, help="video width, px (default 640)")
     p.add_argument("--height", type=positive_int, default=480, help="video height, px (default 480)")
     p.add_argument("--fps", type=positive_float, default=30.0, help="video frames per second (default 30)")
-    p.add_argument("--camera", default="side", help="the model's camera to film through (default side)")
+    p.add_argument("--camera", default="side",
+                   help="the model's camera to film through (default side), or chase: a tracking "
+                        "camera 4.5 m out, 30 deg down, that keeps the ground or water in view")
     p.add_argument("--plot", nargs="?", const="", metavar="DIR",
                    help="write the thesis's mission figures (4.1-4.9: x and z against time, the x-z "
                         "path over the obstacle, pitch, thrust) as PNGs into DIR (default "
