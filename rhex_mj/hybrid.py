@@ -300,6 +300,10 @@ class Monitor:
             return
         dx, dz = ob.x - x, z - ob.height
         coarse = (math.hypot(dx, dz) if dx > 0 and dz > 0 else (dx if dx > 0 else dz)) - r
+        # far from the wall the gap changes slowly: look again in the time it takes to close a
+        # quarter of it at 2 m/s (at least every 0.1 s, at most at ``hz``)
+        wait = min(0.1, max(0.0, coarse) / 8.0)
+        self._next = step + max(self._every, round(wait / sim.dt))
         if coarse >= self.min_clearance:
             return
         b = geom_bounds(self.model, d, self.geoms)

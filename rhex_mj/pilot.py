@@ -318,13 +318,17 @@ class Pairs:
         v = (angle - self.common[pair]) / dt
         self.speed[pair] = max(-max_speed, min(max_speed, v))
 
+    def pair_angles(self, p: int, t: float) -> tuple[float, float]:
+        """(left, right) angles of pair p at time t."""
+        w = smoothstep((t - self.t0) / self.blend_s)
+        c = self.common[p] + self.speed[p] * (t - self.t)
+        s = self.split0[p] + w * (self.split1[p] - self.split0[p])
+        return c + s, c - s
+
     def angles(self, t: float) -> list[float]:
         out = [0.0] * 6
-        w = smoothstep((t - self.t0) / self.blend_s)
         for p, (left, right) in enumerate(PAIRS):
-            c = self.common[p] + self.speed[p] * (t - self.t)
-            s = self.split0[p] + w * (self.split1[p] - self.split0[p])
-            out[left], out[right] = c + s, c - s
+            out[left], out[right] = self.pair_angles(p, t)
         return out
 
     def blending(self, t: float) -> bool:
@@ -333,10 +337,11 @@ class Pairs:
     def command(self, sim, t: float, dt: float, pairs=(0, 1, 2)) -> None:
         """Command the legs of ``pairs`` (a pair not commanded turns on at its last speed, as
         ``advance`` assumes)."""
-        a0, a1 = self.angles(t), self.angles(t + dt)
         for p in pairs:
-            for leg in PAIRS[p]:
-                command_hip(sim, leg, a0[leg], (a1[leg] - a0[leg]) / dt)
+            (l0, r0), (l1, r1) = self.pair_angles(p, t), self.pair_angles(p, t + dt)
+            left, right = PAIRS[p]
+            command_hip(sim, left, l0, (l1 - l0) / dt)
+            command_hip(sim, right, r0, (r1 - r0) / dt)
 
 
 # -- the pilot -----------------------------------------------------------------------------------
