@@ -218,7 +218,7 @@ class FlightPlan:
     takeoff_x_m: float  # walk/halt: the fans come on (or the robot stops) here
     safe_z_m: float  # climb until the body is this high before flying on
     cruise_z_m: float
-    descent_x_m: float  # walk: start sinking once past here; stand: hover here and sink
+    descent_x_m: float  # hover here and sink (or, with a landing speed, sink once past here)
     landing_speed_mps: float  # forward speed through the descent (0: hover-land)
     surface: Callable[[float], float]  # ground height under x (what the robot lands on)
     description: str = "the flight"  # said in a refusal: "the flight over the 7 m wall"
@@ -711,12 +711,11 @@ class Pilot:
         """At lift-off: the legs into the flight pattern (see ``Pairs``).
 
         Standing take-off: the front pair splits about the trim angle and becomes the wheel, the
-        others are tabs (the split moves the CoM not at all at that angle); the momentum is
-        steered to stay 0, so the wheel ends slow. Walking take-off: the gait stops; the front
-        and middle pairs spin on at the common speed that keeps the robot's angular momentum with
-        the body's pitch rate brought to 0 (they catch it); the rear pair is the tab. The
-        momentum is then steered to what the gait carries at its mean leg speed, so the legs
-        can glide back into the gait before touchdown without a kick."""
+        others are tabs (the split moves the CoM not at all at that angle). Walking take-off:
+        the gait stops; the front and middle pairs spin on at the common speed that holds the
+        robot's angular momentum with the body's pitch rate brought to 0 (they catch it); the
+        rear pair is the tab. Either way the momentum is then steered to 0, so the legs are
+        slow when the robot lands."""
         d, idx, air = sim.data, self._idx, self.air
         walking = self._gait is not None
         if walking:
