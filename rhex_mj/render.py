@@ -27,7 +27,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import copy  # noqa: E402
 import math  # noqa: E402
 import tempfile  # noqa: E402
-from dataclasses import dataclass, field  # noqa: E402
+from dataclasses import dataclass, field, replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import mujoco  # noqa: E402
@@ -483,6 +483,8 @@ CLIP_SECONDS = {"ground": 10.0}
 """Clip length for renders/ where a whole mission would be long to watch (the rest: the whole)."""
 CLIP_CAMERA = {"pond": CHASE}
 """The pond from the ``side`` camera is sky and mud while the robot flies 3 m up: chase it."""
+GIFS = {"wall": VideoSettings(width=320, height=240, fps=10)}
+"""GIFs for the README, which shows a GIF inline but only links an MP4 (~1.7 MB for the wall)."""
 
 
 def make_renders(out: str | Path = RENDERS_DIR, missions=None, *, progress: bool = False) -> list[Path]:
@@ -496,6 +498,11 @@ def make_renders(out: str | Path = RENDERS_DIR, missions=None, *, progress: bool
                        settings=VideoSettings(camera=CLIP_CAMERA.get(name, "side")),
                        progress=progress)
         written.append(out / f"{name}.mp4")
+        if name in GIFS:
+            record_mission(name, out / f"{name}.gif", seconds=CLIP_SECONDS.get(name),
+                           settings=replace(GIFS[name], camera=CLIP_CAMERA.get(name, "side")),
+                           progress=progress)
+            written.append(out / f"{name}.gif")
     # The picture: mid-stride on the flat, three tripods' worth of walking in, a close side view.
     sim = build_mission("ground")
     sim.advance(round(STILL_AT_S / sim.dt))
