@@ -1,4 +1,4 @@
-"""How sweeps scale: ``python -m rhex_mj.bench_sweep [--mission wall] [--runs 12] [--workers 1 2]``.
+"""How sweeps scale: ``python -m rhex_mj.bench_sweep [--mission wall] [--runs 16] [--workers 1 2]``.
 
 Runs the same mission ``--runs`` times through the sweep's process pool with 1, 2, ... workers
 and reports runs per second (pool start-up included: it is what a user waits for) and the
@@ -7,9 +7,11 @@ per-run overhead, against a whole run of the mission:
 - ``setup_s``: a warm run's time outside the simulation loop (model copy from the cache,
   building the Simulation and controllers, judging) = the row's run_wall_s - summary wall_time_s;
 - ``first_run_extra_s``: what a worker's first run costs more (imports, first compile);
-- ``startup_s``: spawning a worker until it can take a run (measured: time to the first row
-  minus that run's own time).
-``overhead_fraction`` = (setup + (start-up + first-run extra) / runs per worker) / run time;
+- ``startup_s``: starting a worker until it can take a run (measured: time to the first row
+  minus that run's own time); the first pool's includes starting the forkserver, which imports
+  the missions once, and is the one the overhead counts (later pools reuse the server).
+``overhead_fraction`` = (setup + (start-up + first-run extra) / runs per worker) / run time, with
+the largest start-up and first-run extra seen;
 target < 10 % of a wall-mission run. These machines are noisy (and shared): the load average
 at the start is reported beside the numbers.
 """
@@ -63,7 +65,7 @@ def pool_throughput(mission: str, runs: int, workers: int, seconds: float | None
     }
 
 
-def sweep_benchmark(mission: str | None = None, runs: int = 12, workers: Sequence[int] = (1, 2),
+def sweep_benchmark(mission: str | None = None, runs: int = 16, workers: Sequence[int] = (1, 2),
                     seconds: float | None = None) -> dict:
     """Runs per second against workers, and the per-run overhead (see the module's docstring)."""
     from rhex_mj.mission import MISSIONS
@@ -78,7 +80,11 @@ def sweep_benchmark(mission: str | None = None, runs: int = 12, workers: Sequenc
         out[f"speedup_{base['workers']}_to_{r['workers']}"] = r["runs_per_s"] / base["runs_per_s"]
     ref = results[-1]
     per_worker = runs / ref["workers"]
-    overhead = ref["setup_s"] + (ref["startup_s"] + max(ref["first_run_extra_s"], 0.0)) / per_worker
+    # start-up as a fresh sweep pays it: the first pool's, which started the forkserver
+    cold = max(r["startup_s"] for r in results)
+    first = max(max(r["first_run_extra_s"], 0.0) for r in results)
+    overhead = ref["setup_s"] + (cold + first) / per_worker
+    out["cold_startup_s"] = cold
     out["overhead_per_run_s"] = overhead
     out["overhead_fraction"] = overhead / ref["run_s"]
     out["setup_fraction"] = ref["setup_s"] / ref["run_s"]
@@ -88,7 +94,7 @@ def sweep_benchmark(mission: str | None = None, runs: int = 12, workers: Sequenc
 def main(argv: Sequence[str] | None = None) -> int:
     p = ArgumentParser(prog="python -m rhex_mj.bench_sweep", description=__doc__.splitlines()[0])
     p.add_argument("--mission", help="mission to run (default: wall, else ground)")
-    p.add_argument("--runs", type=positive_int, default=12, help="runs per pool (default 12)")
+    p.add_argument("--runs", type=positive_int, default=16, help="runs per pool (default 16)")
     p.add_argument("--workers", type=positive_int, nargs="+", default=[1, 2],
                    help="pool sizes (default: 1 2)")
     p.add_argument("--seconds", type=positive_float, help="simulated seconds a run (default: the mission's)")

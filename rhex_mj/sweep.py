@@ -22,10 +22,11 @@ last line; a run that raises, hangs past ``[sweep] run_timeout_s`` or kills its 
 failed row, never a dead sweep. At the end: ``table.csv`` (sorted by run id, so the same sweep
 gives the same table on any backend), ``summary.md`` and plots (``rhex_mj.sweep_plots``).
 
-Backends. Locally a pool of spawned worker processes, one per core by default, each running one
-run at a time: MuJoCo's callbacks are global to a process, so runs never share one. Each worker
-turns on the model cache (``rhex_mj.model.set_model_cache``): a world or design is compiled once
-per worker and every run gets its own copy. ``--scheduler tcp://HOST:PORT`` sends the same runs
+Backends. Locally a pool of worker processes (forked from a forkserver that has imported the
+missions once; spawned where there is none), one per core by default, each running one run at a
+time: MuJoCo's callbacks are global to a process, so runs never share one. Each worker turns on
+the model cache (``rhex_mj.model.set_model_cache``): a world file is compiled once per worker and
+every run gets its own copy. ``--scheduler tcp://HOST:PORT`` sends the same runs
 to a dask.distributed cluster (workers need rhex_mj installed; a lock keeps one run at a time per
 worker process even when a worker has several threads); ``--scheduler local`` starts a
 LocalCluster. Same seeds, same numbers, whichever backend.
@@ -546,55 +547,17 @@ _WORKER_READY = False
 
 
 def _prepare_worker() -> None:
-    """Once per worker process: the model cache on (one compile per world and design).
+    """Once per worker process: the model cache on, so ``load_model`` compiles a world once.
 
-    ``load_model`` consults the cache itself. ``rhex_mj.design.build_model`` does not (yet), so
-    in a worker, and only there, it is wrapped to go through ``cached_model`` keyed by the world
-    file and the (frozen, hashable) ``Design``; it must happen before a mission module imports
-    the name, which is why workers never import missions before this.
+    (A mission that builds its model from an ``MjSpec`` itself, as the pond and wall do, can
+    key it with ``rhex_mj.model.cached_model`` to get the same.)
     """
     global _WORKER_READY
-    if _WORKER_READY:
-        return
-    from rhex_mj.model import set_model_cache
+    if not _WORKER_READY:
+        from rhex_mj.model import set_model_cache
 
-    set_model_cache(True)
-    try:
-        from rhex_mj import design
-    except ImportError:
-        design = None
-    if design is not None and not getattr(design.build_model, "sweep_cached", False):
-        design.build_model = _cached_build_model(design.build_model)
-    _WORKER_READY = True
-
-
-def _cached_build_model(build):
-    """``design.build_model`` through the model cache (a fresh copy of the model per call)."""
-    from rhex_mj.model import cached_model
-
-    from rhex_mj.paths import ROBOT_XML
-
-    def build_model(design, xml=ROBOT_XML, catalog=None):
-        if catalog is not None:  # a catalog of the caller's own: not ours to key
-            return build(design, xml, catalog)
-        path = Path(xml).resolve()
-        key = ("design", str(path), path.stat().st_mtime_ns if path.exists() else 0, design)
-        thrusters = {}
-
-        def compile_design():
-            model, thrusters["list"] = build(design, xml)
-            _DESIGN_THRUSTERS[key] = list(thrusters["list"])
-            return model
-
-        model = cached_model(key, compile_design)
-        return model, list(_DESIGN_THRUSTERS[key])
-
-    build_model.sweep_cached = True
-    build_model.__doc__ = build.__doc__
-    return build_model
-
-
-_DESIGN_THRUSTERS: dict = {}
+        set_model_cache(True)
+        _WORKER_READY = True
 
 
 _SELECTED = None
@@ -839,6 +802,22 @@ class _PoolWorker:
         self.conn.close()
 
 
+def _context():
+    """'forkserver' where there is one: a server process imports numpy, MuJoCo and the mission
+    modules once and forks every worker from it (a worker starts in milliseconds, not the
+    half second an import takes); else 'spawn'. Never plain 'fork' of this process, which may
+    hold threads (tqdm, Dask) or a callback of its own."""
+    import multiprocessing
+
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        from rhex_mj.mission import MISSIONS
+
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["rhex_mj.sweep", *sorted(set(MISSIONS.values()))])
+        return ctx
+    return multiprocessing.get_context("spawn")
+
+
 def run_local(tasks: Sequence[dict], workers: int, timeout_s: float | None = None,
               retries: int = 1) -> Iterator[dict]:
     """Rows of ``tasks`` as they finish, from a pool of spawned processes, one run each at a time.
@@ -847,10 +826,9 @@ def run_local(tasks: Sequence[dict], workers: int, timeout_s: float | None = Non
     ``retries`` times, then written as a ``crashed`` row; a run past ``timeout_s`` is killed
     with its worker and written as ``timeout``.
     """
-    import multiprocessing
     from multiprocessing.connection import wait
 
-    ctx = multiprocessing.get_context("spawn")
+    ctx = _context()
     pending = deque(tasks)
     crashes: dict[str, int] = {}
     pool = [_PoolWorker(ctx) for _ in range(max(1, min(workers, len(pending))))]
