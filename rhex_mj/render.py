@@ -477,6 +477,13 @@ def still(sim, path: str | Path, settings: VideoSettings = STILL, *, zoom: float
         return save_png(path, r.render_data(sim.data))
 
 
+def render_benchmark(mission: str = "wall", seconds: float | None = None, repeat: int = 1) -> dict:
+    """``mission --video`` end to end against the renderer and encoder alone (rhex_mj.bench_render)."""
+    from rhex_mj.bench_render import render_benchmark as benchmark
+
+    return benchmark(mission, seconds, repeat)
+
+
 # -- the committed renders ---------------------------------------------------------------------
 
 CLIP_SECONDS = {"ground": 10.0}
