@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -33,7 +34,7 @@ from rhex_mj.config import MissionConfig
 from rhex_mj.errors import RhexError
 from rhex_mj.forces import ForceModel
 from rhex_mj.ground import gait_from
-from rhex_mj.model import compile_spec, robot_mass
+from rhex_mj.model import cached_model, compile_spec, included_files, robot_mass
 from rhex_mj.pilot import (FAILED, PHASES, REFUSED, STAND, WALK, Airframe, FlightPlan, Gains, Pilot,
                            geom_bounds)
 from rhex_mj.sim import Simulation
@@ -336,15 +337,25 @@ class Mission:
     extras: dict = field(default_factory=dict)
 
 
+def compiled_world(world: Path, design: design_mod.Design, obstacle) -> mujoco.MjModel:
+    """The world with the design applied and the obstacle sized, compiled (once per process for
+    the same files, design and obstacle while the model cache is on: sweep workers)."""
+    def make() -> mujoco.MjModel:
+        spec, _ = design_mod.build_spec(design, world)
+        obstacle.apply(spec)
+        return compile_spec(spec, str(world))
+
+    stamp = tuple(p.stat().st_mtime_ns for p in (world, *included_files(world)))
+    return cached_model(("mission world", str(world), stamp, design, obstacle), make)
+
+
 def build(config: MissionConfig, *, log_hz: float = 100.0) -> Simulation:
     """The mission's simulation, at its start, pilot started (``sim.mission`` holds the rest)."""
     kind = mission_kind(config)
     obstacle = obstacle_of(config)
     design = design_from(config)
-    spec, thrusters = design_mod.build_spec(design, config.file("mission.world"))
-    obstacle.apply(spec)
-    model = compile_spec(spec, str(config.file("mission.world")))
-    forces = ForceModel(model, thrusters)
+    model = compiled_world(config.file("mission.world"), design, obstacle)
+    forces = ForceModel(model, design_mod.thrusters_of(design))
     air = Airframe.of(model, forces)
     endurance_s, source = endurance_of(config, design)
     battery = Battery(endurance_s, used=config.number("battery.used_fraction", 0.0, min=0.0, max=1.0))
