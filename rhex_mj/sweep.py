@@ -15,8 +15,9 @@ disturbances (thrust scatter, mass error, a gust; see ``Disturbance``) and the s
 each point's success rate with a Wilson interval.
 
 Results stream to ``DIR/runs.jsonl``, one JSON line a run, written whole and flushed as each run
-ends: the run id (a hash of mission, inputs, seconds and disturbance, so the same run has the
-same id in every sweep), every input, every field of the mission summary, the run's wall time and
+ends: the run id (a hash of the mission file's values as the run sees them, its length and its
+disturbance: the same run has the same id in every sweep), every input, every field of the mission
+summary, the catalog facts of its design (cost, mass, fit), the run's wall time and
 the error text of a run that raised. ``--resume`` skips the ids already there and drops a torn
 last line; a run that raises, hangs past ``[sweep] run_timeout_s`` or kills its worker is a
 failed row, never a dead sweep. At the end: ``table.csv`` (sorted by run id, so the same sweep

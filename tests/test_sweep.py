@@ -375,3 +375,35 @@ run_timeout_s = 4.0
     fast = next(r for r in rows if r["mission.seconds"] == 0.2)
     assert slow["status"] == "timeout" and "longer than 4 s" in slow["error"]
     assert fast["status"] == "ok"
+
+
+def test_design_sweep_on_the_wall_names_the_cheapest_setup_that_counts(tmp_path):
+    """Three designs on the wall: the catalog's facts ride along in each row, and summary.md
+    names the cheapest of those that complete the mission and obey the catalog's rules."""
+    spec = sw.load_sweep(write(tmp_path, """
+[sweep]
+missions = ["wall"]
+[variables]
+"design.option" = [5, 6, 7]
+"design.battery" = 1
+[report]
+cost = "design_cost_eur"
+require = ["design_fits"]
+margins = ["battery_left = 1 - battery_used_fraction"]
+"""))
+    result = sw.sweep(spec, tmp_path / "out", workers=2)
+    by = {r["design.option"]: r for r in result.rows}
+    # Table 3.15's rule: a unit's total cost once, plus two packs of battery 1 (57 EUR each)
+    assert by[6]["design_cost_eur"] == 340 + 2 * 57 and by[7]["design_cost_eur"] == 262 + 2 * 57
+    assert by[5]["design_cost_eur"] == 490 + 2 * 57
+    assert by[5]["design_fits"] is False and "5S pack for a 6S motor" in by[5]["design_fit_reason"]
+    assert by[6]["design_fits"] is True and by[7]["design_fits"] is True
+    assert all(r["status"] == "ok" for r in result.rows)
+    counting = [r for r in result.rows if r["success"] and r["design_fits"]]
+    md = (tmp_path / "out" / "summary.md").read_text()
+    if counting:
+        best = min(counting, key=lambda r: r["design_cost_eur"])
+        assert f"**option = {best['design.option']}**: {best['design_cost_eur']:.0f} EUR" in md
+    else:
+        assert "None: no setup" in md
+    assert "5S pack for a 6S motor" in md  # the rule that ruled option 5 out, said in words
