@@ -13,7 +13,9 @@ per-run overhead, against a whole run of the mission:
 ``overhead_fraction`` = (setup + (start-up + first-run extra) / runs per worker) / run time, with
 the largest start-up and first-run extra seen;
 target < 10 % of a wall-mission run. These machines are noisy (and shared): the load average
-at the start is reported beside the numbers.
+at the start is reported beside the numbers, and ``cores_used`` (the runs' CPU seconds over the
+pool's wall seconds) says how much CPU the workers actually got; ``speedup_per_core_1_to_2``
+divides that out (1.0: nothing lost to running in parallel).
 """
 
 from __future__ import annotations
@@ -62,6 +64,9 @@ def pool_throughput(mission: str, runs: int, workers: int, seconds: float | None
         "first_run_extra_s": statistics.median(first_extra) if first_extra else 0.0,
         "startup_s": statistics.median(startup),
         "success": all(r["success"] for r in rows),
+        # cores the workers actually got: CPU seconds of the runs over wall seconds of the pool
+        # (on a shared machine this, not the code, caps the speed-up)
+        "cores_used": sum(r["run_cpu_s"] for r in rows) / wall,
     }
 
 
@@ -78,6 +83,9 @@ def sweep_benchmark(mission: str | None = None, runs: int = 16, workers: Sequenc
            "load_average_at_start": round(load, 2), "pools": results}
     for r in results[1:]:
         out[f"speedup_{base['workers']}_to_{r['workers']}"] = r["runs_per_s"] / base["runs_per_s"]
+        # the speed-up per core actually obtained: what the pool does with the CPU it gets
+        out[f"speedup_per_core_{base['workers']}_to_{r['workers']}"] = (
+            (r["runs_per_s"] / r["cores_used"]) / (base["runs_per_s"] / base["cores_used"]))
     ref = results[-1]
     per_worker = runs / ref["workers"]
     # start-up as a fresh sweep pays it: the first pool's, which started the forkserver
@@ -106,9 +114,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     for pool in r["pools"]:
         print(f"  {pool['workers']} worker(s): {pool['runs_per_s']:.2f} runs/s ({pool['wall_s']:.1f} s), "
               f"run {pool['run_s']:.3f} s (loop {pool['loop_s']:.3f} s, setup {pool['setup_s'] * 1e3:.1f} ms), "
-              f"worker start-up {pool['startup_s']:.2f} s, first run +{pool['first_run_extra_s']:.2f} s")
+              f"worker start-up {pool['startup_s']:.2f} s, first run +{pool['first_run_extra_s']:.2f} s, "
+              f"cores used {pool['cores_used']:.2f}")
     for key, value in r.items():
-        if key.startswith("speedup"):
+        if key.startswith("speedup_per_core"):
+            print(f"  {key}: {value:.2f} (1.0: the pool loses nothing to parallelism)")
+        elif key.startswith("speedup"):
             print(f"  {key}: {value:.2f}x (target >= 1.8x for 1 -> 2)")
     print(f"  overhead a run: {r['overhead_per_run_s'] * 1e3:.1f} ms = {r['overhead_fraction']:.1%} of a run"
           f" (setup alone {r['setup_fraction']:.1%}; target < 10 %)")

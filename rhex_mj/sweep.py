@@ -58,7 +58,7 @@ from rhex_mj.errors import ArgumentParser, RhexError, positive_int, run_cli
 from rhex_mj.output import atomic_write_text, write_json
 
 TABLE_NAME = "runs.jsonl"
-TIMING_FIELDS = frozenset({"run_wall_s", "wall_time_s", "realtime_factor", "worker"})
+TIMING_FIELDS = frozenset({"run_wall_s", "run_cpu_s", "wall_time_s", "realtime_factor", "worker"})
 """Row fields that measure the machine, not the robot: left out when comparing tables."""
 ROW_FIELDS = ("run_id", "mission", "status", "success", "failure_reason", "error", "seed",
               "run_wall_s", "worker")
@@ -673,7 +673,7 @@ def run_one(task: Mapping[str, Any]) -> dict:
 
     with _RUN_LOCK:
         _prepare_worker()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         disturbance = Disturbance(task["disturbance"]) if task["disturbance"] else None
         try:
             summary, _log, _sim = run_mission(task["mission"], task["overrides"],
@@ -685,7 +685,7 @@ def run_one(task: Mapping[str, Any]) -> dict:
                 text += f" ({Path(tb.filename).name}:{tb.lineno})"
             row = failed_row(task, "error", text, time.perf_counter() - t0)
             row.update(_design_row_facts(task))
-            return row | {"worker": os.getpid()}
+            return row | {"worker": os.getpid(), "run_cpu_s": time.process_time() - c0}
         finally:
             if disturbance is not None:
                 disturbance.undo()
@@ -696,7 +696,8 @@ def run_one(task: Mapping[str, Any]) -> dict:
         for key, value in _design_row_facts(task).items():
             row.setdefault(key, value)
         row.update({"status": "ok", "success": bool(summary.get("success", False)), "error": None,
-                    "run_wall_s": time.perf_counter() - t0, "worker": os.getpid()})
+                    "run_wall_s": time.perf_counter() - t0, "run_cpu_s": time.process_time() - c0,
+                    "worker": os.getpid()})
         return row
 
 
