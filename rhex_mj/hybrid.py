@@ -181,6 +181,7 @@ def gains_from(config: MissionConfig) -> Gains:
     kw = {}
     positive = ("cruise_speed_mps", "climb_rate_mps", "descent_rate_mps", "touchdown_rate_mps",
                 "descent_gain_per_s", "altitude_gain_per_s", "climb_rate_gain_per_s",
+                "climb_rate_integral_per_s2",
                 "position_gain_per_s", "speed_gain_per_s", "max_pitch_deg", "pitch_natural_hz",
                 "pitch_damping_ratio", "max_leg_speed_rad_s", "control_hz", "takeoff_ramp_s",
                 "blend_s", "land_ramp_s", "share_s", "momentum_gain_per_s", "max_tab_rad",

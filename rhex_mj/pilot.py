@@ -4,7 +4,8 @@ One ``Pilot`` is the mission's only controller (it drives the gait on the ground
 switch on the robot's state (height, speed, contact, x against the mission's geometry), never on
 the clock alone. In flight, at ``control_hz``:
 
-- **thrust**: height -> climb-rate command -> vertical-acceleration command ->
+- **thrust**: height -> climb-rate command -> vertical-acceleration command (proportional, plus
+  an integral that learns a mass or thrust the model has wrong) ->
   T = (M (g + a_z) + drag) / cos(pitch), clipped to the thrust the design has;
 - **x**: position -> forward-speed command -> acceleration a_x -> pitch target -atan(a_x / g)
   (nose down pushes forward: the thrust axis is the body z), limited to ``max_pitch_deg``;
@@ -27,7 +28,7 @@ simulator showed) shape the leg patterns, all computed from the model rather tha
 - **momentum**: only thrust acting through a CoM offset can change the robot's angular momentum
   in the air. The middle and rear pairs are *tabs*: tilted a little off the trim they move the
   CoM off the thrust line and the thrust torques the body, which steers the robot's angular
-  momentum (MuJoCo's subtree momentum) to zero: the wheel legs neither run away (pitfall 2) nor
+  momentum about its CoM to zero: the wheel legs neither run away (pitfall 2) nor
   land spinning (pitfall 5). A take-off from a walk first catches the gait's leg momentum in the
   front and middle pairs (spinning on at the speed that stops the body's pitch rate).
 - **yaw**: the fans' torques cancel and no force in the air has a yaw arm, so a yaw rate the
@@ -67,12 +68,15 @@ STAND_UP_S = 1.0
 """Once the thrust is off after touchdown the legs stand up over this long (the wheel pair's
 raised leg first joins its partner in half of it)."""
 
-SLOW_BEAT = 5
-"""In flight the flywheel and tab loops run every SLOW_BEAT-th event; the PD every event."""
+SLOW_BEAT = 10
+"""In flight the flywheel and tab loops run every SLOW_BEAT-th event (10 Hz); the PD every event."""
 
 GROUND_BEAT = 4
 """On the ground the pilot runs every GROUND_BEAT-th control interval (its glides are at constant
 speed, so they are exact at any beat)."""
+
+A_Z_TRIM_MAX = 0.25 * GRAVITY_MPS2
+"""The climb-rate integral may make up for a mass or thrust that is off by up to a quarter."""
 
 LIFT_M = 0.04
 """Lift-off: no contact and the body this much above its standing height (a walking robot's
@@ -208,6 +212,32 @@ def geom_bounds(model, d, geoms: np.ndarray) -> np.ndarray:
                      centre[:, 2] - half[:, 2], centre[:, 2] + half[:, 2]], axis=1)
 
 
+def angular_momentum_y(model, d, bodies: np.ndarray, torso: int) -> float:
+    """The robot's angular momentum about its CoM, world y component (+y; pitch is about -y).
+
+    MuJoCo's ``subtree_angmom`` gives the same but relies on the masses summed at compile time
+    (``body_subtreemass``), so a model whose masses were edited afterwards (a sweep's mass
+    scatter) reads wrong there; this sums the bodies' own masses and velocities. ``d.cvel`` is
+    each body's spatial velocity about the tree's reference point ``subtree_com[torso]``."""
+    cvel = d.cvel[bodies]
+    w = cvel[:, :3]
+    x = d.xipos[bodies]
+    dr = x - d.subtree_com[torso]
+    vx = cvel[:, 3] + w[:, 1] * dr[:, 2] - w[:, 2] * dr[:, 1]  # CoM velocities (x, z)
+    vz = cvel[:, 5] + w[:, 0] * dr[:, 1] - w[:, 1] * dr[:, 0]
+    mass = model.body_mass[bodies]
+    com = mass @ x / mass.sum()
+    rot = d.ximat[bodies].reshape(-1, 3, 3)
+    spin = np.einsum("bji,bj->bi", rot, w) * model.body_inertia[bodies]  # I R^T w, body frames
+    return float(np.einsum("bj,bj->", rot[:, 1, :], spin)
+                 + mass @ ((x[:, 2] - com[2]) * vx - (x[:, 0] - com[0]) * vz))
+
+
+def robot_bodies(model, torso: int) -> np.ndarray:
+    """The torso and every body in its tree (legs, fans, packs, payload)."""
+    return np.array([b for b in range(1, model.nbody) if model.body_rootid[b] == torso])
+
+
 # -- the plan and the gains ----------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -237,6 +267,7 @@ class Gains:
     descent_gain_per_s: float = 0.8
     altitude_gain_per_s: float = 1.2
     climb_rate_gain_per_s: float = 4.0
+    climb_rate_integral_per_s2: float = 1.5
     position_gain_per_s: float = 0.6
     speed_gain_per_s: float = 1.0
     max_pitch_deg: float = 17.0
@@ -431,7 +462,9 @@ class Pilot:
         self.ctrl_dt = self._every * sim.dt
         self._forces = sim.forces
         self._idx = sim.index
+        self._bodies = robot_bodies(sim.model, sim.index.torso)
         self._airborne_events = 0
+        self._a_z_trim = 0.0  # integral of the climb-rate error, m/s^2
         self._last_battery_t = sim.time
         # the root slides measure from the torso's place in the XML: world = joint + offset
         pos = sim.data.xpos[self._idx.torso]
@@ -583,13 +616,17 @@ class Pilot:
         else:
             v_cmd = max(-g.descent_rate_mps,
                         min(g.climb_rate_mps, g.altitude_gain_per_s * (plan.cruise_z_m - z)))
-        a_z = g.climb_rate_gain_per_s * (v_cmd - vz)
+        err = v_cmd - vz
+        a_z = g.climb_rate_gain_per_s * err + self._a_z_trim
         thrust = ((self.air.mass_kg * (GRAVITY_MPS2 + a_z) + self.air.drag_k * vz * abs(vz))
                   / max(0.5, math.cos(pitch)))
         u = thrust / self.air.max_thrust_n
         if phase == TAKEOFF:  # the weight comes off the legs slowly (module doc: yaw)
             hover = self.air.weight_n / self.air.max_thrust_n
             u = min(u, hover * (t - self._phase_t) / g.takeoff_ramp_s)
+        elif 0.0 < u < 1.0:  # learn what the model of mass and thrust gets wrong (not while saturated)
+            trim = self._a_z_trim + g.climb_rate_integral_per_s2 * err * self.ctrl_dt
+            self._a_z_trim = max(-A_Z_TRIM_MAX, min(A_Z_TRIM_MAX, trim))
         self._set_throttle(min(1.0, max(0.0, u)))
 
         # -- horizontal: x -> speed -> acceleration -> pitch target ---------------------------
@@ -631,8 +668,8 @@ class Pilot:
         PD: the body torque tau = kp e - kd rate is an angular-momentum step tau dt that the
         front pair's hip motors give the legs (and the opposite to the body): the pair's speed
         steps by tau dt / (2 I_leg). Flywheel pairs follow the front pair's speed slowly, sharing
-        what it takes up. Tabs: the robot's angular momentum H (MuJoCo's subtree momentum about
-        the CoM) is steered to ``_h_target`` by tilting the tab pairs off the trim angle, which
+        what it takes up. Tabs: the robot's angular momentum H about its CoM
+        (``angular_momentum_y``) is steered to ``_h_target`` by tilting the tab pairs off the trim angle, which
         moves the CoM off the thrust line: thrust x offset is the only external torque there is."""
         g, air, dt = self.gains, self.air, self.ctrl_dt
         legs.advance(sim.time)
@@ -655,8 +692,7 @@ class Pilot:
         thrust = self.throttle * air.max_thrust_n
         tilt = 0.0
         if self._tab_slope and thrust > 0.3 * air.weight_n:
-            mujoco.mj_subtreeVel(sim.model, sim.data)
-            self.momentum = h = float(sim.data.subtree_angmom[self._idx.torso][1])
+            self.momentum = h = angular_momentum_y(sim.model, sim.data, self._bodies, self._idx.torso)
             tilt = g.momentum_gain_per_s * (self._h_target - h) / (thrust * self._tab_slope)
             tilt = max(-g.max_tab_rad, min(g.max_tab_rad, tilt))
         for p, role in enumerate(legs.roles):
@@ -723,8 +759,7 @@ class Pilot:
             self._gait = None
         roles = (WHEEL, FLYWHEEL, TAB) if walking else (WHEEL, TAB, TAB)
         legs = Pairs(sim.time, self._set_angles(sim), roles, self.gains.blend_s)
-        mujoco.mj_subtreeVel(sim.model, d)
-        self.momentum = h0 = float(d.subtree_angmom[idx.torso][1])
+        self.momentum = h0 = angular_momentum_y(sim.model, d, self._bodies, idx.torso)
         spinning = [p for p, r in enumerate(roles) if r != TAB]
         tabs = [p for p, r in enumerate(roles) if r == TAB]
         speed = h0 / (2 * len(spinning) * air.leg_inertia)

@@ -156,3 +156,51 @@ def test_preflight_refuses_with_a_reason(robot):
     # the estimate is of the right size: a 7 m wall flight is ~10-20 s of near-hover thrust
     assert 8.0 < tired.estimated_flight_s() < 25.0
     assert 0.05 < tired.estimated_flight_share() < 0.4
+
+
+def test_momentum_sum_matches_mujoco_and_survives_edited_masses():
+    from rhex_mj.config import MissionConfig
+    from rhex_mj.hybrid import build
+    from rhex_mj.pilot import angular_momentum_y, robot_bodies
+
+    sim = build(MissionConfig.load("wall"))
+    sim.advance(2500)  # climbing, the wheel legs busy
+    m, d, torso = sim.model, sim.data, sim.index.torso
+    bodies = robot_bodies(m, torso)
+    mujoco.mj_subtreeVel(m, d)
+    assert angular_momentum_y(m, d, bodies, torso) == pytest.approx(d.subtree_angmom[torso][1], abs=1e-12)
+    d.qvel[sim.index.dof_pitch] += 0.5  # a pitch rate: the sum follows it, -I * rate
+    mujoco.mj_forward(m, d)
+    mujoco.mj_subtreeVel(m, d)
+    before = angular_momentum_y(m, d, bodies, torso)
+    assert before == pytest.approx(d.subtree_angmom[torso][1], abs=1e-12)
+    m.body_mass[torso] *= 1.07  # edited after compiling, as a mass-scatter study does
+    m.body_inertia[torso] *= 1.07
+    mujoco.mj_forward(m, d)
+    ours = angular_momentum_y(m, d, bodies, torso)
+    mujoco.mj_subtreeVel(m, d)
+    stale = float(d.subtree_angmom[torso][1])
+    mujoco.mj_setConst(m, d)  # what MuJoCo says once its summed masses are redone
+    mujoco.mj_forward(m, d)
+    mujoco.mj_subtreeVel(m, d)
+    redone = float(d.subtree_angmom[torso][1])
+    assert ours == pytest.approx(redone, rel=2e-3)
+    assert abs(stale - redone) > 5 * abs(ours - redone)  # MuJoCo's own sum, stale, is further off
+
+
+def test_pilot_flies_a_robot_heavier_and_weaker_than_it_was_told():
+    """The climb-rate integral learns the hover thrust: 8 % more body mass and 7 % less thrust
+    than the pilot's model, and the wall is still flown and landed softly."""
+    from rhex_mj.config import MissionConfig
+    from rhex_mj.hybrid import build, judge
+
+    config = MissionConfig.load("wall")
+    sim = build(config)
+    torso = sim.index.torso
+    sim.model.body_mass[torso] *= 1.08
+    sim.model.body_inertia[torso] *= 1.08
+    sim.forces._max = [t * 0.93 for t in sim.forces._max]  # every thruster 7 % weaker
+    sim.run(16.0)
+    summary = judge(config, sim, sim.log())
+    assert summary["success"], summary["failure_reason"]
+    assert summary["touchdown_speed_mps"] < 0.8
