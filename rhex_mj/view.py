@@ -351,22 +351,20 @@ class RhexPanel(plugin.ViewerPlugin):
     def on_build_gui(self, _: messages.BuildGuiEvent) -> None:
         from mujoco.studio.dear_imgui import dear_imgui as imgui
 
-        size = imgui.GetIO().DisplaySize
-        # Low on the left of the 3-D view, clear of the robot that the camera keeps centred.
-        imgui.SetNextWindowPos(imgui.Vec2(185, max(40.0, size.y - 235)), imgui.Cond.FirstUseEver)
-        imgui.SetNextWindowSize(imgui.Vec2(430, 175), imgui.Cond.FirstUseEver)
+        # Top left of the 3-D view, over the sky: the camera keeps the robot in the middle.
+        imgui.SetNextWindowPos(imgui.Vec2(185, 28), imgui.Cond.FirstUseEver)
+        imgui.SetNextWindowSize(imgui.Vec2(520, 150), imgui.Cond.FirstUseEver)
         visible, _open = imgui.Begin("RHex live")
         if visible:
             for line in self.status.lines:
                 imgui.TextWrapped(line)
             imgui.Separator()
-            for label, action in (("Pause/Run [Space]", "pause"), ("Reset [Bksp]", "reset"),
-                                  ("Thrust [7]", "thrust"), ("Next phase [8]", "phase"),
+            for label, action in (("Pause [Space]", "pause"), ("Reset [Bksp]", "reset"),
+                                  ("Thrust [7]", "thrust"), ("Phase [8]", "phase"),
                                   ("Reload [9]", "reload")):
                 if imgui.Button(label):
                     self._send(action)
-                if action != "thrust":
-                    imgui.SameLine()
+                imgui.SameLine()
             imgui.NewLine()
         imgui.End()
 

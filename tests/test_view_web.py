@@ -5,7 +5,8 @@ Starts the viewer on a free loopback port with a copy of ``assets/`` (never the 
 files), opens it in Debian's ``chromium`` through the DevTools protocol, screenshots it, makes
 the robot's shell red in the copied ``rhex.xml`` and checks that the viewer reports the reload,
 the page is told to reload and fetches the new model, and the new screenshot is red where the robot is. A broken edit is
-reported with its line and does not reload the page. Everything has a timeout; the server and
+reported with its line and does not reload the page; keys typed into the page reach the
+simulation (thrust override, pause). Everything has a timeout; the server and
 the browser are killed in ``finally``.
 """
 
@@ -139,6 +140,16 @@ class Browser:
             self.pump(0.2)
         return False
 
+    def key(self, key: str, code: str, keycode: int) -> None:
+        """Press and release one key, as a user typing into the page."""
+        for kind in ("keyDown", "keyUp"):
+            params = dict(type=kind, key=key, code=code, windowsVirtualKeyCode=keycode,
+                          nativeVirtualKeyCode=keycode)
+            if kind == "keyDown":
+                params["text"] = key
+            self.call("Input.dispatchKeyEvent", **params)
+            self.pump(0.15)
+
     def screenshot(self, path: Path) -> np.ndarray:
         data = base64.b64decode(self.call("Page.captureScreenshot", format="png")["data"])
         path.write_bytes(data)
@@ -165,10 +176,12 @@ def red_pixels(image: np.ndarray) -> int:
 def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
     assets = tmp_path / "assets"
     shutil.copytree(ASSETS_DIR, assets)
-    # The page downloads the compiled model on every reload; on 2 software-rendering cores the
-    # 4.7 MB gradient skybox alone takes ~10 s, so the copy gets a small one (same look).
+    # The page downloads the compiled model on every reload; on 2 busy cores that also render
+    # WebGL in software, the 4.7 MB gradient skybox alone took ~10 s: the copy gets small
+    # textures (the same look, coarser).
     scene = assets / "scene.xml"
-    scene.write_text(scene.read_text().replace('width="512" height="3072"', 'width="32" height="192"'))
+    scene.write_text(scene.read_text().replace('width="512" height="3072"', 'width="32" height="192"')
+                     .replace('width="300" height="300"', 'width="64" height="64"'))
     robot = assets / "rhex.xml"
     original = robot.read_text()
     assert SHELL in original
@@ -197,7 +210,7 @@ def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
         browser = Browser(profile)
         browser.call("Page.navigate", url=url)
         drew = browser.wait_console(LOADED, timeout=90)
-        browser.pump(3.0)  # a few frames of the running simulation
+        browser.pump(1.5)  # a few frames of the running simulation
         before = browser.screenshot(tmp_path / "before.png")
         why_not = _cannot_draw(browser, before, drew)
 
@@ -210,7 +223,7 @@ def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
             "the page was not told to reload:\n" + "\n".join(browser.console(mark)[-20:])
         assert browser.wait_console(LOADED, timeout=90, start=mark) or why_not, \
             "the page did not load the new model:\n" + "\n".join(browser.console(mark)[-20:])
-        browser.pump(3.0)
+        browser.pump(1.5)
         after = browser.screenshot(tmp_path / "after.png")
 
         # A broken edit: the compiler's line is printed, the page is not reloaded.
@@ -226,12 +239,22 @@ def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
             "a broken edit reloaded the page"
         robot.write_text(original)
         out.wait_for("reloaded", "(fixed)", timeout=15, start=printed)
+
+        # The keys, typed into the page: 7 cycles the thrust override, Space pauses.
+        browser.call("Input.dispatchMouseEvent", type="mouseMoved", x=500, y=200)
+        printed = len(out.lines)
+        browser.key("7", "Digit7", 55)
+        out.wait_for("thrust: off", timeout=15, start=printed)
+        browser.key("7", "Digit7", 55)
+        out.wait_for("thrust: full", timeout=15, start=printed)
+        browser.key(" ", "Space", 32)
+        out.wait_for("paused", timeout=15, start=printed)
         assert viewer.poll() is None, "the viewer exited:\n" + "\n".join(out.lines[-30:])
 
         if why_not:
             pytest.skip(f"this machine's Chromium cannot draw the page's WebGL ({why_not}); "
-                        "checked: page served on loopback, reload printed and the page reloaded"
-                        ", broken edit reported without a reload")
+                        "checked: page served on loopback, reload printed and the page told to "
+                        "reload, broken edit reported without a reload, keys reach the sim")
         assert red_pixels(after) > red_pixels(before) + 2000, (
             f"the red shell is not on screen: {red_pixels(before)} red pixels before, "
             f"{red_pixels(after)} after (screenshots in {tmp_path})")
