@@ -815,7 +815,7 @@ def _context():
         from rhex_mj.mission import MISSIONS
 
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["rhex_mj.sweep", *sorted(set(MISSIONS.values()))])
+        ctx.set_forkserver_preload(sorted(set(MISSIONS.values())))
         return ctx
     return multiprocessing.get_context("spawn")
 
@@ -836,9 +836,16 @@ def run_local(tasks: Sequence[dict], workers: int, timeout_s: float | None = Non
     pool = [_PoolWorker(ctx) for _ in range(max(1, min(workers, len(pending))))]
     try:
         while True:
-            for w in pool:
+            for i, w in enumerate(pool):
                 if w.task is None and pending:
-                    w.give(pending.popleft())
+                    task = pending.popleft()
+                    try:
+                        w.give(task)
+                    except OSError:  # it died while idle (BrokenPipeError): a new one takes it
+                        w.task = None
+                        w.stop(kill=True)
+                        pool[i] = _PoolWorker(ctx)
+                        pool[i].give(task)
             busy = [w for w in pool if w.task is not None]
             if not busy:
                 return
