@@ -70,12 +70,12 @@ class _ThrottleGuard:
 
 
 def phase_name(sim: Simulation) -> str | None:
-    """The current phase of the first controller that has a ``phase`` (the pilot), if any."""
-    for c in sim.controllers:
-        phase = getattr(c, "phase", None)
-        if phase is not None:
-            return getattr(phase, "name", None) or str(phase)
-    return None
+    """The pilot's phase by name (``rhex_mj.render.phase_of``, read through our guards)."""
+    from types import SimpleNamespace
+
+    from rhex_mj.render import phase_of
+
+    return phase_of(SimpleNamespace(controllers=[getattr(c, "inner", c) for c in sim.controllers]))
 
 
 class Session:
