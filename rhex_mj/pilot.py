@@ -465,6 +465,8 @@ class Pilot:
         self._bodies = robot_bodies(sim.model, sim.index.torso)
         self._airborne_events = 0
         self._a_z_trim = 0.0  # integral of the climb-rate error, m/s^2
+        spare = (self.air.max_thrust_n - self.air.weight_n) / self.air.mass_kg
+        self._brake_mps2 = 0.5 * max(spare, 0.0)  # deceleration the descent may plan on
         self._last_battery_t = sim.time
         # the root slides measure from the torso's place in the XML: world = joint + offset
         pos = sim.data.xpos[self._idx.torso]
@@ -589,7 +591,8 @@ class Pilot:
             self.touchdown = {"t": t, "x": float(x), "z": float(z), "vz": float(vz),
                               "vx": float(vx), "pitch_deg": math.degrees(qpos[idx.qpos_pitch])}
             self._set_phase(sim, LAND)
-            self._land_throttle = self.throttle
+            # on the ground no more than the weight: the braking thrust would push it over
+            self._land_throttle = min(self.throttle, self.air.weight_n / self.air.max_thrust_n)
             self._paired_up = False
             self._hold(sim)  # the wheel legs stop where they are (slow by now: momentum ~0)
             phase = LAND
@@ -611,8 +614,11 @@ class Pilot:
         # -- vertical: height -> climb rate -> thrust ----------------------------------------
         pitch = qpos[idx.qpos_pitch]
         if phase == DESCEND:
-            h = z - plan.surface(x) - self.air.reach_m
-            v_cmd = -min(g.descent_rate_mps, max(g.touchdown_rate_mps, g.descent_gain_per_s * h))
+            h = max(0.0, z - plan.surface(x) - self.air.reach_m)
+            sink = min(g.descent_rate_mps, max(g.touchdown_rate_mps, g.descent_gain_per_s * h))
+            # never sink faster than half the spare thrust can brake to the touchdown rate by the ground
+            v_td = g.touchdown_rate_mps
+            v_cmd = -min(sink, math.sqrt(v_td * v_td + 2.0 * self._brake_mps2 * h))
         else:
             v_cmd = max(-g.descent_rate_mps,
                         min(g.climb_rate_mps, g.altitude_gain_per_s * (plan.cruise_z_m - z)))
