@@ -438,9 +438,11 @@ class Pilot:
         dist = abs(plan.descent_x_m - plan.takeoff_x_m)
         tilt = 1.0 / math.cos(math.radians(g.max_pitch_deg) / 2)
         sink = max(0.0, plan.cruise_z_m - plan.surface(plan.descent_x_m) - air.reach_m)
-        t_sink, h = 0.0, sink  # the descent's rate shrinks with height: integrate it
+        brake = 0.5 * max(0.0, (air.max_thrust_n - air.weight_n) / air.mass_kg)
+        t_sink, h = 0.0, sink  # the descent's rate shrinks with height: integrate it (as flown)
         while h > 0.0:
-            rate = min(g.descent_rate_mps, max(g.touchdown_rate_mps, g.descent_gain_per_s * h))
+            rate = min(g.descent_rate_mps, max(g.touchdown_rate_mps, g.descent_gain_per_s * h),
+                       math.sqrt(g.touchdown_rate_mps ** 2 + 2.0 * brake * h))
             t_sink += 0.01
             h -= rate * 0.01
         settle = 2.0 / g.altitude_gain_per_s + 2.0 / g.position_gain_per_s  # closing in on targets
