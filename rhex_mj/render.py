@@ -388,10 +388,24 @@ class VideoRecorder:
         """Send one frame to the encoder (the hook's way; also for frames rendered elsewhere)."""
         if self._writer is None:
             raise RuntimeError("VideoRecorder used outside its with-block")
-        self._writer.add_image(frame)
+        try:
+            self._writer.add_image(frame)
+        except (OSError, RuntimeError) as exc:
+            raise self._encoder_error(exc) from None
         self.frames += 1
         if self._bar is not None:
             self._bar.update(1)
+
+    def _encoder_error(self, exc: BaseException) -> BaseException:
+        """What to raise when ffmpeg went away: Ctrl-C reaches ffmpeg too (same process group),
+        and it exits before Python notices; anything else is ffmpeg's own complaint."""
+        proc = getattr(self._writer, "_proc", None)
+        code = proc.wait() if proc is not None else None
+        if code in (255, -2):  # ffmpeg's exit on SIGINT, or killed by it
+            return KeyboardInterrupt()
+        lines = str(exc).strip().splitlines()
+        return RhexError(f"the video encoder stopped writing {self.path}: "
+                         f"{lines[-1] if lines else type(exc).__name__}")
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is not None:
@@ -401,9 +415,15 @@ class VideoRecorder:
             if self.frames == 0:
                 raise RhexError(f"no frames for {self.path}: the run was too short to film")
             self._close_bar()
-            self._writer.close()
+            try:
+                self._writer.close()
+            except (OSError, RuntimeError) as exc:
+                raise self._encoder_error(exc) from None
             self._writer = None
-            os.replace(self._tmp, self.path)
+            try:
+                os.replace(self._tmp, self.path)
+            except OSError as exc:
+                raise RhexError(f"cannot write video {self.path}: {exc.strerror or exc}") from None
             self._tmp = None
         except BaseException:
             self._abort()
@@ -422,21 +442,31 @@ class VideoRecorder:
             self._renderer = None
 
     def _abort(self) -> None:
-        """Stop ffmpeg without finishing the file, and delete the temporary file."""
-        self._close_bar()
-        self._close_renderer()
-        writer, self._writer = self._writer, None
-        if writer is not None:
+        """Stop ffmpeg without finishing the file and delete the temporary file, first of all
+        (a second Ctrl-C is held off meanwhile, so it cannot cut the clean-up short)."""
+        import signal
+        import threading
+
+        main = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
+            writer, self._writer = self._writer, None
             proc = getattr(writer, "_proc", None)
-            if proc is not None:
+            if proc is not None and proc.poll() is None:
                 proc.kill()
-            try:
-                writer.close()
-            except Exception:  # ffmpeg was killed: its complaint is expected
-                pass
-        if self._tmp is not None:
-            self._tmp.unlink(missing_ok=True)
-            self._tmp = None
+            if self._tmp is not None:
+                self._tmp.unlink(missing_ok=True)
+                self._tmp = None
+            if writer is not None:
+                try:
+                    writer.close()
+                except Exception:  # ffmpeg was killed or had failed: its complaint is expected
+                    pass
+            self._close_bar()
+            self._close_renderer()
+        finally:
+            if main:
+                signal.signal(signal.SIGINT, previous)
 
 
 def recorder_for_cli(mission: str, path: str | Path | None, *, width: int, height: int,

@@ -113,6 +113,20 @@ def test_interrupted_render_leaves_no_file(tmp_path, error):
     assert path.read_bytes() == b"an older video"
 
 
+def test_encoder_dying_mid_render_is_one_line_and_no_file(tmp_path):
+    path = tmp_path / "clip.mp4"
+
+    def hook(sim):
+        video(sim)
+        if video.frames == 5:
+            video._writer._proc.kill()  # ffmpeg gone: out of memory, killed, disk full...
+
+    with pytest.raises(RhexError, match="the video encoder stopped writing"):
+        with render.VideoRecorder(path, render.VideoSettings(width=W, height=H)) as video:
+            run_mission("ground", seconds=SECONDS, on_sample=hook)
+    assert list(tmp_path.iterdir()) == []
+
+
 def _cli_error(capsys, *argv):
     try:
         code = run_cli(main, list(argv))
