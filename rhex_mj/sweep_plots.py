@@ -454,10 +454,15 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
             lines += ["", f"## Cheapest setup that completes every mission{rules}", ""]
             priced = [e for e in complete if e["cost"] is not None]
             if priced:
-                best = min(priced, key=lambda e: e["cost"])
-                desc = ", ".join(f"{_short(k)} = {_fmt(best['inputs'][k])}" for k in names) or "the one setup"
-                lines.append(f"**{desc}**: {best['cost']:.0f} EUR"
-                             + f" ({len(complete)} of {len(entries)} setups count).")
+                cheapest = min(e["cost"] for e in priced)
+                ties = sorted((e for e in priced if e["cost"] == cheapest),
+                              key=lambda e: [_sortable(e["inputs"][n]) for n in names])
+                descs = [", ".join(f"{_short(k)} = {_fmt(e['inputs'][k])}" for k in names)
+                         or "the one setup" for e in ties]
+                shown = " | ".join(f"**{d}**" for d in descs[:6]) + (" ..." if len(descs) > 6 else "")
+                tie = f"; {len(ties)} setups tie" if len(ties) > 1 else ""
+                lines.append(f"{shown}: {cheapest:.0f} EUR ({len(complete)} of {len(entries)} setups"
+                             f" count{tie}).")
             else:
                 lines.append(f"None: no setup of the {len(entries)} completes every mission.")
         if has_cost and spec.report.margins:
