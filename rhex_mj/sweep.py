@@ -776,10 +776,18 @@ def _worker_main(conn) -> None:
         return  # interrupted, or the sweep that fed this worker is gone
 
 
+def _importable():
+    """This module by its import name, even under ``python -m rhex_mj.sweep`` (where the running
+    copy is ``__main__``, whose functions pickle by value, locks and all)."""
+    import importlib
+
+    return importlib.import_module("rhex_mj.sweep")
+
+
 class _PoolWorker:
     def __init__(self, ctx):
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        self.proc = ctx.Process(target=_importable()._worker_main, args=(child,), daemon=True)
         self.proc.start()
         child.close()
         self.task: dict | None = None
@@ -908,7 +916,8 @@ def run_dask(tasks: Sequence[dict], scheduler: str, workers: int) -> Iterator[di
             except (OSError, TimeoutError) as exc:
                 raise RhexError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
         with client:
-            futures = {client.submit(run_one, t, key=f"rhex-run-{t['run_id']}", pure=False): t
+            run = _importable().run_one  # by reference: workers import it, nothing is pickled
+            futures = {client.submit(run, t, key=f"rhex-run-{t['run_id']}", pure=False): t
                        for t in tasks}
             for fut in as_completed(futures):
                 try:

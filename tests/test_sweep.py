@@ -226,6 +226,11 @@ def test_dask_gives_the_same_table_as_the_pool(tmp_path):
         remote = sw.sweep(spec, tmp_path / "tcp", scheduler=cluster.scheduler_address,
                           report=False).rows
     assert sw.comparable(pool) == sw.comparable(remote)
+    # and from the command line (where the sweep module runs as __main__)
+    path = write(tmp_path, GRID.format(seconds=1.0))
+    r = cli(path, "--workers", "2", "--out", tmp_path / "cli", "--scheduler", "local", "--quiet")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert sw.comparable(sw.read_table(tmp_path / "cli" / sw.TABLE_NAME)) == sw.comparable(pool)
 
 
 def test_determinism_same_sweep_same_numbers(tmp_path):
