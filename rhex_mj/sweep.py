@@ -951,15 +951,19 @@ def sweep(spec: SweepSpec, out: Path, *, workers: int | None = None, resume: boo
     tasks = expand(spec)
     if not tasks:
         raise RhexError(f"{spec.path}: the sweep has no runs")
-    if table.exists() and not resume:
+    if table.exists() and table.stat().st_size > 0 and not resume:
         raise RhexError(f"{table} exists: add --resume to finish that sweep, or choose another --out")
     done = {r["run_id"]: r for r in read_table(table, repair=True)}
     todo = [t for t in tasks if t["run_id"] not in done]
     workers = workers or os.cpu_count() or 1
-    out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "sweep.json", {"sweep": str(spec.path), "name": spec.name,
-                                    "missions": spec.missions, "runs": len(tasks),
-                                    "variables": [v.name for v in spec.variables]})
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        write_json(out / "sweep.json", {"sweep": str(spec.path.resolve()), "name": spec.name,
+                                        "missions": spec.missions, "runs": len(tasks),
+                                        "variables": [v.name for v in spec.variables]})
+        TableWriter(table).close()  # can we append there? better to know before any run
+    except OSError as exc:
+        raise RhexError(f"cannot write the results to {out}: {exc.strerror or exc}") from None
     t0 = time.perf_counter()
     ran = 0
     if todo:

@@ -106,6 +106,13 @@ def test_cli_bad_input_exit_2_and_nothing_written(tmp_path):
     assert not out.exists()
     r = cli(path, "--workers", "0")
     assert r.returncode == 2 and "--workers" in r.stderr
+    good = write(tmp_path, GRID.format(seconds=0.2), "good.toml")
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    r = cli(good, "--out", blocker)
+    assert r.returncode == 2 and r.stderr.startswith("error: cannot write the results to")
+    r = cli(good, "--out", tmp_path / "o", "--scheduler", "nowhere")
+    assert r.returncode == 2 and "tcp://HOST:PORT" in r.stderr and not (tmp_path / "o").exists()
 
 
 # -- running ------------------------------------------------------------------------------------
