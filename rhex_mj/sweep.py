@@ -912,7 +912,7 @@ def run_dask(tasks: Sequence[dict], scheduler: str, workers: int) -> Iterator[di
             client = Client(cluster)
         else:
             try:
-                client = Client(scheduler, timeout="20s")
+                client = Client(scheduler, timeout="10s")
             except (OSError, TimeoutError) as exc:
                 raise RhexError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
         with client:
