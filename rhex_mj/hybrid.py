@@ -201,7 +201,7 @@ def gains_from(config: MissionConfig) -> Gains:
 def plan_from(config: MissionConfig, obstacle, air: Airframe, start_x: float) -> FlightPlan:
     """The route over the obstacle, from the geometry and the ``[pilot]`` thresholds."""
     n = config.number
-    takeoff = config.raw("pilot.takeoff", "walk" if isinstance(obstacle, Pond) else "stand")
+    takeoff = config.raw("pilot.takeoff", "halt" if isinstance(obstacle, Pond) else "stand")
     clearance = n("pilot.clearance_m", 0.3, min=0.0)
     beyond = n("pilot.land_beyond_edge_m", positive=True)
     speed = n("pilot.landing_speed_mps", 0.0, min=0.0)
