@@ -93,6 +93,9 @@ def sweep_benchmark(mission: str | None = None, runs: int = 16, workers: Sequenc
     first = max(max(r["first_run_extra_s"], 0.0) for r in results)
     overhead = ref["setup_s"] + (cold + first) / per_worker
     out["cold_startup_s"] = cold
+    out["startup_in_runs"] = (cold + first) / ref["run_s"]  # paid once a sweep, in runs
+    # the same for a 100-run sweep on the last pool's workers (start-up spread thinner)
+    out["overhead_fraction_100_runs"] = (ref["setup_s"] + (cold + first) * ref["workers"] / 100) / ref["run_s"]
     out["overhead_per_run_s"] = overhead
     out["overhead_fraction"] = overhead / ref["run_s"]
     out["setup_fraction"] = ref["setup_s"] / ref["run_s"]
@@ -121,8 +124,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"  {key}: {value:.2f} (1.0: the pool loses nothing to parallelism)")
         elif key.startswith("speedup"):
             print(f"  {key}: {value:.2f}x (target >= 1.8x for 1 -> 2)")
-    print(f"  overhead a run: {r['overhead_per_run_s'] * 1e3:.1f} ms = {r['overhead_fraction']:.1%} of a run"
-          f" (setup alone {r['setup_fraction']:.1%}; target < 10 %)")
+    print(f"  overhead a run: setup {r['setup_fraction']:.1%} of a run (model from the cache, build, judge);"
+          f" start-up {r['cold_startup_s']:.2f} s once a sweep (= {r['startup_in_runs']:.1f} runs);"
+          f" together {r['overhead_fraction']:.1%} over these {r['runs']} runs,"
+          f" {r['overhead_fraction_100_runs']:.1%} over 100 (target < 10 %)")
     if args.json:
         write_json(args.json, r)
     return 0
