@@ -1061,9 +1061,12 @@ def build_parser() -> ArgumentParser:
     p = ArgumentParser(prog="python -m rhex_mj.sweep",
                        description="Run a parametric sweep of missions in parallel (resumable).")
     p.add_argument("sweep", type=Path, help="sweep file (see missions/sweeps/)")
-    p.add_argument("--workers", type=positive_int, help="worker processes (default: one per core)")
+    p.add_argument("--workers", type=positive_int,
+                   help="worker processes (default: one per core); with --scheduler local, the"
+                        " LocalCluster's; a tcp:// cluster has its own")
     p.add_argument("--out", type=Path, help="results folder (default: sweeps/NAME)")
-    p.add_argument("--resume", action="store_true", help="finish the sweep already in --out")
+    p.add_argument("--resume", action="store_true",
+                   help="finish the sweep already in --out (runs already there are skipped)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on Dask: tcp://HOST:PORT, or 'local' for a LocalCluster")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
