@@ -127,6 +127,10 @@ class ForceModel:
         self._force = np.zeros(3)
         self._torque = np.zeros(3)
         self._k_drag = self.env.drag_coefficient
+        self._res_quadratic = self.env.resistance_quadratic
+        self._res_linear = self.env.resistance_linear
+        self._dof_x, self._dof_z = self.index.dof_x, self.index.dof_z
+        self._n_thrusters = len(self.thrusters)
         self._data: mujoco.MjData | None = None
         self._previous = None
         self.thrust_n = 0.0
@@ -152,31 +156,35 @@ class ForceModel:
         self._site_xmat = d.site_xmat
 
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        # Runs every step: plain scalar code on cached views and ints, no numpy temporaries.
         if m is not self.model:  # another model stepped in this process: not ours to touch
             if self._previous is not None:
                 self._previous(m, d)
             return
         if d is not self._data:
             self.bind(d)
-        idx = self.index
         qvel, qfrc = self._qvel, self._qfrc
-        vz = qvel[idx.dof_z]
+        dz = self._dof_z
+        vz = qvel[dz]
         drag = -self._k_drag * vz * abs(vz)
-        qfrc[idx.dof_z] += drag
+        qfrc[dz] += drag
         self.drag_n = drag
         contact = d.ncon > 0
         self.ground_contact = contact
         if contact:
-            vx = qvel[idx.dof_x]
-            env = self.env
-            r = env.resistance_quadratic * vx * abs(vx) + env.resistance_linear * vx
-            qfrc[idx.dof_x] -= r
+            dx = self._dof_x
+            vx = qvel[dx]
+            r = self._res_quadratic * vx * abs(vx) + self._res_linear * vx
+            qfrc[dx] -= r
             self.resistance_n = r
         else:
             self.resistance_n = 0.0
+        if not self._n_thrusters:
+            self.thrust_n = 0.0
+            return
         total = 0.0
         throttle = self.throttle
-        for i in range(len(self._max)):
+        for i in range(self._n_thrusters):
             u = throttle[i]
             if u <= 0.0:
                 continue
@@ -185,8 +193,9 @@ class ForceModel:
             sid = self._site_ids[i]
             axis = self._site_xmat[sid]  # row-major 3x3: the site's z axis is column 2
             f, tq, k = self._force, self._torque, self._reaction[i] * thrust
-            f[0], f[1], f[2] = thrust * axis[2], thrust * axis[5], thrust * axis[8]
-            tq[0], tq[1], tq[2] = k * axis[2], k * axis[5], k * axis[8]
+            ax, ay, az = axis[2], axis[5], axis[8]
+            f[0], f[1], f[2] = thrust * ax, thrust * ay, thrust * az
+            tq[0], tq[1], tq[2] = k * ax, k * ay, k * az
             mujoco.mj_applyFT(m, d, f, tq, self._site_xpos[sid], self._site_body[i], qfrc)
         self.thrust_n = total
 

@@ -100,7 +100,9 @@ class Simulation:
             mujoco.mj_forward(m, d)
         self.step = 0
         self._rows: list[tuple] = []
-        self._warned = [d.warning[i].number for i, _ in _WARNINGS]
+        self._warning_stats = [d.warning[i] for i, _ in _WARNINGS]  # views into d, read cheaply
+        self._warned = [w.number for w in self._warning_stats]
+        self._warned_total = sum(self._warned)
 
     @property
     def time(self) -> float:
@@ -130,17 +132,19 @@ class Simulation:
             row += tuple(fn() for _, fn in self.extra_columns)
         self._rows.append(row)
 
-    def check_health(self) -> None:
-        """Raise ``DivergenceError`` on NaN/Inf in the state or on any new MuJoCo warning."""
+    def check_health(self, full: bool = True) -> None:
+        """Raise ``DivergenceError`` on any new MuJoCo warning (MuJoCo itself flags NaN or huge
+        values in the state, controls and accelerations) and, if ``full``, on NaN/Inf in the state."""
         d = self.data
-        for k, (i, name) in enumerate(_WARNINGS):
-            if d.warning[i].number > self._warned[k]:
-                what = _WARNING_WORDS.get(name, name)
-                raise DivergenceError(
-                    f"simulation diverged at t = {self.time:.3f} s: {what} (MuJoCo "
-                    f"{name.replace('mjWARN_', '')}, index {d.warning[i].lastinfo}); "
-                    "try a smaller timestep or gentler gains")
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        if sum(w.number for w in self._warning_stats) != self._warned_total:
+            for k, (i, name) in enumerate(_WARNINGS):
+                if self._warning_stats[k].number > self._warned[k]:
+                    what = _WARNING_WORDS.get(name, name)
+                    raise DivergenceError(
+                        f"simulation diverged at t = {self.time:.3f} s: {what} (MuJoCo "
+                        f"{name.replace('mjWARN_', '')}, index {d.warning[i].lastinfo}); "
+                        "try a smaller timestep or gentler gains")
+        if full and not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             raise DivergenceError(f"simulation diverged at t = {self.time:.3f} s: NaN in the state")
 
     def log(self) -> Log:
@@ -154,7 +158,7 @@ class Simulation:
         with installed(self.forces):
             while self.step < end:
                 if self.step % self.log_every == 0:
-                    self.check_health()
+                    self.check_health(full=False)
                     self.sample()
                     if on_sample is not None:
                         on_sample(self)
