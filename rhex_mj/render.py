@@ -8,12 +8,14 @@ sample (10 ms). Frames go to ffmpeg (``mediapy.VideoWriter``, the ffmpeg binary 
 while the next frame renders. The file is written under a temporary name beside the target and
 renamed only when the video is complete: an interrupted render leaves nothing behind.
 
-Quality, measured here (2-core CPU, Mesa llvmpipe, 640x480): the model's own settings (4x
-multisampling, shadows, reflections) cost about 100 ms a frame; ``FAST`` (no multisampling,
-shadows or reflections) about 12 ms. ``FAST`` is the video default: a 30 s mission renders in
-about 15 s instead of 90 s, and a side view of a small robot loses little. ``QUALITY`` is for
-stills (``renders/rhex.png``). Both are applied to a copy of the model at run time; the XML on
-disk and the simulated model are left alone.
+Quality, measured here (2-core CPU, Mesa llvmpipe, 640x480, render only): the model's own
+settings (4x multisampling, shadows, reflections) cost about 105 ms a frame on a quiet machine
+(140-280 ms with the cores shared); ``FAST`` (none of the three) about 13 ms (17-30 ms shared).
+Alone, multisampling cost ~60 ms, shadows ~100 ms, reflections ~30 ms. ``FAST`` is the video
+default: 900 frames (30 s at 30 fps) take ~12 s to render instead of ~95 s, and a side view of a
+small robot loses little (edges are a little jagged). ``QUALITY`` is for stills
+(``renders/rhex.png``). Both are applied to a copy of the model at run time; the XML on disk and
+the simulated model are left alone. The caption costs ~0.8 ms a frame (PIL, top strip only).
 """
 
 from __future__ import annotations
