@@ -41,6 +41,7 @@ KEYS = (
 """The same keys in both viewers (7-9 are free in MuJoCo's desktop viewer and in Studio)."""
 
 THRUST_MODES = ("pilot", "off", "full")
+SIDE_CAMERA = "side"  # rhex.xml's camera that follows the robot's centre of mass
 ARROW_M_PER_N = 0.01  # thrust arrows: 1 cm per newton
 
 _GLFW_KEYS = {32: "pause", 259: "reset", 55: "thrust", 56: "phase", 57: "reload"}
@@ -262,13 +263,19 @@ def arrow_ends(model: mujoco.MjModel, data: mujoco.MjData, site: str, thrust_n: 
 
 
 def follow_camera(cam: mujoco.MjvCamera, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
-    """Track the torso from the side, a little ahead (the robot walks out of a fixed view)."""
+    """Track the torso (the robot walks out of a fixed view): close from the side on a small
+    scene, ``rhex_mj.render``'s chase view on a mission world (ground or water in sight)."""
+    from rhex_mj.render import CHASE_DISTANCE_M, CHASE_ELEVATION_DEG
+
     torso = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "torso")
     if torso < 0:
         return False
     cam.type = int(mujoco.mjtCamera.mjCAMERA_TRACKING)
     cam.trackbodyid, cam.fixedcamid = torso, -1
-    cam.distance, cam.azimuth, cam.elevation = 1.3, -75.0, -12.0
+    if model.stat.extent > 2.0:  # a mission world (the robot's own scene says 0.8 m)
+        cam.distance, cam.azimuth, cam.elevation = CHASE_DISTANCE_M, 90.0, CHASE_ELEVATION_DEG
+    else:
+        cam.distance, cam.azimuth, cam.elevation = 1.3, -75.0, -12.0
     cam.lookat[:] = data.xpos[torso]
     return True
 
@@ -307,7 +314,8 @@ class RhexPanel(plugin.ViewerPlugin):
 
     status: RhexStatus = RhexStatus()
     app = None  # Studio's App, for its camera mode
-    _follow = True  # point a tracking camera at the robot on the first frame
+    _follow = True  # point the robot's camera at it on the next frame
+    _viewers = 0  # browsers on the state stream
 
     @messages.handler
     def on_app(self, event: studio_app.InitEvent) -> None:
@@ -318,13 +326,21 @@ class RhexPanel(plugin.ViewerPlugin):
         self.status = snapshot
 
     def _follow_robot(self) -> None:
-        if not follow_camera(self.viewer.camera, self.viewer.model, self.viewer.data):
-            return
-        self._follow = False
-        if self.app is not None:
-            from mujoco.studio import ux
+        """Look through the robot's own ``side`` camera (it follows the centre of mass).
 
-            self.app.ux_state.camera_index = ux.TRACKING_CAMERA_IDX
+        Measured here: the browser draws a tracking free camera around the model's statistic
+        centre, not the tracked body, so a mission world shows its wall instead of the robot;
+        a model camera is posed by the page's own kinematics and stays on the robot. Studio's
+        camera menu (or Esc) gives the free camera back.
+        """
+        from mujoco.studio import ux
+
+        model = self.viewer.model
+        side = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, SIDE_CAMERA)
+        self._follow = False
+        if side < 0 or self.app is None:
+            return
+        self.app.ux_state.camera_index = ux.set_camera(model, self.viewer.camera, side)
 
     def _send(self, action: str) -> None:
         self.viewer.send_to_sim(RhexCommand(action=action))
@@ -338,6 +354,13 @@ class RhexPanel(plugin.ViewerPlugin):
                                 (imgui.Key.N9, "reload")):
                 if imgui.IsKeyChordPressed(key):
                     self._send(action)
+        # A page that joins starts from Studio's default free camera (the world's centre: on
+        # the wall mission, the wall): point it at the robot once its state stream is up.
+        server = getattr(self.viewer, "_web_server", None)
+        viewers = getattr(server, "viewer_count", 0)
+        if viewers > self._viewers:
+            self._follow = True
+        self._viewers = viewers
         if self._follow:
             self._follow_robot()
         geoms = self.viewer.extra_geoms
