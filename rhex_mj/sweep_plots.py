@@ -6,7 +6,7 @@
   (cheaper and safer: no other setup is both) among the setups that complete every mission;
 - ``sensitivity.png``: how much of each margin's spread each variable explains (the main-effect
   index Var(E[margin | variable]) / Var(margin), from the runs themselves), with the direction
-  (Spearman sign).
+  (Spearman sign); ``effects.png``: each margin against each variable, so the shape shows too.
 
 ``python -m rhex_mj.sweep_plots DIR [--map X Y]`` redraws them from ``DIR/runs.jsonl``.
 A "setup" is one combination of the swept inputs (missions, seeds and disturbances aside).
@@ -363,6 +363,65 @@ def plot_cost_margin(entries, margin: str, path: Path, names: Sequence[str] = ()
     return path
 
 
+def _groups(x: Sequence[Any], y: np.ndarray) -> list[tuple[Any, np.ndarray]]:
+    """(value, margins) per distinct value of x, or per quantile bin of a sampled x (as
+    ``main_effect`` groups them), in increasing x."""
+    if len({repr(v) for v in x}) > 12 and all(_is_number(v) for v in x):
+        xs = np.asarray(x, dtype=float)
+        nbins = int(np.clip(round(math.sqrt(len(xs))), 2, 12))
+        edges = np.quantile(xs, np.linspace(0, 1, nbins + 1))
+        label = np.clip(np.searchsorted(edges, xs, side="right") - 1, 0, nbins - 1)
+        return [(float(xs[label == b].mean()), y[label == b]) for b in range(nbins) if (label == b).any()]
+    by = defaultdict(list)
+    first = {}
+    for v, m in zip(x, y):
+        by[repr(v)].append(m)
+        first.setdefault(repr(v), v)
+    keys = sorted(by, key=lambda k: _sortable(first[k]))
+    return [(first[k], np.array(by[k])) for k in keys]
+
+
+def plot_effects(rows, margins: Sequence[str], names: Sequence[str], path: Path) -> Path | None:
+    """Each margin against each variable: the mean over the other variables, and the range."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    margins, names = list(margins)[:4], list(names)[:6]
+    if not margins or not names:
+        return None
+    fig, axes = plt.subplots(len(margins), len(names),
+                             figsize=(max(6.0, 2.8 * len(names) + 0.6), 2.3 * len(margins) + 0.8),
+                             squeeze=False, sharey="row")
+    for i, m in enumerate(margins):
+        mine = [r for r in rows if _is_number(r.get(m))]
+        y = np.array([r[m] for r in mine], dtype=float)
+        for j, n in enumerate(names):
+            ax = axes[i][j]
+            groups = _groups([r.get(n) for r in mine], y) if len(mine) else []
+            if groups:
+                numeric = all(_is_number(v) for v, _ in groups)
+                xs = [float(v) for v, _ in groups] if numeric else list(range(len(groups)))
+                ax.fill_between(xs, [g.min() for _, g in groups], [g.max() for _, g in groups],
+                                color="tab:blue", alpha=0.2, lw=0)
+                ax.plot(xs, [g.mean() for _, g in groups], "o-", color="tab:blue", ms=3)
+                if not numeric or (len(groups) <= 8 and len({repr(r.get(n)) for r in mine}) <= 8):
+                    ax.set_xticks(xs, [_fmt(v) for v, _ in groups], fontsize=7)
+            ax.axhline(0.0, color="gray", lw=0.6, ls=":")
+            if i == len(margins) - 1:
+                ax.set_xlabel(_short(n) if not n.startswith("mc.") else n, fontsize=8)
+            if j == 0:
+                ax.set_ylabel(m, fontsize=8)
+            ax.tick_params(labelsize=7)
+    fig.suptitle("margins of the runs that succeeded against each variable\n"
+                 "(line: mean over the rest, band: min to max)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def plot_sensitivity(sens: Mapping[str, Mapping[str, tuple[float, int]]], path: Path) -> Path | None:
     import matplotlib
 
@@ -491,7 +550,7 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
         lines += _table([_short(n) for n in names] + ["mission", "successes", "rate", "95 % CI"], body)
     if any(sens.values()):
         lines += ["", "## Sensitivity of the margins", "",
-                  "Share of each margin's spread that the variable alone explains"
+                  "Over the runs that succeeded, the share of each margin's spread that the variable alone explains"
                   " (Var E[margin | variable] / Var margin, as epsilon squared; + grows with it,"
                   " - shrinks; for a disturbance mc.*, the share of the spread within each setup, averaged,"
                   " with no sign where setups disagree):", ""]
@@ -522,7 +581,8 @@ def report(spec, rows: Sequence[Mapping[str, Any]], out: Path, *, wall_s: float 
         for name, expr in spec.report.derived.items():
             r[name] = eval_margin(expr, r)
     entries = setups(rows, spec)
-    sens = sensitivities([r for r in rows if r.get("status") == "ok"], spec.report.margins)
+    succeeded = [r for r in rows if r.get("success")]  # a margin is how far from failing
+    sens = sensitivities(succeeded, spec.report.margins)
     plots = []
     names = varied(rows, input_names(rows, with_disturbances=True))
     chosen = map_vars or spec.report.map
@@ -541,6 +601,10 @@ def report(spec, rows: Sequence[Mapping[str, Any]], out: Path, *, wall_s: float 
         if p:
             plots.append(p)
     p = plot_sensitivity(sens, out / "sensitivity.png")
+    if p:
+        plots.append(p)
+    p = plot_effects(succeeded, spec.report.margins, in_spec_order(varied(succeeded, names), spec),
+                     out / "effects.png")
     if p:
         plots.append(p)
     return atomic_write_text(out / "summary.md", summary_markdown(spec, rows, entries, sens, plots,
