@@ -57,9 +57,6 @@ def _frame_costs(sim, n: int = FRAME_COST_FRAMES) -> dict:
 def baseline(mission: str, seconds: float | None = None) -> dict:
     """Record the states a video would show, then time rendering and encoding them alone."""
     from rhex_mj import render  # before mujoco: it selects the EGL backend
-
-    import mujoco
-
     from rhex_mj.config import MissionConfig
     from rhex_mj.mission import build_mission, run_mission
 
@@ -79,18 +76,15 @@ def baseline(mission: str, seconds: float | None = None) -> dict:
     headless_s = time.perf_counter() - t0
     _, _, sim = run_mission(mission, seconds=seconds, on_sample=keep)
 
-    m, d = sim.model, mujoco.MjData(sim.model)
+    m = sim.model
     with tempfile.TemporaryDirectory() as tmp:
         import resource
 
         cpu0 = _cpu_s(resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        with (render.VideoRecorder(Path(tmp) / "baseline.mp4", settings) as video,
-              render.FrameRenderer(m, settings) as renderer):
-            for qpos, caption in states:
-                d.qpos[:] = qpos
-                mujoco.mj_fwdPosition(m, d)  # positions, cameras: all a frame needs
-                video.write(renderer.render_data(d, caption))
+        with render.VideoRecorder(Path(tmp) / "baseline.mp4", settings) as video:
+            for qpos, caption in states:  # the recorder's render thread and ffmpeg, fed at once
+                video.film(m, qpos, caption)
         render_encode_s = time.perf_counter() - t0
         render_encode_cpu_s = _cpu_s(resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN) - cpu0
     result = {"mission": mission, "sim_seconds": seconds, "frames": len(states),

@@ -308,16 +308,33 @@ def writable_temp(path: Path, what: str) -> Path:
 
 # -- video --------------------------------------------------------------------------------------
 
+@dataclass(frozen=True)
+class _Shot:
+    """What a frame needs from the simulation at its time: the pose and the caption."""
+
+    model: mujoco.MjModel
+    qpos: np.ndarray
+    mocap_pos: np.ndarray
+    mocap_quat: np.ndarray
+    caption: str | None
+    copies: int  # frames it fills (more than one only if samples are sparser than frames)
+
+
 class VideoRecorder:
     """The ``on_sample`` hook that films a run into a video file; use it as a context manager.
 
     >>> with VideoRecorder("renders/ground.mp4") as video:
     ...     run_mission("ground", seconds=2, on_sample=video)
 
-    On leaving the block normally the video is finished and renamed into place; on an exception
-    (Ctrl-C included) ffmpeg is stopped and the temporary file deleted. The renderer is made at
-    the first sample, from that simulation's model.
+    At a frame's time the hook only copies the pose (qpos, mocap) and the caption; a render
+    thread poses its own ``MjData``, renders and feeds ffmpeg, so the simulation steps on while
+    the frame is drawn (MuJoCo's renderer releases the GIL). On leaving the block normally the
+    video is finished and renamed into place; on an exception (Ctrl-C included) ffmpeg is
+    stopped and the temporary file deleted. An error in the render thread (a missing camera, a
+    dying encoder) is raised in the simulating thread at its next sample or at the end.
     """
+
+    QUEUE = 8  # frames in flight: bounds memory, lets the simulation run a little ahead
 
     def __init__(self, path: str | Path, settings: VideoSettings = VideoSettings(), *,
                  seconds: float | None = None, progress: bool = False):
@@ -328,13 +345,16 @@ class VideoRecorder:
         self.settings = settings.check(self.codec)
         self.seconds = seconds
         self.progress = progress
-        self.frames = 0
-        self._renderer: FrameRenderer | None = None
+        self.frames = 0          # frames handed to the render thread
+        self.frames_written = 0  # frames sent to ffmpeg
         self._writer = None
         self._tmp: Path | None = None
         self._bar = None
-        self._model = None
-        self._t0 = 0.0
+        self._t0: float | None = None
+        self._queue = None
+        self._thread = None
+        self._error: BaseException | None = None
+        self._stop = False
 
     # The file: opened (and its folder checked) before anything is simulated.
     def __enter__(self) -> "VideoRecorder":
@@ -369,34 +389,97 @@ class VideoRecorder:
         return int(math.floor(seconds * self.settings.fps + 1e-9)) + 1
 
     def __call__(self, sim) -> None:
-        """Render every frame whose time the simulation has reached (the ``on_sample`` hook)."""
-        if self._writer is None:
-            raise RuntimeError("VideoRecorder used outside its with-block")
-        if self._renderer is None or self._model is not sim.model:
-            if self._renderer is not None:
-                self._renderer.close()
-            self._renderer = FrameRenderer(sim.model, self.settings)
-            self._model = sim.model
-            if self.frames == 0:
-                self._t0 = sim.time
+        """Hand over every frame whose time the simulation has reached (the ``on_sample`` hook)."""
+        if self._t0 is None:
+            self._t0 = sim.time
         # Frame k belongs at t0 + k/fps; 1e-9 absorbs the float error of step * dt.
         elapsed = sim.time - self._t0 + 1e-9
-        if elapsed >= self.frames / self.settings.fps:
-            frame = self._renderer.render(sim)
-            while elapsed >= self.frames / self.settings.fps:
-                self.write(frame)
+        copies = 0
+        while elapsed >= (self.frames + copies) / self.settings.fps:
+            copies += 1
+        if copies:
+            d = sim.data
+            caption = caption_of(sim) if self.settings.caption else None
+            self.film(sim.model, d.qpos, caption, copies, d.mocap_pos, d.mocap_quat)
 
-    def write(self, frame: np.ndarray) -> None:
-        """Send one frame to the encoder (the hook's way; also for frames rendered elsewhere)."""
+    def film(self, model: mujoco.MjModel, qpos: np.ndarray, caption: str | None = None,
+             copies: int = 1, mocap_pos: np.ndarray | None = None,
+             mocap_quat: np.ndarray | None = None) -> None:
+        """Queue ``copies`` frames of ``model`` posed at ``qpos`` (copied now), with a caption."""
+        import queue
+        import threading
+
         if self._writer is None:
             raise RuntimeError("VideoRecorder used outside its with-block")
-        try:
-            self._writer.add_image(frame)
-        except (OSError, RuntimeError) as exc:
-            raise self._encoder_error(exc) from None
-        self.frames += 1
+        self._raise_worker_error()
+        shot = _Shot(model, np.array(qpos), np.array(mocap_pos if mocap_pos is not None
+                                                     else model.body_pos[:0]),
+                     np.array(mocap_quat if mocap_quat is not None else model.body_quat[:0]),
+                     caption, copies)
+        if self._thread is None:
+            self._queue = queue.Queue(self.QUEUE)
+            self._thread = threading.Thread(target=self._work, name="rhex-render", daemon=True)
+            self._thread.start()
+        while True:  # wait for room, but never on a render thread that has stopped
+            try:
+                self._queue.put(shot, timeout=0.2)
+                break
+            except queue.Full:
+                self._raise_worker_error()
+                if not self._thread.is_alive():
+                    raise RuntimeError("the render thread stopped") from None
+        self.frames += copies
         if self._bar is not None:
-            self._bar.update(1)
+            self._bar.update(copies)
+
+    # -- the render thread ------------------------------------------------------------------
+    def _work(self) -> None:
+        """Render queued shots and send them to ffmpeg, until the end mark (None) or a stop."""
+        renderer, model, data = None, None, None
+        try:
+            while not self._stop:
+                shot = self._queue.get()
+                if shot is None or self._stop:
+                    break
+                if shot.model is not model:
+                    if renderer is not None:
+                        renderer.close()
+                    model, data = shot.model, mujoco.MjData(shot.model)
+                    renderer = FrameRenderer(model, self.settings)
+                data.qpos[:] = shot.qpos
+                data.mocap_pos[:] = shot.mocap_pos
+                data.mocap_quat[:] = shot.mocap_quat
+                # What a picture needs of the state: body and camera poses, centres of mass.
+                mujoco.mj_kinematics(model, data)
+                mujoco.mj_comPos(model, data)
+                mujoco.mj_camlight(model, data)
+                if model.ntendon:
+                    mujoco.mj_tendon(model, data)
+                frame = renderer.render_data(data, shot.caption)
+                for _ in range(shot.copies):
+                    try:
+                        self._writer.add_image(frame)
+                    except (OSError, RuntimeError) as exc:
+                        raise self._encoder_error(exc) from None
+                    self.frames_written += 1
+        except BaseException as exc:  # handed to the simulating thread
+            self._error = exc
+        finally:
+            if renderer is not None:
+                renderer.close()  # in the thread whose GL context it is
+
+    def _raise_worker_error(self) -> None:
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+
+    def _finish_worker(self) -> None:
+        """Let the render thread draw what is queued, then wait for it."""
+        if self._thread is not None:
+            self._queue.put(None)
+            self._thread.join()
+            self._thread = None
+        self._raise_worker_error()
 
     def _encoder_error(self, exc: BaseException) -> BaseException:
         """What to raise when ffmpeg went away: Ctrl-C reaches ffmpeg too (same process group),
@@ -414,6 +497,7 @@ class VideoRecorder:
             self._abort()
             return
         try:
+            self._finish_worker()
             if self.frames == 0:
                 raise RhexError(f"no frames for {self.path}: the run was too short to film")
             self._close_bar()
@@ -430,42 +514,49 @@ class VideoRecorder:
         except BaseException:
             self._abort()
             raise
-        finally:
-            self._close_renderer()
 
     def _close_bar(self) -> None:
         if self._bar is not None:
             self._bar.close()
             self._bar = None
 
-    def _close_renderer(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-
     def _abort(self) -> None:
-        """Stop ffmpeg without finishing the file and delete the temporary file, first of all
-        (a second Ctrl-C is held off meanwhile, so it cannot cut the clean-up short)."""
+        """Stop ffmpeg and the render thread without finishing the file and delete the temporary
+        file, first of all (a second Ctrl-C is held off meanwhile, so it cannot cut this short)."""
+        import queue
         import signal
         import threading
 
         main = threading.current_thread() is threading.main_thread()
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
         try:
+            self._stop = True
             writer, self._writer = self._writer, None
             proc = getattr(writer, "_proc", None)
             if proc is not None and proc.poll() is None:
-                proc.kill()
+                proc.kill()  # a render thread blocked writing to it gets EPIPE at once
             if self._tmp is not None:
                 self._tmp.unlink(missing_ok=True)
                 self._tmp = None
+            if self._thread is not None:
+                while True:  # make room for the end mark, then wait for the thread
+                    try:
+                        self._queue.put_nowait(None)
+                        break
+                    except queue.Full:
+                        try:
+                            self._queue.get_nowait()
+                        except queue.Empty:
+                            pass
+                self._thread.join(timeout=10)
+                self._thread = None
+            self._error = None
             if writer is not None:
                 try:
                     writer.close()
                 except Exception:  # ffmpeg was killed or had failed: its complaint is expected
                     pass
             self._close_bar()
-            self._close_renderer()
         finally:
             if main:
                 signal.signal(signal.SIGINT, previous)
