@@ -141,8 +141,9 @@ def setups(rows: Sequence[Mapping[str, Any]], spec) -> list[dict]:
                                  else ", ".join(map(_fmt, vals)) or None)
         entry["margins"] = {}
         for m in spec.report.margins:
-            vals = [r[m] for r in members if _is_number(r.get(m))]
-            entry["margins"][m] = min(vals) if vals and len(vals) == len(members) else None
+            won = [r for r in members if r.get("success")]  # a failed run has no margin
+            vals = [r[m] for r in won if _is_number(r.get(m))]
+            entry["margins"][m] = min(vals) if vals and len(vals) == len(won) else None
         costs = [c for c in (row_cost(r, spec.report.cost) for r in members) if c is not None]
         entry["cost"] = max(costs) if costs else None
         out.append(entry)
@@ -484,6 +485,7 @@ def summary_markdown(spec, rows, entries, sens, plots, wall_s: float, ran: int) 
         lines += ["", "## Setups", ""]
         header = [_short(n) for n in names]
         header += [f"{mission_label(m)} ok" for m in spec.missions] + [f"worst {m}" for m in spec.report.margins]
+        lines += ["Worst margins over the runs of the setup that succeeded.", ""]
         has_cost = any(e["cost"] is not None for e in entries)
         if has_cost:
             header.append("cost EUR")
