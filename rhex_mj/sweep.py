@@ -19,8 +19,8 @@ ends: the run id (a hash of the mission file's values as the run sees them, its 
 disturbance: the same run has the same id in every sweep), every input, every field of the mission
 summary, the catalog facts of its design (cost, mass, fit), the run's wall time and
 the error text of a run that raised. ``--resume`` skips the ids already there and drops a torn
-last line; a run that raises, hangs past ``[sweep] run_timeout_s`` or kills its worker is a
-failed row, never a dead sweep. At the end: ``table.csv`` (sorted by run id, so the same sweep
+last line; a run that raises, hangs past ``[sweep] run_timeout_s`` (local pool) or kills its
+worker is a failed row, never a dead sweep. At the end: ``table.csv`` (sorted by run id, so the same sweep
 gives the same table on any backend), ``summary.md`` and plots (``rhex_mj.sweep_plots``).
 
 Backends. Locally a pool of worker processes (forked from a forkserver that has imported the
@@ -953,8 +953,6 @@ def sweep(spec: SweepSpec, out: Path, *, workers: int | None = None, resume: boo
         raise RhexError(f"{spec.path}: the sweep has no runs")
     if table.exists() and table.stat().st_size > 0 and not resume:
         raise RhexError(f"{table} exists: add --resume to finish that sweep, or choose another --out")
-    done = {r["run_id"]: r for r in read_table(table, repair=True)}
-    todo = [t for t in tasks if t["run_id"] not in done]
     workers = workers or os.cpu_count() or 1
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -962,8 +960,10 @@ def sweep(spec: SweepSpec, out: Path, *, workers: int | None = None, resume: boo
                                         "missions": spec.missions, "runs": len(tasks),
                                         "variables": [v.name for v in spec.variables]})
         TableWriter(table).close()  # can we append there? better to know before any run
+        done = {r["run_id"]: r for r in read_table(table, repair=True)}
     except OSError as exc:
         raise RhexError(f"cannot write the results to {out}: {exc.strerror or exc}") from None
+    todo = [t for t in tasks if t["run_id"] not in done]
     t0 = time.perf_counter()
     ran = 0
     if todo:
