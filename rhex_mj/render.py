@@ -1,12 +1,13 @@
 """Offscreen video of a mission: EGL frames through the robot's tracking camera, streamed to ffmpeg.
 
-Frames are rendered from inside the simulation through ``Simulation.run``'s ``on_sample`` hook
-(a ``VideoRecorder`` is that hook): at each log sample (100 Hz) it renders a frame whenever the
+Frames are taken from inside the simulation through ``Simulation.run``'s ``on_sample`` hook
+(a ``VideoRecorder`` is that hook): at each log sample (100 Hz) it takes a frame whenever the
 simulated time has passed the next frame time, so a frame lags its ideal time by less than one
-sample (10 ms). Frames go to ffmpeg (``mediapy.VideoWriter``, the ffmpeg binary of
-``imageio-ffmpeg``) as they are made, so memory stays flat and ffmpeg encodes on the other core
-while the next frame renders. The file is written under a temporary name beside the target and
-renamed only when the video is complete: an interrupted render leaves nothing behind.
+sample (10 ms). Taking a frame is copying the pose; a render thread draws it (MuJoCo's renderer
+releases the GIL, so the simulation steps on meanwhile) and sends it to ffmpeg
+(``mediapy.VideoWriter``, the ffmpeg binary of ``imageio-ffmpeg``) at once, so memory stays flat
+and ffmpeg encodes beside the renderer. The file is written under a temporary name beside the
+target and renamed only when the video is complete: an interrupted render leaves nothing behind.
 
 Quality, measured here (2-core CPU, Mesa llvmpipe, 640x480, render only): the model's own
 settings (4x multisampling, shadows, reflections) cost about 105 ms a frame on a quiet machine
@@ -308,6 +309,21 @@ def writable_temp(path: Path, what: str) -> Path:
 
 # -- video --------------------------------------------------------------------------------------
 
+def pose(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray,
+         mocap_pos: np.ndarray | None = None, mocap_quat: np.ndarray | None = None) -> None:
+    """Put ``data`` in the pose ``qpos`` for drawing: what a picture needs of the state (body,
+    geom and camera poses, centres of mass for tracking cameras), none of the dynamics."""
+    data.qpos[:] = qpos
+    if model.nmocap:
+        data.mocap_pos[:] = mocap_pos
+        data.mocap_quat[:] = mocap_quat
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    mujoco.mj_camlight(model, data)
+    if model.ntendon:
+        mujoco.mj_tendon(model, data)
+
+
 @dataclass(frozen=True)
 class _Shot:
     """What a frame needs from the simulation at its time: the pose and the caption."""
@@ -446,15 +462,7 @@ class VideoRecorder:
                         renderer.close()
                     model, data = shot.model, mujoco.MjData(shot.model)
                     renderer = FrameRenderer(model, self.settings)
-                data.qpos[:] = shot.qpos
-                data.mocap_pos[:] = shot.mocap_pos
-                data.mocap_quat[:] = shot.mocap_quat
-                # What a picture needs of the state: body and camera poses, centres of mass.
-                mujoco.mj_kinematics(model, data)
-                mujoco.mj_comPos(model, data)
-                mujoco.mj_camlight(model, data)
-                if model.ntendon:
-                    mujoco.mj_tendon(model, data)
+                pose(model, data, shot.qpos, shot.mocap_pos, shot.mocap_quat)
                 frame = renderer.render_data(data, shot.caption)
                 for _ in range(shot.copies):
                     try:

@@ -1,6 +1,8 @@
 """Video: a short clip of the ground mission renders headless and shows a walking robot; an
 interrupted render leaves no file; bad options get one line and exit status 2."""
 
+import copy
+
 import imageio_ffmpeg
 import numpy as np
 import pytest
@@ -71,6 +73,39 @@ def test_a_frozen_robot_gives_a_still_picture(tmp_path):
             video(sim)
     _, frames = _read(path)
     assert len(frames) == 60 and _motion(frames).max() < 0.2
+
+
+def test_video_frames_are_the_live_simulation(tmp_path):
+    """The render thread re-poses its own data from copies: the picture must be the live one."""
+    path = tmp_path / "clip.mp4"
+    live = {}
+    settings = render.VideoSettings(width=W, height=H)
+    with render.VideoRecorder(path, settings) as video:
+        def hook(sim):
+            before = video.frames
+            video(sim)
+            if before <= 10 < video.frames:  # frame 10 was just taken from this state
+                with render.FrameRenderer(sim.model, settings) as r:
+                    live[10] = r.render(sim)
+        run_mission("ground", seconds=1.0, on_sample=hook)
+    _, frames = _read(path)
+    error = [np.abs(f.astype(int) - live[10]).mean() for f in frames[5:16]]
+    assert int(np.argmin(error)) == 5 and error[5] < 2  # H.264 at qp 20: ~1.5 levels
+
+
+def test_pose_copies_what_a_picture_needs_exactly():
+    import mujoco
+
+    sim = build_mission("ground")
+    sim.advance(700)
+    # After mj_step the data's poses are those of the step's start; forward a copy to qpos now.
+    live = copy.copy(sim.data)
+    mujoco.mj_forward(sim.model, live)
+    d = mujoco.MjData(sim.model)
+    render.pose(sim.model, d, sim.data.qpos, sim.data.mocap_pos, sim.data.mocap_quat)
+    for name in ("xpos", "xmat", "geom_xpos", "geom_xmat", "cam_xpos", "cam_xmat", "subtree_com",
+                 "light_xpos"):
+        assert np.array_equal(getattr(d, name), getattr(live, name)), name
 
 
 def test_caption_is_drawn_and_costs_little():
