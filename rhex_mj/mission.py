@@ -82,7 +82,8 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--video", nargs="?", const="", metavar="PATH",
                    help="film the run offscreen (EGL) through the tracking camera 'side' into "
                         "PATH (.mp4 H.264 or .gif; default renders/<mission>.mp4); fast settings, "
-                        "no multisampling or shadows: ~12 ms a 640x480 frame here, ~60-100 ms with")
+                        "no multisampling, shadows or reflections: ~13 ms a 640x480 frame here, "
+                        "~105 ms with them")
     p.add_argument("--width", type=positive_int, default=640, help="video width, px (default 640)")
     p.add_argument("--height", type=positive_int, default=480, help="video height, px (default 480)")
     p.add_argument("--fps", type=positive_float, default=30.0, help="video frames per second (default 30)")
