@@ -42,6 +42,7 @@ KEYS = (
 
 THRUST_MODES = ("pilot", "off", "full")
 SIDE_CAMERA = "side"  # rhex.xml's camera that follows the robot's centre of mass
+CAMERA_AFTER_JOIN_S = 1.0
 ARROW_M_PER_N = 0.01  # thrust arrows: 1 cm per newton
 
 _GLFW_KEYS = {32: "pause", 259: "reset", 55: "thrust", 56: "phase", 57: "reload"}
@@ -314,8 +315,8 @@ class RhexPanel(plugin.ViewerPlugin):
 
     status: RhexStatus = RhexStatus()
     app = None  # Studio's App, for its camera mode
-    _follow = True  # point the robot's camera at it on the next frame
-    _viewers = 0  # browsers on the state stream
+    _viewers = 0  # pages on the state stream
+    _follow_at: float | None = None  # when to look through the robot's camera
 
     @messages.handler
     def on_app(self, event: studio_app.InitEvent) -> None:
@@ -328,19 +329,24 @@ class RhexPanel(plugin.ViewerPlugin):
     def _follow_robot(self) -> None:
         """Look through the robot's own ``side`` camera (it follows the centre of mass).
 
-        Measured here: the browser draws a tracking free camera around the model's statistic
-        centre, not the tracked body, so a mission world shows its wall instead of the robot;
-        a model camera is posed by the page's own kinematics and stays on the robot. Studio's
-        camera menu (or Esc) gives the free camera back.
+        A page left on Studio's default free camera looks at the world's centre: on the wall
+        mission that is the wall, with the robot out of sight. Esc in Studio gives the free
+        camera back; [ and ] step through the model's cameras.
         """
         from mujoco.studio import ux
 
-        model = self.viewer.model
+        model, cam = self.viewer.model, self.viewer.camera
         side = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, SIDE_CAMERA)
-        self._follow = False
         if side < 0 or self.app is None:
+            self._follow_at = None
             return
-        self.app.ux_state.camera_index = ux.set_camera(model, self.viewer.camera, side)
+        if cam.type == int(mujoco.mjtCamera.mjCAMERA_FIXED) and cam.fixedcamid == side:
+            # already: a change is what a page adopts, so go through the free camera first
+            mujoco.mjv_defaultFreeCamera(model, cam)
+            self.app.ux_state.camera_index = ux.TUMBLE_CAMERA_IDX
+            return  # and choose the robot's camera on the next frame
+        self._follow_at = None
+        self.app.ux_state.camera_index = ux.set_camera(model, cam, side)
 
     def _send(self, action: str) -> None:
         self.viewer.send_to_sim(RhexCommand(action=action))
@@ -354,14 +360,15 @@ class RhexPanel(plugin.ViewerPlugin):
                                 (imgui.Key.N9, "reload")):
                 if imgui.IsKeyChordPressed(key):
                     self._send(action)
-        # A page that joins starts from Studio's default free camera (the world's centre: on
-        # the wall mission, the wall): point it at the robot once its state stream is up.
+        # Measured here: a page adopts a camera change only once its state stream is up, and
+        # it takes the camera it first sees there as already known. So the robot's camera is
+        # chosen a moment after a page joins (and, for a later page, chosen anew).
         server = getattr(self.viewer, "_web_server", None)
-        viewers = getattr(server, "viewer_count", 0)
+        viewers, now = getattr(server, "viewer_count", 0), time.monotonic()
         if viewers > self._viewers:
-            self._follow = True
+            self._follow_at = now + CAMERA_AFTER_JOIN_S
         self._viewers = viewers
-        if self._follow:
+        if self._follow_at is not None and now >= self._follow_at:
             self._follow_robot()
         geoms = self.viewer.extra_geoms
         geoms.clear()
@@ -454,6 +461,10 @@ def _loopback_viewer_class():
     from mujoco.studio import web_viewer
 
     class LoopbackWebViewer(web_viewer.WebViewer):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self._client_camera = self.client_camera = _camera_resync()
+
         def dispatch(self, message) -> None:
             with CALLBACK_LOCK:
                 super().dispatch(message)
@@ -469,6 +480,33 @@ def _loopback_viewer_class():
             pass
 
     return LoopbackWebViewer
+
+
+def _camera_resync():
+    """Studio's camera hand-over between page and viewer, re-announcing the viewer's camera to
+    a page that is in another camera mode at the current generation.
+
+    Measured here: a page that joins, or reloads a model, can miss the viewer's camera change
+    (it stays on Studio's free camera at the world's centre, which on the wall mission is the
+    wall) and keeps sending that camera, which the viewer then refuses forever. Only the viewer
+    changes camera modes, so such a page has missed one: a new generation makes it adopt the
+    viewer's camera. Cameras from older generations stay ignored, as in Studio.
+    """
+    from mujoco.studio.web import client_camera, state_payload
+
+    class ResyncingCamera(client_camera.ClientCameraSync):
+        def apply(self, camera, message: bytes) -> bool:
+            if super().apply(camera, message):
+                return True
+            sent = state_payload.parse_client_camera(message)
+            mode = (int(camera.type), camera.fixedcamid, camera.trackbodyid,
+                    int(camera.orthographic))
+            if (sent is not None and sent.generation == self.generation
+                    and (sent.type, sent.fixedcamid, sent.trackbodyid, sent.orthographic) != mode):
+                self.generation = (self.generation + 1) & 0xFFFFFFFF
+            return False
+
+    return ResyncingCamera()
 
 
 def check_port(port: int) -> None:
@@ -633,7 +671,9 @@ def build_parser() -> ArgumentParser:
                     " error and keeps the last good model.",
         epilog=f"keys (both viewers; also buttons in the web viewer's 'RHex live' window):\n"
                f"{keys}\n"
-               "Studio's own pause, reset, reload and step buttons work too.\n"
+               "Studio's own pause, reset, reload and step buttons work too; in the web viewer"
+               " Esc frees the camera (orbit with the mouse), [ and ] step through the model's"
+               " cameras (the robot's 'side' camera follows it).\n"
                "Without a DISPLAY the web viewer is used: open the printed URL on this machine"
                " (or tunnel it: ssh -L PORT:127.0.0.1:PORT).",
         formatter_class=__import__("argparse").RawDescriptionHelpFormatter)
