@@ -232,11 +232,15 @@ def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
         printed = len(out.lines)
         robot.write_text(original.replace(SHELL, RED_SHELL))
         out.wait_for("rhex.xml changed", "reloaded", timeout=15, start=printed)
-        # Studio serves the new model and signals the page, which fetches it and rebuilds.
-        assert browser.wait_console(RELOADING, timeout=30, start=mark), \
-            "the page was not told to reload:\n" + "\n".join(browser.console(mark)[-20:])
-        assert browser.wait_console(LOADED, timeout=90, start=mark) or why_not, \
-            "the page did not load the new model:\n" + "\n".join(browser.console(mark)[-20:])
+        # Studio serves the new model and signals the page, which fetches it and rebuilds
+        # (a page whose WebAssembly client never ran cannot be told anything).
+        if drew:
+            assert browser.wait_console(RELOADING, timeout=30, start=mark), \
+                "the page was not told to reload:\n" + "\n".join(browser.console(mark)[-20:])
+            assert browser.wait_console(LOADED, timeout=90, start=mark) or why_not, \
+                "the page did not load the new model:\n" + "\n".join(browser.console(mark)[-20:])
+        page, _ = fetch(url)  # still served after the reload
+        assert b"<canvas" in page.lower()
         browser.pump(1.5)
         after = browser.screenshot(tmp_path / "after.png")
 
@@ -254,15 +258,15 @@ def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
         robot.write_text(original)
         out.wait_for("reloaded", "(fixed)", timeout=15, start=printed)
 
-        # The keys, typed into the page: 7 cycles the thrust override, Space pauses.
-        browser.call("Input.dispatchMouseEvent", type="mouseMoved", x=500, y=200)
-        printed = len(out.lines)
-        browser.key("7", "Digit7", 55)
-        out.wait_for("thrust: off", timeout=15, start=printed)
-        browser.key("7", "Digit7", 55)
-        out.wait_for("thrust: full", timeout=15, start=printed)
-        browser.key(" ", "Space", 32)
-        out.wait_for("paused", timeout=15, start=printed)
+        if drew:  # the keys, typed into the page: 7 cycles the thrust override, Space pauses
+            browser.call("Input.dispatchMouseEvent", type="mouseMoved", x=500, y=200)
+            printed = len(out.lines)
+            browser.key("7", "Digit7", 55)
+            out.wait_for("thrust: off", timeout=15, start=printed)
+            browser.key("7", "Digit7", 55)
+            out.wait_for("thrust: full", timeout=15, start=printed)
+            browser.key(" ", "Space", 32)
+            out.wait_for("paused", timeout=15, start=printed)
         assert viewer.poll() is None, "the viewer exited:\n" + "\n".join(out.lines[-30:])
 
         if why_not:
