@@ -143,7 +143,9 @@ class Browser:
             if e.get("method") == "Runtime.consoleAPICalled":
                 out.append(" ".join(str(a.get("value", "")) for a in e["params"]["args"]))
             elif e.get("method") == "Runtime.exceptionThrown":
-                out.append("EXCEPTION " + json.dumps(e["params"])[:300])
+                details = e["params"]["exceptionDetails"]
+                what = details.get("exception", {}).get("description") or details.get("text", "")
+                out.append("EXCEPTION " + " ".join(str(what).split())[:200])
         return out
 
     def wait_console(self, needle: str, timeout: float, start: int = 0) -> bool:
@@ -270,9 +272,11 @@ def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
         assert viewer.poll() is None, "the viewer exited:\n" + "\n".join(out.lines[-30:])
 
         if why_not:
+            checked = ["page served on loopback", "reload printed", "broken edit reported"]
+            if drew:
+                checked += ["the page told to reload and not on a broken edit", "keys reach the sim"]
             pytest.skip(f"this machine's Chromium cannot draw the page's WebGL ({why_not}); "
-                        "checked: page served on loopback, reload printed and the page told to "
-                        "reload, broken edit reported without a reload, keys reach the sim")
+                        f"checked: {', '.join(checked)}")
         assert red_pixels(after) > red_pixels(before) + 800, (
             f"the red shell is not on screen: {red_pixels(before)} red pixels before, "
             f"{red_pixels(after)} after (screenshots in {tmp_path})")
