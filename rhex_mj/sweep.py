@@ -1043,6 +1043,22 @@ def sweep_benchmark(**kwargs) -> dict:
 # Command line
 # ---------------------------------------------------------------------------------------------
 
+def _documented(path: Path, dotted: str) -> bool:
+    """Whether the file shows the key, if only commented out (``# option = 6`` in ``[design]``)."""
+    import re
+
+    *sections, key = dotted.split(".")
+    want, current = ".".join(sections), ""
+    pattern = re.compile(rf"^\s*#?\s*{re.escape(key)}\s*=")
+    for line in path.read_text().splitlines():
+        head = re.match(r"^\s*\[([^\]]+)\]", line)
+        if head:
+            current = head.group(1).strip()
+        elif current == want and pattern.match(line):
+            return True
+    return False
+
+
 def unknown_keys(spec: SweepSpec) -> list[str]:
     """Variables that name no value of their mission file: a default in the code, or a typo."""
     from rhex_mj.config import MissionConfig
@@ -1051,7 +1067,8 @@ def unknown_keys(spec: SweepSpec) -> list[str]:
     for mission in spec.missions:
         config = MissionConfig.load(mission)
         for var in spec.variables:
-            if var.applies(mission) and config.raw(var.name, None) is None:
+            if (var.applies(mission) and config.raw(var.name, None) is None
+                    and not _documented(config.path, var.name)):
                 notes.append(f"{var.name} is not in {config.path.name} (a default of the code,"
                              " or a typo?)")
     return notes

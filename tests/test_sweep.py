@@ -352,24 +352,21 @@ def test_derived_margin_expressions(tmp_path):
             sw.parse_margin(tmp_path, bad)
 
 
-def test_example_sweeps_load_and_expand():
-    """Every sweep shipped in missions/sweeps/ parses and names real mission-file values."""
-    from rhex_mj.config import MissionConfig
+def test_example_sweeps_load_and_expand(tmp_path):
+    """Every sweep shipped in missions/sweeps/ parses, and names only values its mission files
+    have (a typo in a dotted name would silently add a key nobody reads)."""
     from rhex_mj.paths import MISSIONS_DIR
 
     files = sorted((MISSIONS_DIR / "sweeps").glob("*.toml"))
     assert any(f.stem == "thesis_choice" for f in files)
     for f in files:
         spec = sw.load_sweep(f)
-        tasks = sw.expand(spec)
-        assert tasks, f.name
-        for var in spec.variables:  # a typo in a dotted name would silently add a new key
-            for mission in spec.missions:
-                if var.applies(mission):
-                    config = MissionConfig.load(mission)
-                    section = var.name.split(".")[0]
-                    assert section == "design" or config.raw(var.name, None) is not None, \
-                        f"{f.name}: {var.name} is not in the {mission} mission file"
+        assert sw.expand(spec), f.name
+        assert sw.unknown_keys(spec) == [], f.name
+    typo = sw.load_sweep(write(tmp_path, '[sweep]\nmissions = ["pond"]\n[variables]\n'
+                                         '"gait.perod_s" = [0.2]\n"design.option" = [6]\n'))
+    notes = sw.unknown_keys(typo)  # design.option is shown in pond.toml, commented out
+    assert len(notes) == 1 and notes[0].startswith("gait.perod_s is not in pond.toml")
 
 
 def test_a_run_past_its_timeout_is_a_failed_row(tmp_path):
