@@ -416,3 +416,30 @@ margins = ["battery_left = 1 - battery_used_fraction"]
     else:
         assert "None: no setup" in md
     assert "5S pack for a 6S motor" in md  # the rule that ruled option 5 out, said in words
+
+
+def test_model_cache_compiles_once_and_hands_out_copies():
+    """The worker's cache (rhex_mj.model): one compile per key, every caller its own copy."""
+    from rhex_mj import model as rm
+    from rhex_mj.paths import SCENE_XML
+
+    calls = []
+
+    def build():
+        calls.append(1)
+        return rm.load_model(SCENE_XML)
+
+    rm.set_model_cache(True)
+    try:
+        a = rm.cached_model("k", build)
+        b = rm.cached_model("k", build)
+        a.body_mass[1] *= 2.0  # a run that edits its model ...
+        c = rm.cached_model("k", build)
+        assert len(calls) == 1 and a is not b
+        assert c.body_mass[1] == b.body_mass[1] != a.body_mass[1]  # ... leaks into no other
+        assert rm.load_model(SCENE_XML) is not rm.load_model(SCENE_XML)
+    finally:
+        rm.set_model_cache(False)
+    assert len(calls) == 1
+    rm.cached_model("k", build)  # cache off: every call builds
+    assert len(calls) == 2
