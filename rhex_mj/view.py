@@ -556,9 +556,11 @@ def run_web(session: Session, port: int, seconds: float | None) -> None:
     end = None if seconds is None else time.monotonic() + seconds
     try:
         with launch_web(session, port) as handle:
-            if session.paused:  # --paused: Studio's pause button shows it
-                handle.send_to_viewer(messages.RequestPauseEvent(
-                    pause_state=studio_sim.PauseState.NORMAL_PAUSED))
+            # --paused and --speed, shown by Studio's pause button and speed field
+            handle.send_to_viewer(messages.StepControlSnapshot(
+                pause_state=(studio_sim.PauseState.NORMAL_PAUSED if session.paused
+                             else studio_sim.PauseState.UNPAUSED),
+                speed=100.0 * session.speed))
             next_status = 0.0
             while handle.is_running() and (end is None or time.monotonic() < end):
                 t0 = time.monotonic()
