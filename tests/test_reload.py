@@ -269,7 +269,9 @@ def test_every_shipped_xml_compiles_with_plain_mujoco(path):
     text = path.read_text()
     if "<mujoco" not in text:
         pytest.skip("an <include> fragment, not a model")
-    model = mujoco.MjModel.from_xml_path(str(path))
+    model = mujoco.MjModel.from_xml_path(str(path))  # mujoco.viewer's loader
+    studio = mujoco.MjSpec.from_file(str(path)).compile()  # MuJoCo Studio's (studio.parser)
+    assert (studio.nbody, studio.ngeom, studio.nu) == (model.nbody, model.ngeom, model.nu)
     data = mujoco.MjData(model)
     mujoco.mj_step(model, data, nstep=10)
     assert np.isfinite(data.qpos).all()
