@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -406,6 +406,7 @@ class Pilot:
         self.momentum = 0.0  # the robot's angular momentum about the pitch axis (+y), N m s
         self.trim_residual_m = 0.0
         self._tab_slope = 0.0
+        self._skip_wait = False  # set by next_phase(): take off now, not at the planned point
 
     # -- before flying ------------------------------------------------------------------------
     def preflight(self) -> str | None:
@@ -456,6 +457,27 @@ class Pilot:
     def estimated_flight_share(self) -> float:
         """Share of the usable charge the planned flight draws (10 % margin on top)."""
         return 1.1 * sum(self.battery.share_for(min(u, 1.0), t) for t, u in self._flight_segments())
+
+    def next_phase(self, sim) -> str:
+        """Skip ahead now (the live viewer's 'next phase' key); returns the phase's name.
+
+        Walking or standing before the flight: take off here, without walking on to the planned
+        point or waiting out the settle time (the legs still trim first). Climbing: cruise at
+        this height (on toward the landing point: in front of a wall that means into it).
+        Cruising: descend here. Descent and landing finish by themselves.
+        """
+        phase = self.phase
+        if phase in (WALK, STAND) and self.touchdown is None and self.refusal is None:
+            self._skip_wait = True
+        elif phase == CLIMB:
+            z = float(sim.data.xpos[self._idx.torso][2])
+            self.plan = replace(self.plan, cruise_z_m=z)
+            self._set_phase(sim, CRUISE)
+        elif phase == CRUISE:
+            x = float(sim.data.xpos[self._idx.torso][0])
+            self.plan = replace(self.plan, descent_x_m=x)
+            self._set_phase(sim, DESCEND)
+        return PHASES[self.phase]
 
     # -- controller protocol ------------------------------------------------------------------
     def start(self, sim) -> None:
@@ -550,7 +572,7 @@ class Pilot:
                 return
             if phase == WALK:
                 stop_x = plan.takeoff_x_m - (0.4 if self.refusal is not None else 0.0)
-                if x < stop_x:
+                if x < stop_x and not self._skip_wait:
                     return
                 if self.refusal is not None or plan.takeoff == "halt":
                     self._gait.stop()  # stop at the edge and stand (trimmed, to take off)
@@ -562,8 +584,8 @@ class Pilot:
                     else:
                         self._set_phase(sim, STAND)
                     return
-            elif not (abs(vx) < 0.02 and abs(vz) < 0.02 and self._legs is None
-                      and t - self._phase_t >= plan.settle_s):
+            elif not (self._legs is None and (self._skip_wait or (
+                    abs(vx) < 0.02 and abs(vz) < 0.02 and t - self._phase_t >= plan.settle_s))):
                 return  # standing: wait until trimmed and still
             elif self.refusal is not None:
                 self._finish(sim, REFUSED)

@@ -204,3 +204,24 @@ def test_pilot_flies_a_robot_heavier_and_weaker_than_it_was_told():
     summary = judge(config, sim, sim.log())
     assert summary["success"], summary["failure_reason"]
     assert summary["touchdown_speed_mps"] < 0.8
+
+
+def test_next_phase_skips_ahead_for_the_viewer():
+    """The viewer's 'next phase' key: take off now, then cruise at this height, then descend."""
+    from rhex_mj.mission import build_mission
+    from rhex_mj.pilot import CLIMB, CRUISE, DESCEND, PHASES
+
+    sim = build_mission("wall")
+    pilot = sim.mission.pilot
+    sim.advance(200)
+    assert pilot.next_phase(sim) == "stand"  # asks; the take-off follows once the legs trim
+    sim.advance(900)
+    assert pilot.phase_times["take-off"] < 1.0  # the planned take-off is at about 1.7 s
+    while pilot.phase != CLIMB:
+        sim.advance(100)
+    sim.advance(500)
+    z_then = sim.body_pos()[2]
+    assert pilot.next_phase(sim) == PHASES[CRUISE]
+    sim.advance(2000)
+    assert abs(sim.body_pos()[2] - z_then) < 1.0  # holds about this height, well below the top
+    assert pilot.next_phase(sim) == PHASES[DESCEND]
