@@ -20,7 +20,7 @@
   </visual>
 
   <asset>
-    <texture type="skybox" builtin="gradient" rgb1="0.4 0.6 0.8" rgb2="0 0 0" width="512" height="3072"/>
+    <texture type="skybox" builtin="gradient" rgb1="0.4 0.6 0.8" rgb2="0 0 0" width="64" height="384"/>
     <texture type="2d" name="grass" builtin="checker" mark="edge" rgb1="0.3 0.42 0.22"
              rgb2="0.25 0.36 0.18" markrgb="0.8 0.8 0.8" width="300" height="300"/>
     <material name="bank" texture="grass" texuniform="true" texrepeat="2 2"/>
