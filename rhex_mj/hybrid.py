@@ -185,7 +185,7 @@ def gains_from(config: MissionConfig) -> Gains:
                 "position_gain_per_s", "speed_gain_per_s", "max_pitch_deg", "pitch_natural_hz",
                 "pitch_damping_ratio", "max_leg_speed_rad_s", "control_hz", "takeoff_ramp_s",
                 "blend_s", "land_ramp_s", "share_s", "momentum_gain_per_s", "max_tab_rad",
-                "tab_speed_rad_s", "min_thrust_to_weight")
+                "tab_speed_rad_s", "min_thrust_to_weight", "max_trim_offset_mm")
     for name in positive:
         kw[name] = n(f"pilot.{name}", getattr(Gains, name), positive=True)
     kw["reserve_fraction"] = n("battery.reserve_fraction", Gains.reserve_fraction, min=0.0, max=1.0)

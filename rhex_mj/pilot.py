@@ -283,6 +283,7 @@ class Gains:
     max_tab_rad: float = 1.0
     tab_speed_rad_s: float = 8.0
     min_thrust_to_weight: float = 1.05
+    max_trim_offset_mm: float = 0.5  # CoM left off the thrust line by the best leg trim, at most
     reserve_fraction: float = 0.15
     battery_check: bool = True  # False: fly even if the estimate says the charge will not do
 
@@ -417,6 +418,13 @@ class Pilot:
                     f"({air.max_thrust_n / GRAVITY_MPS2:.2f} kgf) for a {air.mass_kg:.2f} kg robot "
                     f"({air.weight_n:.1f} N), thrust/weight {air.thrust_to_weight:.2f} < "
                     f"{g.min_thrust_to_weight:g}: it cannot lift off, so it stayed on the ground")
+        _, offset_m = air.trim(range(6))
+        if abs(offset_m) * 1000 > g.max_trim_offset_mm:
+            return (f"cannot balance: with every leg trimmed the centre of mass still sits "
+                    f"{abs(offset_m) * 1000:.1f} mm {'ahead of' if offset_m < 0 else 'behind'} the "
+                    f"thrust line (at most {g.max_trim_offset_mm:g} mm flies): the thrust would "
+                    f"flip it at lift-off, so it stayed on the ground (place the parts "
+                    f"symmetrically, e.g. an even number of packs)")
         need = self.estimated_flight_share()
         have = self.battery.remaining - g.reserve_fraction
         if need > have and g.battery_check:

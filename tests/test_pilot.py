@@ -225,3 +225,15 @@ def test_next_phase_skips_ahead_for_the_viewer():
     sim.advance(2000)
     assert abs(sim.body_pos()[2] - z_then) < 1.0  # holds about this height, well below the top
     assert pilot.next_phase(sim) == PHASES[DESCEND]
+
+
+def test_a_design_the_legs_cannot_balance_is_refused():
+    """One pack in one bay puts the CoM ~4 mm ahead of the fans: no leg trim reaches it, and
+    flying would flip the robot at lift-off (a sweep found this), so the pilot says so."""
+    from rhex_mj.mission import run_mission
+
+    summary, _, _ = run_mission("wall", {"design.batteries": 1})
+    assert not summary["success"]
+    assert summary["failure_reason"].startswith("cannot balance")
+    assert "4.0 mm ahead of the thrust line" in summary["failure_reason"]
+    assert summary["airborne_s"] in (0, 0.0, None)
