@@ -19,42 +19,64 @@ import numpy as np
 from mujoco import rollout
 
 from rhex_mj.errors import ArgumentParser, positive_int, run_cli
+from rhex_mj.forces import ForceModel
 from rhex_mj.mission import MISSIONS, build_mission, run_mission
 from rhex_mj.output import write_json
 
 
-class _ControlRecorder:
-    """Runs after the mission's controllers at each of their events and keeps ``ctrl``."""
+INPUTS = mujoco.mjtState.mjSTATE_CTRL.value | mujoco.mjtState.mjSTATE_QFRC_APPLIED.value
+"""What the native replay is fed each step: the controls and our forces as ``qfrc_applied``."""
 
-    def __init__(self, controllers):
-        self.controllers = controllers
-        self.events: list[tuple[int, np.ndarray]] = []
+
+class _Recording:
+    """Wraps a controller: after each of its updates, keeps the step and ``ctrl``."""
+
+    def __init__(self, controller, events: list):
+        self.controller, self.events = controller, events
 
     def next_event(self, step):
-        times = [c.next_event(step) for c in self.controllers]
-        times = [t for t in times if t is not None]
-        return min(times) if times else None
+        return self.controller.next_event(step)
 
     def update(self, sim, step):
+        self.controller.update(sim, step)
         self.events.append((step, sim.data.ctrl.copy()))
 
 
-def recorded_controls(name: str, seconds: float) -> tuple[mujoco.MjModel, np.ndarray, np.ndarray]:
-    """The mission's model, its initial full state and its per-step controls (untimed run)."""
+class _TapedForces(ForceModel):
+    """The mission's forces, also keeping the generalized force they add at each step."""
+
+    def __call__(self, m, d):
+        if m is not self.model:
+            return super().__call__(m, d)
+        before = d.qfrc_passive.copy()
+        super().__call__(m, d)
+        step = round(d.time / m.opt.timestep)
+        if step < len(self.tape):
+            self.tape[step] = d.qfrc_passive - before
+
+
+def recorded_controls(name: str, seconds: float):
+    """The mission's model, its initial full state, its per-step inputs and its log (one untimed
+    run). The inputs are ``ctrl`` and, as ``qfrc_applied``, the generalized force our callback
+    added at each step (thrust, torque, drag, resistance), so a native replay flies the mission
+    too. Open loop it repeats the run closely but not exactly (the controllers also re-anchor
+    the hip set-angles): ``bench_mission`` reports how far it strayed."""
     sim = build_mission(name)
     state = np.empty(mujoco.mj_stateSize(sim.model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
     mujoco.mj_getState(sim.model, sim.data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
     first_ctrl = sim.data.ctrl.copy()
-    recorder = _ControlRecorder(list(sim.controllers))
-    sim.controllers.append(recorder)
-    sim.run(seconds)
+    events: list[tuple[int, np.ndarray]] = []
+    sim.controllers = [_Recording(c, events) for c in sim.controllers]
     nstep = round(seconds / sim.dt)
+    sim.forces.__class__ = _TapedForces
+    sim.forces.tape = np.zeros((nstep, sim.model.nv))
+    log = sim.run(seconds)
     ctrl = np.empty((nstep, sim.model.nu))
     ctrl[:] = first_ctrl
-    for step, values in recorder.events:
+    for step, values in events:
         if step < nstep:
             ctrl[step:] = values
-    return sim.model, state, ctrl
+    return sim.model, state, np.hstack([ctrl, sim.forces.tape]), log
 
 
 def bench_mission(name: str, seconds: float = 30.0, repeat: int = 3) -> dict:
@@ -66,7 +88,7 @@ def bench_mission(name: str, seconds: float = 30.0, repeat: int = 3) -> dict:
         summary, _, sim = run_mission(name, seconds=seconds)
         ours.append(time.perf_counter() - t0)
     steps = summary["steps"]
-    model, state, ctrl = recorded_controls(name, seconds)
+    model, state, ctrl, log = recorded_controls(name, seconds)
     data = mujoco.MjData(model)
     previous = mujoco.get_mjcb_passive()
     mujoco.set_mjcb_passive(None)  # native means native: no Python in the step
@@ -74,10 +96,13 @@ def bench_mission(name: str, seconds: float = 30.0, repeat: int = 3) -> dict:
         native = []
         for _ in range(repeat):
             t0 = time.perf_counter()
-            rollout.rollout(model, data, state[None], ctrl[None])
+            states, _ = rollout.rollout(model, data, state[None], ctrl[None], control_spec=INPUTS)
             native.append(time.perf_counter() - t0)
     finally:
         mujoco.set_mjcb_passive(previous)
+    # how closely the open-loop replay followed the mission (body x at the end, m)
+    qx = 1 + int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "root_x")])
+    replay_x = float(states[0, -1, qx] + model.body_pos[1][0])
     ours_best, native_best = min(ours), min(native)
     return {
         "mission": name,
@@ -92,13 +117,16 @@ def bench_mission(name: str, seconds: float = 30.0, repeat: int = 3) -> dict:
         "native_us_per_step": 1e6 * native_best / ctrl.shape[0],
         "ratio_ours_to_native": (steps / ours_best) / (ctrl.shape[0] / native_best),
         "realtime_factor": seconds / ours_best,
+        "replay_final_x_m": replay_x,
+        "mission_final_x_m": float(log["x"][-1]),
     }
 
 
 def format_row(r: dict) -> str:
     return (f"{r['mission']:8s} {r['sim_seconds']:5.0f} s sim  ours {r['ours_us_per_step']:5.1f} us/step "
             f"({r['realtime_factor']:5.0f}x real time)  native {r['native_us_per_step']:5.1f} us/step  "
-            f"ratio {r['ratio_ours_to_native']:.2f}")
+            f"ratio {r['ratio_ours_to_native']:.2f}  (replay ended at x = {r['replay_final_x_m']:.1f} m, "
+            f"the mission at {r['mission_final_x_m']:.1f} m)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -121,6 +121,21 @@ class ForceModel:
                 raise ModelError(f"thruster site {t.site!r} is not in the model")
             self._site_ids.append(sid)
         self._site_body = [int(m.site_bodyid[s]) for s in self._site_ids]
+        # A thruster at the torso's origin, along its z (single and coaxial units): its
+        # generalized force is T z_x, T z_z on the slides and k T on the yaw hinge (SPEC §1 root),
+        # three adds instead of a Jacobian; any other placement goes through mj_applyFT.
+        idx = self.index
+        root_ok = (np.allclose(m.jnt_axis[m.dof_jntid[idx.dof_x]], [1, 0, 0])
+                   and np.allclose(m.jnt_axis[m.dof_jntid[idx.dof_z]], [0, 0, 1])
+                   and np.allclose(m.jnt_axis[m.dof_jntid[idx.dof_pitch]], [0, -1, 0])
+                   and np.allclose(m.jnt_axis[m.dof_jntid[idx.dof_yaw]], [0, 0, 1])
+                   and np.allclose(m.jnt_pos[m.dof_jntid[idx.dof_pitch]], 0)
+                   and np.allclose(m.jnt_pos[m.dof_jntid[idx.dof_yaw]], 0)
+                   and np.allclose(m.body_quat[idx.torso], [1, 0, 0, 0])
+                   and int(m.body_parentid[idx.torso]) == 0)
+        self._at_origin = [root_ok and b == idx.torso and np.allclose(m.site_pos[s], 0)
+                           and np.allclose(m.site_quat[s], [1, 0, 0, 0])
+                           for s, b in zip(self._site_ids, self._site_body)]
         self._max = [t.max_thrust_n for t in self.thrusters]
         self._reaction = [t.reaction_nm_per_n for t in self.thrusters]
         self.throttle = np.zeros(len(self.thrusters))
@@ -130,6 +145,7 @@ class ForceModel:
         self._res_quadratic = self.env.resistance_quadratic
         self._res_linear = self.env.resistance_linear
         self._dof_x, self._dof_z = self.index.dof_x, self.index.dof_z
+        self._dof_pitch, self._dof_yaw = self.index.dof_pitch, self.index.dof_yaw
         self._n_thrusters = len(self.thrusters)
         self._data: mujoco.MjData | None = None
         self._previous = None
@@ -192,8 +208,15 @@ class ForceModel:
             total += thrust
             sid = self._site_ids[i]
             axis = self._site_xmat[sid]  # row-major 3x3: the site's z axis is column 2
-            f, tq, k = self._force, self._torque, self._reaction[i] * thrust
+            k = self._reaction[i] * thrust
             ax, ay, az = axis[2], axis[5], axis[8]
+            if self._at_origin[i]:
+                qfrc[self._dof_x] += thrust * ax
+                qfrc[dz] += thrust * az
+                qfrc[self._dof_pitch] -= k * ay  # the torque's part about the pitch axis, -y
+                qfrc[self._dof_yaw] += k
+                continue
+            f, tq = self._force, self._torque
             f[0], f[1], f[2] = thrust * ax, thrust * ay, thrust * az
             tq[0], tq[1], tq[2] = k * ax, k * ay, k * az
             mujoco.mj_applyFT(m, d, f, tq, self._site_xpos[sid], self._site_body[i], qfrc)

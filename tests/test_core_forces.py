@@ -161,3 +161,25 @@ def test_free_leg_laps_match_constant_torque_kinematics():
     assert lap_fast == pytest.approx(math.sqrt(4 * math.pi * inertia / 0.005), rel=0.02)
     assert lap_slow == pytest.approx(math.sqrt(4 * math.pi * inertia / 0.001), rel=0.02)
     assert lap_slow / lap_fast == pytest.approx(math.sqrt(5), rel=0.02)  # thesis: 1 s vs 2 s
+
+
+def test_centre_thruster_shortcut_equals_the_general_jacobian():
+    """A thruster at the torso's origin skips mj_applyFT; both ways give the same forces."""
+    m = load_model(ROBOT_XML)
+    k = -OPTION1_TORQUE_NM / OPTION1_THRUST_N
+    fast = ForceModel(m, [Thruster("thruster", OPTION1_THRUST_N, k)])
+    general = ForceModel(m, [Thruster("thruster", OPTION1_THRUST_N, k)])
+    general._at_origin = [False]
+    assert fast._at_origin == [True]
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        d = mujoco.MjData(m)
+        d.qpos[:] = rng.uniform(-1.5, 1.5, m.nq)
+        d.qvel[:] = rng.uniform(-3, 3, m.nv)
+        out = []
+        for f in (fast, general):
+            f.throttle[0] = 0.7
+            with installed(f):
+                mujoco.mj_forward(m, d)
+            out.append(d.qfrc_passive.copy())
+        np.testing.assert_allclose(out[0], out[1], atol=1e-12)
