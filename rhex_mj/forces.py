@@ -154,9 +154,16 @@ class ForceModel:
         self.resistance_n = 0.0
         self.ground_contact = False
 
+    def set_thrust_scale(self, scale: float) -> None:
+        """Every thruster's full-throttle thrust = its rating x ``scale`` (a thrust scatter or a
+        worn fan; the reaction torque follows, being proportional to thrust)."""
+        if not (scale >= 0 and math.isfinite(scale)):
+            raise ModelError(f"thrust scale must be >= 0, got {scale}")
+        self._max = [t.max_thrust_n * scale for t in self.thrusters]
+
     @property
     def max_thrust_n(self) -> float:
-        """The sum of every thruster's full-throttle thrust."""
+        """The sum of every thruster's full-throttle thrust (after any ``set_thrust_scale``)."""
         return float(sum(self._max))
 
     def thrusts_n(self) -> np.ndarray:

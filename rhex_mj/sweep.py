@@ -503,12 +503,13 @@ class Disturbance:
             mass, inertia = float(m.body_mass[torso]), m.body_inertia[torso].copy()
             m.body_mass[torso] = mass * scale
             m.body_inertia[torso] = inertia * scale
+            _set_const(sim)
             self._undo.append(lambda: (m.body_mass.__setitem__(torso, mass),
-                                       m.body_inertia.__setitem__(torso, inertia)))
+                                       m.body_inertia.__setitem__(torso, inertia),
+                                       _set_const(sim)))
         scale = self.values.get("mc.thrust_scale", 1.0)
         if scale != 1.0 and len(sim.forces.thrusters):
-            nominal = list(sim.forces._max)  # ForceModel's per-thruster full thrust, N
-            sim.forces._max = [t * scale for t in nominal]
+            sim.forces.set_thrust_scale(scale)
         v = self.values.get("mc.gust_mps", 0.0)
         if v:
             force = 0.5 * AIR_DENSITY_KGPM3 * PLATE_DRAG_COEFFICIENT * self.FRONT_AREA_M2 * v * abs(v)
@@ -519,6 +520,20 @@ class Disturbance:
         for fn in reversed(self._undo):
             fn()
         self._undo.clear()
+
+
+def _set_const(sim) -> None:
+    """Recompute the model's derived constants after a mass edit (subtree masses, inertia
+    weights; MuJoCo's subtree sums go stale otherwise) without losing the simulation's state."""
+    import mujoco
+
+    m, d = sim.model, sim.data
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, state, spec)
+    mujoco.mj_setConst(m, d)
+    mujoco.mj_setState(m, d, state, spec)
+    mujoco.mj_forward(m, d)
 
 
 class _Gust:

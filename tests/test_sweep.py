@@ -443,3 +443,23 @@ def test_model_cache_compiles_once_and_hands_out_copies():
     assert len(calls) == 1
     rm.cached_model("k", build)  # cache off: every call builds
     assert len(calls) == 2
+
+
+def test_mass_disturbance_keeps_the_model_consistent():
+    """Scaling the torso's mass recomputes MuJoCo's derived constants (subtree masses), keeps
+    the state, and undoes cleanly; the thrust scale goes through ForceModel's public setter."""
+    from rhex_mj.mission import build_mission
+    from rhex_mj.sweep import Disturbance
+
+    sim = build_mission("wall")
+    m, torso = sim.model, sim.index.torso
+    total, qpos = float(m.body_subtreemass[torso]), sim.data.qpos.copy()
+    full = sim.forces.max_thrust_n
+    dist = Disturbance({"mc.mass_scale": 1.1, "mc.thrust_scale": 0.9})
+    dist.apply(sim)
+    torso_mass = float(m.body_mass[torso]) / 1.1
+    assert float(m.body_subtreemass[torso]) == pytest.approx(total + 0.1 * torso_mass)
+    assert sim.data.qpos == pytest.approx(qpos)
+    assert sim.forces.max_thrust_n == pytest.approx(0.9 * full)
+    dist.undo()
+    assert float(m.body_subtreemass[torso]) == pytest.approx(total)
