@@ -181,8 +181,11 @@ def mission_rows(ctx: Context) -> list[Row]:
         rows += [Row("§8 pond", "crossed and landed on the far bank", True, bool(s["success"]), "",
                      s["failure_reason"] or "the thesis stops at 'passed over'"),
                  Row("§8 pond", "time airborne", 8.0, s.get("airborne_s"), "s", "thesis: about 10 s to 18 s"),
-                 Row("§8 pond", "distance covered in the air", 12.0, s.get("flight_distance_m"), "m"),
-                 Row("§8 pond", "peak height", 10.0, s.get("max_height_m"), "m", "thesis: above 10 m")]
+                 Row("§8 pond", "distance covered in the air", 12.0, s.get("flight_distance_m"), "m",
+                     "our pilot lands 3 m past the far edge"),
+                 Row("§8 pond", "peak height", 10.0, s.get("max_height_m"), "m",
+                     "thesis: above 10 m; ours cruises 3 m up by choice (pond.toml); "
+                     "pilot.cruise_height_m=10 flies the thesis's 10 m and still lands")]
     if "wall" in MISSIONS:
         s = ctx.mission("wall")
         rows += [Row("§8 wall", "passed over the 7 m wall", True, bool(s["success"]), "",
