@@ -80,26 +80,28 @@ def recorded_controls(name: str, seconds: float):
 
 
 def bench_mission(name: str, seconds: float = 30.0, repeat: int = 3) -> dict:
-    """Our loop against native stepping for one mission: steps/s both ways and the ratio."""
-    ours = []
-    summary = None
+    """Our loop against native stepping for one mission: steps/s both ways and the ratio.
+
+    The two alternate, ``repeat`` times each, so a noisy neighbour slows both alike; the ratio
+    reported is the median of the pairs' ratios, the speeds are the best runs'."""
+    model, state, inputs, log = recorded_controls(name, seconds)
+    data = mujoco.MjData(model)
+    ours, native, ratios = [], [], []
+    summary = states = None
     for _ in range(repeat):
         t0 = time.perf_counter()
-        summary, _, sim = run_mission(name, seconds=seconds)
+        summary, _, _ = run_mission(name, seconds=seconds)
         ours.append(time.perf_counter() - t0)
-    steps = summary["steps"]
-    model, state, ctrl, log = recorded_controls(name, seconds)
-    data = mujoco.MjData(model)
-    previous = mujoco.get_mjcb_passive()
-    mujoco.set_mjcb_passive(None)  # native means native: no Python in the step
-    try:
-        native = []
-        for _ in range(repeat):
+        previous = mujoco.get_mjcb_passive()
+        mujoco.set_mjcb_passive(None)  # native means native: no Python in the step
+        try:
             t0 = time.perf_counter()
-            states, _ = rollout.rollout(model, data, state[None], ctrl[None], control_spec=INPUTS)
+            states, _ = rollout.rollout(model, data, state[None], inputs[None], control_spec=INPUTS)
             native.append(time.perf_counter() - t0)
-    finally:
-        mujoco.set_mjcb_passive(previous)
+        finally:
+            mujoco.set_mjcb_passive(previous)
+        ratios.append((summary["steps"] / ours[-1]) / (len(inputs) / native[-1]))
+    steps = summary["steps"]
     # how closely the open-loop replay followed the mission (body x at the end, m)
     qx = 1 + int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "root_x")])
     replay_x = float(states[0, -1, qx] + model.body_pos[1][0])
@@ -113,9 +115,10 @@ def bench_mission(name: str, seconds: float = 30.0, repeat: int = 3) -> dict:
         "ours_steps_per_s": steps / ours_best,
         "ours_us_per_step": 1e6 * ours_best / steps,
         "native_wall_s": native_best,
-        "native_steps_per_s": ctrl.shape[0] / native_best,
-        "native_us_per_step": 1e6 * native_best / ctrl.shape[0],
-        "ratio_ours_to_native": (steps / ours_best) / (ctrl.shape[0] / native_best),
+        "native_steps_per_s": len(inputs) / native_best,
+        "native_us_per_step": 1e6 * native_best / len(inputs),
+        "ratio_ours_to_native": float(np.median(ratios)),
+        "ratios": ratios,
         "realtime_factor": seconds / ours_best,
         "replay_final_x_m": replay_x,
         "mission_final_x_m": float(log["x"][-1]),
@@ -125,7 +128,7 @@ def bench_mission(name: str, seconds: float = 30.0, repeat: int = 3) -> dict:
 def format_row(r: dict) -> str:
     return (f"{r['mission']:8s} {r['sim_seconds']:5.0f} s sim  ours {r['ours_us_per_step']:5.1f} us/step "
             f"({r['realtime_factor']:5.0f}x real time)  native {r['native_us_per_step']:5.1f} us/step  "
-            f"ratio {r['ratio_ours_to_native']:.2f}  (replay ended at x = {r['replay_final_x_m']:.1f} m, "
+            f"ratio {r['ratio_ours_to_native']:.2f} (median)  (replay ended at x = {r['replay_final_x_m']:.1f} m, "
             f"the mission at {r['mission_final_x_m']:.1f} m)")
 
 
