@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from rhex_mj.errors import ArgumentParser, positive_int, run_cli
+from rhex_mj.errors import ArgumentParser, positive_float, positive_int, run_cli
 from rhex_mj.forces import ForceModel
 from rhex_mj.mission import MISSIONS, build_mission, run_mission
 from rhex_mj.output import write_json
@@ -79,11 +79,16 @@ def recorded_controls(name: str, seconds: float):
     return sim.model, state, np.hstack([ctrl, sim.forces.tape]), log
 
 
-def bench_mission(name: str, seconds: float = 30.0, repeat: int = 3) -> dict:
+def bench_mission(name: str, seconds: float | None = None, repeat: int = 3) -> dict:
     """Our loop against native stepping for one mission: steps/s both ways and the ratio.
+    ``seconds`` defaults to the mission file's own length (the ground walk: 30 s).
 
     The two alternate, ``repeat`` times each, so a noisy neighbour slows both alike; the ratio
     reported is the median of the pairs' ratios, the speeds are the best runs'."""
+    if seconds is None:
+        from rhex_mj.mission import load_mission
+
+        seconds = load_mission(name)[1].number("mission.seconds", positive=True)
     model, state, inputs, log = recorded_controls(name, seconds)
     data = mujoco.MjData(model)
     ours, native, ratios = [], [], []
@@ -136,7 +141,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = ArgumentParser(prog="python -m rhex_mj.bench", description=__doc__.splitlines()[0])
     p.add_argument("--missions", nargs="+", default=[m for m in ("ground", "wall", "pond") if m in MISSIONS],
                    choices=sorted(MISSIONS), help="missions to time (default: all)")
-    p.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per mission (default 30)")
+    p.add_argument("--seconds", type=positive_float, default=None,
+                   help="simulated seconds per mission (default: each mission file's own)")
     p.add_argument("--repeat", type=positive_int, default=3, help="runs per measurement; the best is kept")
     p.add_argument("--render", action="store_true", help="also time `mission wall --video` against renderer+encoder alone")
     p.add_argument("--sweep", action="store_true", help="also time sweeps: runs per second against workers")
