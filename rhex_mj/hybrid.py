@@ -77,13 +77,11 @@ class Pond:
 
     def apply(self, spec: mujoco.MjSpec) -> None:
         """Size the world's named geoms to these numbers."""
-        depth = self.bank_z - self.floor_z
         _box(spec, "near_bank", self.near_start_x, self.x0, self.floor_z, self.bank_z)
         _box(spec, "far_bank", self.x1, self.far_end_x, self.floor_z, self.bank_z)
         _box(spec, "water", self.x0, self.x1, self.floor_z, self.water_z)
         floor = _geom(spec, "pond_floor")
         floor.pos = [0.0, 0.0, self.floor_z]
-        assert depth > 0
 
     def summary(self) -> dict:
         return {"pond_x0_m": self.x0, "pond_x1_m": self.x1, "pond_width_m": self.x1 - self.x0,

@@ -187,34 +187,29 @@ def _where(path: Path, key: str, i: int, entry: dict, id_field: str) -> str:
     return f"{path}: [[{key}]] {id_field} {ident}"
 
 
-def load_units(path: str | Path = PROPULSION_TOML) -> dict[int, PropulsionUnit]:
-    """The propulsion units of ``path``, by option number."""
-    path = Path(path)
-    units: dict[int, PropulsionUnit] = {}
-    for i, entry in enumerate(_read(path, "unit")):
-        where = _where(path, "unit", i, entry, "option")
+def _load(path: Path, key: str, id_field: str, cls, schema) -> dict:
+    """Every ``[[key]]`` entry of ``path`` as a checked ``cls``, by its ``id_field``."""
+    entries: dict = {}
+    for i, entry in enumerate(_read(path, key)):
+        where = _where(path, key, i, entry, id_field)
         if not isinstance(entry, dict):
             raise CatalogError(f"{where}: not a table")
-        unit = PropulsionUnit(**_check(entry, _UNIT_SCHEMA, PropulsionUnit, where))
-        if unit.option in units:
-            raise CatalogError(f"{where}: option {unit.option} appears twice")
-        units[unit.option] = unit
-    return units
+        item = cls(**_check(entry, schema, cls, where))
+        ident = getattr(item, id_field)
+        if ident in entries:
+            raise CatalogError(f"{where}: {'option' if key == 'unit' else key} {ident} appears twice")
+        entries[ident] = item
+    return entries
+
+
+def load_units(path: str | Path = PROPULSION_TOML) -> dict[int, PropulsionUnit]:
+    """The propulsion units of ``path``, by option number."""
+    return _load(Path(path), "unit", "option", PropulsionUnit, _UNIT_SCHEMA)
 
 
 def load_batteries(path: str | Path = BATTERIES_TOML) -> dict[int, Battery]:
     """The batteries of ``path``, by number."""
-    path = Path(path)
-    batteries: dict[int, Battery] = {}
-    for i, entry in enumerate(_read(path, "battery")):
-        where = _where(path, "battery", i, entry, "number")
-        if not isinstance(entry, dict):
-            raise CatalogError(f"{where}: not a table")
-        battery = Battery(**_check(entry, _BATTERY_SCHEMA, Battery, where))
-        if battery.number in batteries:
-            raise CatalogError(f"{where}: battery {battery.number} appears twice")
-        batteries[battery.number] = battery
-    return batteries
+    return _load(Path(path), "battery", "number", Battery, _BATTERY_SCHEMA)
 
 
 @dataclass(frozen=True)
