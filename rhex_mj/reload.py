@@ -25,15 +25,10 @@ from typing import Any
 import mujoco
 
 from rhex_mj.errors import RhexError
-from rhex_mj.forces import KGF_N, ForceModel, Thruster
-from rhex_mj.paths import MISSIONS_DIR, PACKAGE_DIR
+from rhex_mj.forces import ForceModel
+from rhex_mj.paths import CATALOG_DIR, MISSIONS_DIR
 from rhex_mj.sim import Simulation
 
-SELECTED_THRUST_KGF = 5.88
-"""SPEC §7 (thesis Table 3.15): the selected option-6 EDF pair, contra-rotating (no net torque).
-A bare XML with a ``thruster`` site gets this unit, so thrust can be switched on in the viewer."""
-
-CATALOG_DIR = PACKAGE_DIR / "catalog"
 _DATA_SUFFIXES = (".xml", ".toml", ".stl", ".obj", ".msh", ".png", ".mjb")
 
 Stamp = tuple[int, int, int] | None
@@ -149,15 +144,17 @@ class Source:
 
 def build_xml(path: Path, log_hz: float = 100.0) -> Simulation:
     """A robot XML on its own: the ground mission's gait walking it, and the selected thruster
-    at the ``thruster`` site if the model has one (off until the user switches it on)."""
+    at the ``thruster`` site if the model has one (off until the user switches it on): the
+    design table's pick from the catalog (its thrust only; the XML's masses stay as written)."""
     from rhex_mj.config import MissionConfig
     from rhex_mj.ground import gait_from
     from rhex_mj.model import load_model
 
+    from rhex_mj.design import selected_design, thrusters_of
+
     model = load_model(path)
-    thrusters = []
-    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "thruster") >= 0:
-        thrusters.append(Thruster("thruster", SELECTED_THRUST_KGF * KGF_N, 0.0, "EDF pair"))
+    thrusters = [t for t in thrusters_of(selected_design())
+                 if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, t.site) >= 0]
     gait = gait_from(MissionConfig.load("ground"))
     sim = Simulation(model, ForceModel(model, thrusters), controllers=[gait], log_hz=log_hz)
     gait.start(sim)
