@@ -181,6 +181,17 @@ class Browser:
             self.proc.wait(timeout=10)
 
 
+def stop(viewer: subprocess.Popen) -> None:
+    """Ctrl-C the viewer as a user would; kill it if it does not go."""
+    if viewer.poll() is None:
+        viewer.send_signal(signal.SIGINT)
+        try:
+            viewer.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            viewer.kill()
+            viewer.wait(timeout=10)
+
+
 def red_pixels(image: np.ndarray) -> int:
     """Pixels clearly redder than they are green or blue (nothing in the scene is, but the
     edited shell)."""
@@ -283,13 +294,7 @@ def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
     finally:
         if browser is not None:
             browser.close()
-        if viewer.poll() is None:
-            viewer.send_signal(signal.SIGINT)
-            try:
-                viewer.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                viewer.kill()
-                viewer.wait(timeout=10)
+        stop(viewer)
         shutil.rmtree(profile, ignore_errors=True)
 
 
@@ -374,12 +379,7 @@ def test_desktop_viewer_reloads_on_an_edit(tmp_path):
         assert viewer.poll() is None, "the viewer exited:\n" + "\n".join(out.lines[-20:])
         assert not any("Traceback" in line for line in out.lines), "\n".join(out.lines)
     finally:
-        if viewer is not None and viewer.poll() is None:
-            viewer.send_signal(signal.SIGINT)
-            try:
-                viewer.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                viewer.kill()
-                viewer.wait(timeout=10)
+        if viewer is not None:
+            stop(viewer)
         xvfb.kill()
         xvfb.wait(timeout=10)
