@@ -4,7 +4,9 @@
      failure the mission judge sees, not a splash the physics makes.
      The numbers here are those of pond.toml (the file the code reads; a test checks they agree,
      and the mission applies pond.toml's values to these geoms by name).
-     Open it as it is: python -m mujoco.viewer --mjcf missions/pond.xml -->
+     Open it as it is in MuJoCo's viewer: python -m mujoco.viewer, option mjcf set to
+     missions/pond.xml (two dashes before mjcf on the command line; an XML comment
+     may not hold them). -->
 <mujoco model="rhex pond">
   <include file="../assets/rhex.xml"/>
   <!-- MuJoCo resolves an included file's meshdir against the top file's folder: re-point it. -->

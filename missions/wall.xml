@@ -3,7 +3,9 @@
      x = wall_x_m, its flat top (wall_depth_m deep) is where the robot lands.
      The numbers here are those of wall.toml (the file the code reads; a test checks they agree,
      and the mission applies wall.toml's values to these geoms by name).
-     Open it as it is: python -m mujoco.viewer --mjcf missions/wall.xml -->
+     Open it as it is in MuJoCo's viewer: python -m mujoco.viewer, option mjcf set to
+     missions/wall.xml (two dashes before mjcf on the command line; an XML comment
+     may not hold them). -->
 <mujoco model="rhex wall">
   <include file="../assets/rhex.xml"/>
   <!-- MuJoCo resolves an included file's meshdir against the top file's folder: re-point it. -->
