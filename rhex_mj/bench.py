@@ -19,8 +19,8 @@ import numpy as np
 from mujoco import rollout
 
 from rhex_mj.errors import ArgumentParser, positive_float, positive_int, run_cli
-from rhex_mj.forces import ForceModel
-from rhex_mj.mission import MISSIONS, build_mission, run_mission
+from rhex_mj.physics.forces import ForceModel
+from rhex_mj.missions.registry import MISSIONS, build_mission, run_mission
 from rhex_mj.output import write_json
 
 
@@ -86,7 +86,7 @@ def bench_mission(name: str, seconds: float | None = None, repeat: int = 3) -> d
     The two alternate, ``repeat`` times each, so a noisy neighbour slows both alike; the ratio
     reported is the median of the pairs' ratios, the speeds are the best runs'."""
     if seconds is None:
-        from rhex_mj.mission import load_mission
+        from rhex_mj.missions.registry import load_mission
 
         seconds = load_mission(name)[1].number("mission.seconds", positive=True)
     model, state, inputs, log = recorded_controls(name, seconds)
@@ -155,12 +155,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         results["missions"].append(row)
         print(format_row(row), flush=True)
     if args.render:
-        from rhex_mj.render import render_benchmark
+        from rhex_mj.media.video import render_benchmark
 
         results["render"] = render_benchmark()
         print("render:", results["render"])
     if args.sweep:
-        from rhex_mj.sweep import sweep_benchmark
+        from rhex_mj.studies.sweep import sweep_benchmark
 
         results["sweep"] = sweep_benchmark()
         print("sweep:", results["sweep"])

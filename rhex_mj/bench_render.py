@@ -39,8 +39,7 @@ def _cpu_s(*who: int) -> float:
 
 def _frame_costs(sim, n: int = FRAME_COST_FRAMES) -> dict:
     """ms a 640x480 frame (render only, no caption) for each quality, on a walking robot."""
-    from rhex_mj import render
-
+    from rhex_mj.media import video as render
     costs = {}
     for name, quality in (("fast", render.FAST), ("quality", render.QUALITY)):
         with render.FrameRenderer(sim.model, render.VideoSettings(quality=quality,
@@ -56,9 +55,9 @@ def _frame_costs(sim, n: int = FRAME_COST_FRAMES) -> dict:
 
 def baseline(mission: str, seconds: float | None = None) -> dict:
     """Record the states a video would show, then time rendering and encoding them alone."""
-    from rhex_mj import render  # before mujoco: it selects the EGL backend
-    from rhex_mj.config import MissionConfig
-    from rhex_mj.mission import build_mission, run_mission
+    from rhex_mj.media import video as render  # before mujoco: it selects the EGL backend
+    from rhex_mj.missions.config import MissionConfig
+    from rhex_mj.missions.registry import build_mission, run_mission
 
     if seconds is None:
         seconds = MissionConfig.load(mission).number("mission.seconds", positive=True)

@@ -37,7 +37,7 @@ def _tasks(mission: str, runs: int, seconds: float | None) -> list[dict]:
 
 def pool_throughput(mission: str, runs: int, workers: int, seconds: float | None) -> dict:
     """Wall time of ``runs`` identical runs on a fresh pool of ``workers`` processes."""
-    from rhex_mj.sweep import run_local
+    from rhex_mj.studies.sweep import run_local
 
     t0 = time.perf_counter()
     rows, first_at = [], {}
@@ -73,7 +73,7 @@ def pool_throughput(mission: str, runs: int, workers: int, seconds: float | None
 def sweep_benchmark(mission: str | None = None, runs: int = 16, workers: Sequence[int] = (1, 2),
                     seconds: float | None = None) -> dict:
     """Runs per second against workers, and the per-run overhead (see the module's docstring)."""
-    from rhex_mj.mission import MISSIONS
+    from rhex_mj.missions.registry import MISSIONS
 
     mission = mission or ("wall" if "wall" in MISSIONS else "ground")
     load = os.getloadavg()[0]

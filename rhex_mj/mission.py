@@ -8,67 +8,16 @@ viewer share.
 from __future__ import annotations
 
 import contextlib
-import importlib
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from rhex_mj.config import MissionConfig
 from rhex_mj.errors import ArgumentParser, RhexError, positive_float, positive_int, run_cli
 from rhex_mj.output import write_json
+from rhex_mj.missions.registry import MISSIONS, format_summary, run_mission
 from rhex_mj.paths import RENDERS_DIR
 
-MISSIONS = {
-    "ground": "rhex_mj.ground",
-    "pond": "rhex_mj.hybrid",
-    "wall": "rhex_mj.hybrid",
-}
-"""Mission name -> module with ``build(config, *, log_hz) -> Simulation`` (set up, controllers
-started, nothing run) and ``run(config, *, seconds, progress, on_sample, log_hz)`` returning
-``(summary: dict, log: Log, sim: Simulation)``."""
-
-
-def load_mission(name: str, overrides: Mapping[str, Any] | None = None):
-    """(module, config) for a mission name, or for a path to a mission file of one's own
-    (``[mission] name`` says which kind of mission it is)."""
-    if name.endswith(".toml"):
-        config = MissionConfig.load(Path(name), overrides)
-        kind = config.raw("mission.name")
-        if kind not in MISSIONS:
-            raise RhexError(f"{config.path}: mission.name {kind!r} is not a mission"
-                            f" (choose from {', '.join(MISSIONS)})")
-        return importlib.import_module(MISSIONS[kind]), config
-    if name not in MISSIONS:
-        raise RhexError(f"unknown mission {name!r} (choose from {', '.join(MISSIONS)},"
-                        " or give a mission .toml file)")
-    return importlib.import_module(MISSIONS[name]), MissionConfig.load(name, overrides)
-
-
-def build_mission(name: str, overrides: Mapping[str, Any] | None = None, *, log_hz: float = 100.0):
-    """The mission's ``Simulation``, ready to step (what the viewer drives)."""
-    module, config = load_mission(name, overrides)
-    return module.build(config, log_hz=log_hz)
-
-
-def run_mission(name: str, overrides: Mapping[str, Any] | None = None, *,
-                seconds: float | None = None, progress: bool = False, on_sample=None,
-                log_hz: float = 100.0):
-    """Load ``missions/NAME.toml`` with ``overrides`` and run it: (summary, log, sim)."""
-    module, config = load_mission(name, overrides)
-    return module.run(config, seconds=seconds, progress=progress, on_sample=on_sample,
-                      log_hz=log_hz)
-
-
-def format_summary(summary: Mapping[str, Any]) -> str:
-    """A few lines a person reads: verdict first, then the numbers."""
-    verdict = "success" if summary["success"] else f"FAILED: {summary['failure_reason']}"
-    lines = [f"{summary['mission']}: {verdict}"]
-    for key, value in summary.items():
-        if key in ("mission", "success", "failure_reason") or value is None:
-            continue
-        lines.append(f"  {key:24s} {value:.4g}" if isinstance(value, float) else f"  {key:24s} {value}")
-    return "\n".join(lines)
 
 
 def build_parser() -> ArgumentParser:
@@ -108,7 +57,7 @@ def design_overrides(args) -> dict[str, Any]:
         overrides["design.option"] = args.option
     if args.battery is not None:
         overrides["design.battery"] = args.battery
-    if overrides and MISSIONS.get(args.mission) == "rhex_mj.ground":
+    if overrides and MISSIONS.get(args.mission) == "rhex_mj.missions.ground":
         raise RhexError("--option and --battery apply to the missions that fly (pond, wall)")
     return overrides
 
@@ -118,7 +67,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     overrides = design_overrides(args)
     video = None
     if args.video is not None:  # imported only here: it picks MuJoCo's headless GL backend
-        from rhex_mj.render import recorder_for_cli
+        from rhex_mj.media.video import recorder_for_cli
         video = recorder_for_cli(args.mission, args.video or None, width=args.width,
                                  height=args.height, fps=args.fps, camera=args.camera,
                                  seconds=args.seconds,
@@ -132,7 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.log:
         log.write_csv(args.log)
     if args.plot is not None:
-        from rhex_mj.mission_plots import write_plots
+        from rhex_mj.media.mission_plots import write_plots
 
         folder = Path(args.plot) if args.plot else RENDERS_DIR / "plots" / summary["mission"]
         for path in write_plots(summary, log, sim, folder):

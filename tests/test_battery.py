@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from rhex_mj.battery import Battery, current_share, seconds_at
+from rhex_mj.hardware.charge import Battery, current_share, seconds_at
 from rhex_mj.errors import RhexError
 
 
@@ -50,9 +50,9 @@ def test_bad_battery_is_one_clear_error(kwargs):
 
 
 def test_mission_endurance_comes_from_the_thesis_or_the_formula():
-    from rhex_mj.config import MissionConfig
-    from rhex_mj.design import Design
-    from rhex_mj.hybrid import endurance_of
+    from rhex_mj.missions.config import MissionConfig
+    from rhex_mj.hardware.design import Design
+    from rhex_mj.missions.hybrid import endurance_of
 
     selected = Design.of(6, 1)
     thesis, source = endurance_of(MissionConfig.load("wall"), selected)

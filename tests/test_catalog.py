@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from rhex_mj.catalog import (BATTERIES_TOML, PROPULSION_TOML, CatalogError, default_catalog,
+from rhex_mj.hardware.catalog import (BATTERIES_TOML, PROPULSION_TOML, CatalogError, default_catalog,
                              load_batteries, load_units)
 
 

@@ -9,9 +9,9 @@ import pytest
 
 from rhex_mj.errors import DivergenceError, run_cli
 from rhex_mj.mission import main
-from rhex_mj.model import load_model
+from rhex_mj.physics.model import load_model
 from rhex_mj.paths import ASSETS_DIR, MISSIONS_DIR, ROBOT_XML
-from rhex_mj.sim import Simulation
+from rhex_mj.physics.sim import Simulation
 
 
 def _cli(capsys, *argv):

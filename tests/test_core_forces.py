@@ -6,13 +6,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex_mj import forces
-from rhex_mj.forces import ForceModel, Thruster, installed
-from rhex_mj.gait import command_hip
-from rhex_mj.ground import free_leg_lap_s
-from rhex_mj.model import LEGS, load_model
+from rhex_mj.physics import forces
+from rhex_mj.physics.forces import ForceModel, Thruster, installed
+from rhex_mj.control.gait import command_hip
+from rhex_mj.missions.ground import free_leg_lap_s
+from rhex_mj.physics.model import LEGS, load_model
 from rhex_mj.paths import ROBOT_XML, SCENE_XML
-from rhex_mj.sim import Simulation
+from rhex_mj.physics.sim import Simulation
 
 # Option 1 (Table 3.3): Turnigy 2836 with an HY 1047 propeller.
 OPTION1_THRUST_N = 1.643 * 9.81

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex_mj.model import LEGS, RobotIndex, load_model
+from rhex_mj.physics.model import LEGS, RobotIndex, load_model
 from rhex_mj.paths import ASSETS_DIR, MISSIONS_DIR, ROBOT_XML
 
 XMLS = sorted([*ASSETS_DIR.glob("*.xml"), *MISSIONS_DIR.glob("*.xml")])

@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from rhex_mj.gait import BuehlerClock, LEG_PHASE
-from rhex_mj.mission import main, run_mission
+from rhex_mj.control.gait import BuehlerClock, LEG_PHASE
+from rhex_mj.missions.registry import run_mission
+from rhex_mj.mission import main
 
 
 @pytest.fixture(scope="module")
@@ -41,10 +42,10 @@ def test_walk_stays_upright_and_straight(walk):
 def test_walk_is_driven_by_contact_not_scripted(walk):
     """Resistance acts only in contact, and the walk gains its speed from the legs: with the
     floor gone the same gait goes nowhere along x."""
-    from rhex_mj.gait import Gait
-    from rhex_mj.model import load_model
+    from rhex_mj.control.gait import Gait
+    from rhex_mj.physics.model import load_model
     from rhex_mj.paths import ROBOT_XML
-    from rhex_mj.sim import Simulation
+    from rhex_mj.physics.sim import Simulation
 
     gait = Gait(BuehlerClock())
     sim = Simulation(load_model(ROBOT_XML), controllers=[gait])

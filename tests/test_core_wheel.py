@@ -24,8 +24,9 @@ def wheel(tmp_path_factory):
 
 def test_wheel_carries_the_data(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
-    for needed in ("rhex_mj/assets/rhex.xml", "rhex_mj/assets/scene.xml",
-                   "rhex_mj/assets/meshes/c_leg.stl", "rhex_mj/missions/ground.toml"):
+    for needed in ("rhex_mj/data/assets/rhex.xml", "rhex_mj/data/assets/scene.xml",
+                   "rhex_mj/data/assets/meshes/c_leg.stl", "rhex_mj/data/missions/ground.toml",
+                   "rhex_mj/missions/registry.py"):
         assert needed in names
     assert not any(n.startswith(("tests/", "assets/", "missions/")) for n in names)
 

@@ -10,13 +10,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex_mj import design as dz
-from rhex_mj import layouts
-from rhex_mj.catalog import load_catalog
-from rhex_mj.catalog import BATTERIES_TOML, PROPULSION_TOML
+from rhex_mj.hardware import design as dz
+from rhex_mj.hardware import layouts
+from rhex_mj.hardware.catalog import load_catalog
+from rhex_mj.hardware.catalog import BATTERIES_TOML, PROPULSION_TOML
 from rhex_mj.errors import RhexError
-from rhex_mj.forces import KGF_N
-from rhex_mj.model import load_model, robot_mass
+from rhex_mj.physics.forces import KGF_N
+from rhex_mj.physics.model import load_model, robot_mass
 from rhex_mj.paths import MISSIONS_DIR, ROBOT_XML, SCENE_XML
 
 
@@ -171,8 +171,7 @@ def test_cli_bad_input_exit_2(tmp_path, argv, needle):
 
 def test_a_user_catalog_extends_the_table_and_flies(tmp_path, capsys):
     """A user adds option 8 to a copy of the catalog: the table weighs it, flight flies it."""
-    from rhex_mj import flight
-
+    from rhex_mj.missions import flight_test as flight
     extra = """
 [[unit]]
 option = 8

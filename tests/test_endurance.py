@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from rhex_mj import endurance as en
-from rhex_mj.design import Design, selected_design
+from rhex_mj.hardware import endurance as en
+from rhex_mj.hardware.design import Design, selected_design
 
 
 def by_hand(capacity_mah, torque_nm, kv_rpm):

@@ -9,10 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex_mj import flight
-from rhex_mj.catalog import default_catalog
-from rhex_mj.forces import GRAVITY_MPS2, KGF_N, AirAndGround
-from rhex_mj.model import RobotIndex
+from rhex_mj.missions import flight_test as flight
+from rhex_mj.hardware.catalog import default_catalog
+from rhex_mj.physics.forces import GRAVITY_MPS2, KGF_N, AirAndGround
+from rhex_mj.physics.model import RobotIndex
 
 OPTIONS = (1, 2, 3, 4, 5, 6, 7)
 
@@ -181,7 +181,7 @@ def test_cli_bad_input_is_one_line_exit_2(argv, needle, capsys, tmp_path):
 
 def test_the_selected_setup_flies_with_its_masses():
     """The whole setup (fans and packs in place, 4.76 kg) still obeys the vertical equation."""
-    from rhex_mj.design import selected_design
+    from rhex_mj.hardware.design import selected_design
 
     summary, log, sim = flight.run_flight(6, seconds=5.0, design=selected_design())
     assert summary["mass_kg"] == pytest.approx(4.75952)

@@ -6,11 +6,12 @@ import tomllib
 import numpy as np
 import pytest
 
-from rhex_mj.config import MissionConfig
+from rhex_mj.missions.config import MissionConfig
 from rhex_mj.errors import RhexError, run_cli
-from rhex_mj.hybrid import Pond, Wall, box_extent, build
-from rhex_mj.mission import main, run_mission
-from rhex_mj.model import load_model
+from rhex_mj.missions.hybrid import Pond, Wall, box_extent, build
+from rhex_mj.missions.registry import run_mission
+from rhex_mj.mission import main
+from rhex_mj.physics.model import load_model
 from rhex_mj.paths import MISSIONS_DIR
 
 JSON_FIELDS = ("takeoff_time_s", "landing_time_s", "airborne_s", "max_height_m", "flight_distance_m",

@@ -6,12 +6,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex_mj.battery import Battery
-from rhex_mj.design import Design, build_model
-from rhex_mj.forces import ForceModel
-from rhex_mj.gait import BuehlerClock, command_hip
-from rhex_mj.model import RobotIndex
-from rhex_mj.pilot import PAIRS, TAB, WHEEL, Airframe, FlightPlan, Gains, Pairs, Pilot
+from rhex_mj.hardware.charge import Battery
+from rhex_mj.hardware.design import Design, build_model
+from rhex_mj.physics.forces import ForceModel
+from rhex_mj.control.gait import BuehlerClock, command_hip
+from rhex_mj.physics.model import RobotIndex
+from rhex_mj.control.pilot import PAIRS, TAB, WHEEL, Airframe, FlightPlan, Gains, Pairs, Pilot
 
 
 @pytest.fixture(scope="module")
@@ -159,9 +159,9 @@ def test_preflight_refuses_with_a_reason(robot):
 
 
 def test_momentum_sum_matches_mujoco_and_survives_edited_masses():
-    from rhex_mj.config import MissionConfig
-    from rhex_mj.hybrid import build
-    from rhex_mj.pilot import angular_momentum_y, robot_bodies
+    from rhex_mj.missions.config import MissionConfig
+    from rhex_mj.missions.hybrid import build
+    from rhex_mj.control.pilot import angular_momentum_y, robot_bodies
 
     sim = build(MissionConfig.load("wall"))
     sim.advance(2500)  # climbing, the wheel legs busy
@@ -191,8 +191,8 @@ def test_momentum_sum_matches_mujoco_and_survives_edited_masses():
 def test_pilot_flies_a_robot_heavier_and_weaker_than_it_was_told():
     """The climb-rate integral learns the hover thrust: 8 % more body mass and 7 % less thrust
     than the pilot's model, and the wall is still flown and landed softly."""
-    from rhex_mj.config import MissionConfig
-    from rhex_mj.hybrid import build, judge
+    from rhex_mj.missions.config import MissionConfig
+    from rhex_mj.missions.hybrid import build, judge
 
     config = MissionConfig.load("wall")
     sim = build(config)
@@ -208,8 +208,8 @@ def test_pilot_flies_a_robot_heavier_and_weaker_than_it_was_told():
 
 def test_next_phase_skips_ahead_for_the_viewer():
     """The viewer's 'next phase' key: take off now, then cruise at this height, then descend."""
-    from rhex_mj.mission import build_mission
-    from rhex_mj.pilot import CLIMB, CRUISE, DESCEND, PHASES
+    from rhex_mj.missions.registry import build_mission
+    from rhex_mj.control.pilot import CLIMB, CRUISE, DESCEND, PHASES
 
     sim = build_mission("wall")
     pilot = sim.mission.pilot
@@ -230,7 +230,7 @@ def test_next_phase_skips_ahead_for_the_viewer():
 def test_a_design_the_legs_cannot_balance_is_refused():
     """One pack in one bay puts the CoM ~4 mm ahead of the fans: no leg trim reaches it, and
     flying would flip the robot at lift-off (a sweep found this), so the pilot says so."""
-    from rhex_mj.mission import run_mission
+    from rhex_mj.missions.registry import run_mission
 
     summary, _, _ = run_mission("wall", {"design.batteries": 1})
     assert not summary["success"]

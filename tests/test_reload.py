@@ -13,8 +13,8 @@ import pytest
 
 from rhex_mj.errors import RhexError
 from rhex_mj.paths import ASSETS_DIR, MISSIONS_DIR
-from rhex_mj.reload import Reloader, Source, xml_files
-from rhex_mj.view import Session
+from rhex_mj.live.reload import Reloader, Source, xml_files
+from rhex_mj.live.viewer import Session
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -282,7 +282,7 @@ def test_every_shipped_xml_compiles_with_plain_mujoco(path):
 def test_view_command_line(capsys):
     """--help lists the keys; a bad target is one line and exit status 2, before any viewer."""
     from rhex_mj.errors import run_cli
-    from rhex_mj.view import KEYS, main
+    from rhex_mj.live.viewer import KEYS, main
 
     with pytest.raises(SystemExit) as exit_info:
         main(["--help"])

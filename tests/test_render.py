@@ -7,9 +7,10 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from rhex_mj import render  # first: it selects MuJoCo's EGL backend
+from rhex_mj.media import video as render  # first: it selects MuJoCo's EGL backend
 from rhex_mj.errors import RhexError, run_cli
-from rhex_mj.mission import build_mission, main, run_mission
+from rhex_mj.missions.registry import build_mission, run_mission
+from rhex_mj.mission import main
 
 W, H, FPS, SECONDS = 160, 120, 30, 2.0
 
@@ -240,7 +241,7 @@ def test_chase_camera_shows_the_pond_under_a_flying_robot():
     """3 m over the middle of the pond the side camera sees mud and sky; chase sees the water."""
     import mujoco
 
-    from rhex_mj.config import MissionConfig
+    from rhex_mj.missions.config import MissionConfig
 
     world = MissionConfig.load("pond")
     sim = build_mission("pond")

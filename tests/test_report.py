@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from rhex_mj import report
-from rhex_mj.report import Context, Row
+from rhex_mj.studies import report
+from rhex_mj.studies.report import Context, Row
 
 
 def test_row_difference():

@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rhex_mj import sweep as sw
-from rhex_mj import sweep_plots as sp
+from rhex_mj.studies import sweep as sw
+from rhex_mj.studies import figures as sp
 from rhex_mj.errors import RhexError
-from rhex_mj.mission import run_mission
+from rhex_mj.missions.registry import run_mission
 
 GRID = """
 [sweep]
@@ -276,7 +276,7 @@ def test_monte_carlo_disturbances_are_seeded_and_act(tmp_path):
     # a gust of v m/s pushes with 1/2 rho Cd A v|v| for its duration: the walk's distance
     # changes by about F t^2 / 2m against an undisturbed walk (less: the resistance fights it)
     base, _, _ = run_mission("ground", {"success.speed_window_s": 1.0}, seconds=1.5)
-    from rhex_mj.model import set_model_cache
+    from rhex_mj.physics.model import set_model_cache
 
     set_model_cache(True)
     try:
@@ -420,7 +420,7 @@ margins = ["battery_left = 1 - battery_used_fraction"]
 
 def test_model_cache_compiles_once_and_hands_out_copies():
     """The worker's cache (rhex_mj.model): one compile per key, every caller its own copy."""
-    from rhex_mj import model as rm
+    from rhex_mj.physics import model as rm
     from rhex_mj.paths import SCENE_XML
 
     calls = []
@@ -448,8 +448,8 @@ def test_model_cache_compiles_once_and_hands_out_copies():
 def test_mass_disturbance_keeps_the_model_consistent():
     """Scaling the torso's mass recomputes MuJoCo's derived constants (subtree masses), keeps
     the state, and undoes cleanly; the thrust scale goes through ForceModel's public setter."""
-    from rhex_mj.mission import build_mission
-    from rhex_mj.sweep import Disturbance
+    from rhex_mj.missions.registry import build_mission
+    from rhex_mj.studies.sweep import Disturbance
 
     sim = build_mission("wall")
     m, torso = sim.model, sim.index.torso

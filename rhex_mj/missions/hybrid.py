@@ -27,17 +27,17 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from rhex_mj import design as design_mod
-from rhex_mj import endurance
-from rhex_mj.battery import Battery
-from rhex_mj.config import MissionConfig
+from rhex_mj.hardware import design as design_mod
+from rhex_mj.hardware import endurance
+from rhex_mj.hardware.charge import Battery
+from rhex_mj.missions.config import MissionConfig
 from rhex_mj.errors import RhexError
-from rhex_mj.forces import ForceModel
-from rhex_mj.ground import gait_from
-from rhex_mj.model import cached_model, compile_spec, included_files, robot_mass
-from rhex_mj.pilot import (FAILED, PHASES, REFUSED, STAND, WALK, Airframe, FlightPlan, Gains, Pilot,
+from rhex_mj.physics.forces import ForceModel
+from rhex_mj.missions.ground import gait_from
+from rhex_mj.physics.model import cached_model, compile_spec, included_files, robot_mass
+from rhex_mj.control.pilot import (FAILED, PHASES, REFUSED, STAND, WALK, Airframe, FlightPlan, Gains, Pilot,
                            geom_bounds)
-from rhex_mj.sim import Simulation
+from rhex_mj.physics.sim import Simulation
 
 MISSION_KINDS = ("pond", "wall")
 BOX_HALF_WIDTH_M = 1.5  # the obstacles' half width across the robot's path (y), drawn only

@@ -19,8 +19,8 @@ import mujoco
 import numpy as np
 
 from rhex_mj.errors import DivergenceError
-from rhex_mj.forces import ForceModel, installed
-from rhex_mj.model import RobotIndex
+from rhex_mj.physics.forces import ForceModel, installed
+from rhex_mj.physics.model import RobotIndex
 
 LOG_COLUMNS = ("t", "x", "z", "pitch_deg", "yaw_deg", "vx", "vz", "thrust_n", "drag_n",
                "ground_contact")

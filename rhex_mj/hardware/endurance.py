@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import math
 
-from rhex_mj.catalog import Catalog, default_catalog
-from rhex_mj.design import Design, resolve
+from rhex_mj.hardware.catalog import Catalog, default_catalog
+from rhex_mj.hardware.design import Design, resolve
 
 DISCHARGE_SAFETY = 0.2
 """Eq. 52: the share of a LiPo's charge left unused (the thesis: "generally 20 %")."""

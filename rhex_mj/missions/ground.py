@@ -13,11 +13,11 @@ import time
 import mujoco
 import numpy as np
 
-from rhex_mj.config import MissionConfig
-from rhex_mj.gait import BuehlerClock, Gait
-from rhex_mj.model import load_model, load_spec, robot_mass
+from rhex_mj.missions.config import MissionConfig
+from rhex_mj.control.gait import BuehlerClock, Gait
+from rhex_mj.physics.model import load_model, load_spec, robot_mass
 from rhex_mj.paths import ROBOT_XML
-from rhex_mj.sim import Log, Simulation
+from rhex_mj.physics.sim import Log, Simulation
 
 
 def gait_from(config: MissionConfig) -> Gait:

@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from rhex_mj.sim import Log  # noqa: E402
+from rhex_mj.physics.sim import Log  # noqa: E402
 
 
 def _save(fig, path: Path) -> Path:
@@ -55,7 +55,7 @@ def flight_figures(log: Log, summary: dict, out_dir: str | Path,
                    which: Sequence[str] = FLIGHT_FIGURES) -> list[Path]:
     """The thesis's flight figures for one test (those named in ``which``) as PNGs in
     ``out_dir``; returns their paths."""
-    from rhex_mj.flight import free_air_rise_m
+    from rhex_mj.missions.flight_test import free_air_rise_m
 
     out = Path(out_dir)
     opt = summary["option"]
@@ -104,7 +104,7 @@ def design_figure(rows: Sequence[dict], selected: dict, path: str | Path) -> Pat
     ax.scatter(selected["mass_kg"], selected["thrust_to_weight"], s=180, facecolors="none",
                edgecolors="k", label=f"selected: option {selected['option']}, battery "
                                      f"{selected['battery']}")
-    from rhex_mj.design import MIN_THRUST_TO_WEIGHT
+    from rhex_mj.hardware.design import MIN_THRUST_TO_WEIGHT
 
     ax.axhline(MIN_THRUST_TO_WEIGHT, color="grey", ls="--", lw=1,
                label=f"thrust/weight {MIN_THRUST_TO_WEIGHT:g}")

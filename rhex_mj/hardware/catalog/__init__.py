@@ -113,7 +113,7 @@ def _number(value: Any, where: str, name: str) -> float:
 
 
 def _check(entry: dict, schema: dict, cls, where: str) -> dict:
-    from rhex_mj.layouts import LAYOUTS
+    from rhex_mj.hardware.layouts import LAYOUTS
 
     unknown = sorted(set(entry) - set(schema))
     if unknown:

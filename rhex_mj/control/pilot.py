@@ -50,11 +50,11 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from rhex_mj.battery import Battery, current_share
+from rhex_mj.hardware.charge import Battery, current_share
 from rhex_mj.errors import RhexError
-from rhex_mj.forces import GRAVITY_MPS2, ForceModel
-from rhex_mj.gait import TWO_PI, BuehlerClock, Gait, command_hip, nearest_turn
-from rhex_mj.model import RobotIndex
+from rhex_mj.physics.forces import GRAVITY_MPS2, ForceModel
+from rhex_mj.control.gait import TWO_PI, BuehlerClock, Gait, command_hip, nearest_turn
+from rhex_mj.physics.model import RobotIndex
 
 PHASES = ("stand", "walk", "take-off", "climb", "cruise", "descend", "land", "refused", "failed")
 """Phase names; the log's ``phase`` column holds the index into this tuple."""

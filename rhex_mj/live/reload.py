@@ -25,9 +25,9 @@ from typing import Any
 import mujoco
 
 from rhex_mj.errors import RhexError
-from rhex_mj.forces import ForceModel
+from rhex_mj.physics.forces import ForceModel
 from rhex_mj.paths import CATALOG_DIR, MISSIONS_DIR
-from rhex_mj.sim import Simulation
+from rhex_mj.physics.sim import Simulation
 
 _DATA_SUFFIXES = (".xml", ".toml", ".stl", ".obj", ".msh", ".png", ".mjb")
 
@@ -96,7 +96,7 @@ class Source:
     @classmethod
     def parse(cls, text: str) -> "Source":
         """A command-line argument: ``ground``, ``missions/pond.toml`` or ``assets/rhex.xml``."""
-        from rhex_mj.mission import MISSIONS
+        from rhex_mj.missions.registry import MISSIONS
 
         if text.endswith(".xml"):
             path = Path(text)
@@ -122,14 +122,14 @@ class Source:
     def build(self, log_hz: float = 100.0) -> Simulation:
         """A fresh simulation at its start (keyframe), controllers started."""
         if self.mission is not None:
-            from rhex_mj.mission import build_mission
+            from rhex_mj.missions.registry import build_mission
 
             return build_mission(self.mission, self.overrides, log_hz=log_hz)
         return build_xml(self.xml, log_hz=log_hz)
 
     def files(self) -> list[Path]:
         """Every file a change to which changes the simulation (deduplicated, in order)."""
-        from rhex_mj.config import MissionConfig
+        from rhex_mj.missions.config import MissionConfig
 
         if self.mission is not None:
             config = MissionConfig.load(self.mission)
@@ -146,11 +146,11 @@ def build_xml(path: Path, log_hz: float = 100.0) -> Simulation:
     """A robot XML on its own: the ground mission's gait walking it, and the selected thruster
     at the ``thruster`` site if the model has one (off until the user switches it on): the
     design table's pick from the catalog (its thrust only; the XML's masses stay as written)."""
-    from rhex_mj.config import MissionConfig
-    from rhex_mj.ground import gait_from
-    from rhex_mj.model import load_model
+    from rhex_mj.missions.config import MissionConfig
+    from rhex_mj.missions.ground import gait_from
+    from rhex_mj.physics.model import load_model
 
-    from rhex_mj.design import selected_design, thrusters_of
+    from rhex_mj.hardware.design import selected_design, thrusters_of
 
     model = load_model(path)
     thrusters = [t for t in thrusters_of(selected_design())

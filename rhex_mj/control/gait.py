@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rhex_mj.errors import RhexError
-from rhex_mj.model import LEGS
+from rhex_mj.physics.model import LEGS
 
 TWO_PI = 2.0 * math.pi
 TRIPOD_A = ("fl", "mr", "rl")

@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 
 from rhex_mj.errors import ModelError
-from rhex_mj.model import RobotIndex
+from rhex_mj.physics.model import RobotIndex
 
 GRAVITY_MPS2 = 9.81
 KGF_N = 9.81  # the thesis converts kgf with g = 9.81

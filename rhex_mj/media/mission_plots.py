@@ -27,7 +27,7 @@ def obstacle_outline(model) -> list[tuple[np.ndarray, np.ndarray, dict]]:
     """Polylines (x, z, style) of the world's named boxes: banks, water, wall."""
     import mujoco
 
-    from rhex_mj.hybrid import box_extent
+    from rhex_mj.missions.hybrid import box_extent
 
     out = []
     styles = {"near_bank": dict(color="#4a7a2c", label="bank"), "far_bank": dict(color="#4a7a2c"),

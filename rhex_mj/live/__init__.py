@@ -1,0 +1,1 @@
+"""The live layer: the viewer and its hot reload."""

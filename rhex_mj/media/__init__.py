@@ -1,0 +1,1 @@
+"""The output layer: videos and figures. It takes data (logs, summaries); it never runs a mission."""

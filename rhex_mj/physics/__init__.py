@@ -1,0 +1,1 @@
+"""The physics layer: the model, the forces MuJoCo does not make, the step loop."""

@@ -1,0 +1,1 @@
+"""The studies layer: sweeps, their statistics and figures, the thesis report."""

@@ -1,0 +1,99 @@
+"""Behaviour preserved across the layer move: today's outputs against the recordings in tests/golden.
+
+``tests/golden/`` holds what main produced before ``rhex_mj`` was split into layers (its README
+names the commit): the default missions' summaries and 100 Hz logs, and the example sweeps'
+tables. The same commands run here and must give the same numbers. Only the fields below may
+differ, each because an issue changed it on purpose; a run's own timing never compares.
+"""
+
+from __future__ import annotations
+
+import csv
+import gzip
+import io
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from rhex_mj.missions.registry import run_mission
+
+ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = ROOT / "tests" / "golden"
+
+TIMING = {"wall_time_s", "realtime_factor", "run_wall_s", "run_cpu_s", "worker"}
+"""How long a run took and where: never the same twice."""
+
+CHANGED_ON_PURPOSE: dict[str, str] = {}
+"""Field -> why it may differ from the recording (the issue that changed it)."""
+
+SKIP = TIMING | set(CHANGED_ON_PURPOSE)
+
+
+def same(a, b) -> bool:
+    """Equal as recorded: numbers to 1e-9 relative (a reordered sum may move the last bits)."""
+    try:
+        fa, fb = float(a), float(b)
+    except (TypeError, ValueError):
+        return a == b
+    if math.isnan(fa) or math.isnan(fb):
+        return math.isnan(fa) and math.isnan(fb)
+    return math.isclose(fa, fb, rel_tol=1e-9, abs_tol=1e-12)
+
+
+def read_csv_gz(path: Path) -> list[dict]:
+    with gzip.open(path, "rt", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def differences(now: dict, then: dict, where: str) -> list[str]:
+    keys = (set(now) | set(then)) - SKIP
+    return [f"{where}: {k} is {now.get(k)!r}, was {then.get(k)!r}"
+            for k in sorted(keys) if not same(now.get(k), then.get(k))]
+
+
+@pytest.mark.parametrize("name", ["ground", "pond", "wall"])
+def test_default_mission_matches_its_recording(name, tmp_path):
+    summary, log, _ = run_mission(name)
+    then = json.loads((GOLDEN / "missions" / f"{name}.json").read_text())
+    problems = differences(json.loads(json.dumps(summary)), then, f"{name} summary")
+
+    log_path = tmp_path / "log.csv"
+    log.write_csv(log_path)
+    now_rows = list(csv.DictReader(io.StringIO(log_path.read_text())))
+    then_rows = read_csv_gz(GOLDEN / "missions" / f"{name}.csv.gz")
+    # A mission that now ends when its job is done is shorter: compare the time both ran.
+    rows = min(len(now_rows), len(then_rows))
+    assert rows > 0.5 * len(then_rows), f"{name}: the log has {len(now_rows)} rows, was {len(then_rows)}"
+    columns = (set(now_rows[0]) & set(then_rows[0])) - SKIP
+    for i in range(rows):
+        bad = [c for c in columns if not same(now_rows[i][c], then_rows[i][c])]
+        if bad:
+            problems.append(f"{name} log row {i} (t = {then_rows[i]['t']} s): "
+                            + ", ".join(f"{c} {now_rows[i][c]} was {then_rows[i][c]}" for c in sorted(bad)))
+            break
+    assert not problems, "\n".join(problems[:20])
+
+
+SWEEPS = sorted(p.name.removesuffix(".csv.gz") for p in (GOLDEN / "sweeps").glob("*.csv.gz"))
+
+
+@pytest.mark.slow
+def test_example_sweeps_match_their_recordings(tmp_path):
+    problems = []
+    for name in SWEEPS:
+        out = tmp_path / name
+        proc = subprocess.run([sys.executable, "-m", "rhex_mj.sweep", str(ROOT / "missions" / "sweeps" / f"{name}.toml"),
+                               "--workers", "2", "--out", str(out)],
+                              capture_output=True, text=True, timeout=600)
+        assert proc.returncode == 0, f"{name}: {proc.stderr[-1500:]}"
+        with open(out / "table.csv", newline="") as f:
+            now = {r["run_id"]: r for r in csv.DictReader(f)}
+        then = {r["run_id"]: r for r in read_csv_gz(GOLDEN / "sweeps" / f"{name}.csv.gz")}
+        assert set(now) == set(then), f"{name}: run ids differ"
+        for run_id in sorted(then):
+            problems += differences(now[run_id], then[run_id], f"{name} run {run_id}")
+    assert not problems, "\n".join(problems[:30])
