@@ -8,8 +8,11 @@
   which is the thruster axis). Roll is not modelled, as in the thesis.
 
   Forces that are not MuJoCo's own (thrust, rotor reaction torque, ground resistance, vertical
-  drag) are applied by rhex_mj.forces; this file only marks where the thruster sits.
+  drag) are applied by rhex_mj.physics.forces; this file only marks where the thruster sits,
+  so a plain MuJoCo viewer shows the robot without them (it stands and walks, it never flies).
   The visual leg mesh is made by `python -m rhex_mj.meshes` (regenerates meshes/c_leg.stl).
+  README.md beside this file is the model card: where each number comes from, what is modelled
+  and what is not, the joints, actuators and sensors.
 -->
 <mujoco model="rhex">
   <compiler angle="radian" meshdir="meshes" autolimits="true"/>
@@ -83,7 +86,8 @@
       <geom name="duct" class="visual" type="cylinder" size="0.046 0.037" material="duct"/>
       <geom name="shell_collision" class="collision" type="box" size="0.125 0.06 0.035"/>
       <!-- Thrust acts along this site's +z; a single or coaxial unit sits at the body centre
-           (the middle hip, L_m = 0). rhex_mj.design adds fore/aft sites for tandem rotors. -->
+           (the middle hip, L_m = 0). rhex_mj.hardware.design adds fore/aft sites for tandem
+           rotors. -->
       <site name="thruster" pos="0 0 0" size="0.01" zaxis="0 0 1"/>
       <site name="imu" pos="0 0 0" size="0.008"/>
       <!-- Side view that follows the robot's centre of mass; x stays horizontal in the frame. -->
