@@ -21,7 +21,9 @@ Values can be overridden by their dotted names (the names sweeps and ``--set`` u
 Adding a section (``[wind]``, ``[robot]``, ``[course]``) is writing one ``Section`` dataclass and
 naming it in the ``KINDS`` entry of the missions that have it; adding a mission kind is one
 ``Kind`` entry. This module reads files and checks values; it builds nothing (it imports only
-the standard library and the project's base modules).
+the standard library and the project's base modules). It is longer than 500 lines because it
+is the table of every key (about a hundred, each with its default, check and meaning); the
+machinery that reads them is the last third.
 """
 
 from __future__ import annotations
@@ -192,7 +194,8 @@ class Section:
 
     ``hints`` gives, for a key another mission kind has and this one does not, what to set
     instead (said in the error). ``check(blame)`` is for rules between keys of the section;
-    ``blame(name)`` is the source to name in the error (the file or an override's source)."""
+    ``blame(*dotted)`` is the source to name in the error: the last override that set one of
+    those keys, else the mission file."""
 
     hints: ClassVar[dict[str, str]] = {}
 
@@ -248,13 +251,16 @@ class PondWorld(Section):
 
     def check(self, blame):
         if not self.near_bank_start_x_m < self.pond_x0_m < self.pond_x1_m < self.far_bank_end_x_m:
-            raise RhexError(f"{blame('world.pond_x1_m')}: world needs near_bank_start_x_m < pond_x0_m"
-                            f" < pond_x1_m < far_bank_end_x_m (got {self.near_bank_start_x_m:g},"
+            who = blame("world.near_bank_start_x_m", "world.pond_x0_m", "world.pond_x1_m",
+                        "world.far_bank_end_x_m")
+            raise RhexError(f"{who}: world needs near_bank_start_x_m < pond_x0_m < pond_x1_m <"
+                            f" far_bank_end_x_m (got {self.near_bank_start_x_m:g},"
                             f" {self.pond_x0_m:g}, {self.pond_x1_m:g}, {self.far_bank_end_x_m:g})")
         if not self.pond_floor_z_m < self.water_surface_z_m < self.bank_top_z_m:
-            raise RhexError(f"{blame('world.water_surface_z_m')}: world needs pond_floor_z_m <"
-                            f" water_surface_z_m < bank_top_z_m (got {self.pond_floor_z_m:g},"
-                            f" {self.water_surface_z_m:g}, {self.bank_top_z_m:g})")
+            who = blame("world.pond_floor_z_m", "world.water_surface_z_m", "world.bank_top_z_m")
+            raise RhexError(f"{who}: world needs pond_floor_z_m < water_surface_z_m < bank_top_z_m"
+                            f" (got {self.pond_floor_z_m:g}, {self.water_surface_z_m:g},"
+                            f" {self.bank_top_z_m:g})")
 
 
 @dataclass(frozen=True)
@@ -442,30 +448,37 @@ class WallSuccess(FlightSuccess):
 # -- mission kinds ------------------------------------------------------------------------------
 
 def _pond_route(spec: "MissionSpec", blame) -> None:
-    """The pond's route from its geometry and pilot (as ``hybrid.plan_from`` checks it)."""
+    """The pond's route from its geometry and pilot (the checks of ``hybrid.plan_from``)."""
     w, p = spec.world, spec.pilot
     takeoff_x = w.pond_x0_m - p.takeoff_before_edge_m
     if takeoff_x <= spec.start.x_m:
-        raise RhexError(f"{blame('pilot.takeoff_before_edge_m')}: the take-off point (x ="
-                        f" {takeoff_x:g} m, pilot.takeoff_before_edge_m before world.pond_x0_m) is"
-                        f" behind the start (start.x_m = {spec.start.x_m:g})")
+        who = blame("world.pond_x0_m", "pilot.takeoff_before_edge_m", "start.x_m")
+        raise RhexError(f"{who}: the take-off point (x = {takeoff_x:g} m, pilot.takeoff_before_edge_m"
+                        f" before world.pond_x0_m) is behind the start (start.x_m ="
+                        f" {spec.start.x_m:g})")
     if w.pond_x1_m + p.land_beyond_edge_m >= w.far_bank_end_x_m - p.far_bank_walk_m:
-        raise RhexError(f"{blame('pilot.land_beyond_edge_m')}: pilot.land_beyond_edge_m ="
-                        f" {p.land_beyond_edge_m:g} leaves no far bank to walk on (the bank ends"
-                        f" at {w.far_bank_end_x_m:g} m; pilot.far_bank_walk_m = {p.far_bank_walk_m:g})")
+        who = blame("world.pond_x1_m", "pilot.land_beyond_edge_m", "world.far_bank_end_x_m",
+                    "pilot.far_bank_walk_m")
+        raise RhexError(f"{who}: pilot.land_beyond_edge_m = {p.land_beyond_edge_m:g} leaves no far"
+                        f" bank to walk on (the bank ends at {w.far_bank_end_x_m:g} m;"
+                        f" pilot.far_bank_walk_m = {p.far_bank_walk_m:g})")
 
 
 def _wall_route(spec: "MissionSpec", blame) -> None:
+    """The wall's route (the checks of ``hybrid.plan_from``)."""
     w, p = spec.world, spec.pilot
     if spec.start.x_m + p.min_start_before_face_m >= w.wall_x_m:
-        raise RhexError(f"{blame('start.x_m')}: the robot starts at the wall's face (start.x_m ="
+        who = blame("start.x_m", "world.wall_x_m", "pilot.min_start_before_face_m")
+        raise RhexError(f"{who}: the robot starts at the wall's face (start.x_m ="
                         f" {spec.start.x_m:g}, face at {w.wall_x_m:g} m; at least"
                         f" pilot.min_start_before_face_m = {p.min_start_before_face_m:g} before it)")
     landing = w.wall_x_m + p.land_beyond_edge_m
     if not w.wall_x_m + p.landing_inset_m <= landing <= w.wall_x_m + w.wall_depth_m - p.landing_inset_m:
-        raise RhexError(f"{blame('pilot.land_beyond_edge_m')}: pilot.land_beyond_edge_m ="
-                        f" {p.land_beyond_edge_m:g} must put the landing at least"
-                        f" {p.landing_inset_m:g} m inside the {w.wall_depth_m:g} m top")
+        who = blame("pilot.land_beyond_edge_m", "world.wall_x_m", "world.wall_depth_m",
+                    "pilot.landing_inset_m")
+        raise RhexError(f"{who}: pilot.land_beyond_edge_m = {p.land_beyond_edge_m:g} must put the"
+                        f" landing at least {p.landing_inset_m:g} m inside the"
+                        f" {w.wall_depth_m:g} m top")
 
 
 @dataclass(frozen=True)
@@ -652,6 +665,7 @@ class MissionSpec:
                                 " mission the file is: load another mission file)")
 
         values: dict[str, tuple[Any, str]] = {}  # dotted -> (value, who set it)
+        order: dict[str, int] = {}  # dotted -> when an override set it (later overrides win)
         for section, content in table.items():
             if section not in kind.sections:
                 _unknown_section(where, section, kind_name, kind)
@@ -662,12 +676,15 @@ class MissionSpec:
                 dotted = f"{section}.{key}"
                 _known(where, dotted, kind_name, kind)
                 values[dotted] = (value, where)
-        for o in overrides:
+        for i, o in enumerate(overrides):
             _known(o.source, o.key, kind_name, kind)
             values[o.key] = (o.value, o.source)
+            order[o.key] = i
 
-        def blame(dotted: str) -> str:
-            return values.get(dotted, (None, where))[1]
+        def blame(*dotted: str) -> str:
+            """Who to name for a rule between keys: the last override among them, else the file."""
+            touched = [k for k in dotted if k in order]
+            return values[max(touched, key=order.__getitem__)][1] if touched else where
 
         sections = {}
         for name, section_cls in kind.sections.items():
