@@ -27,7 +27,28 @@ GOLDEN = ROOT / "tests" / "golden"
 TIMING = {"wall_time_s", "realtime_factor", "run_wall_s", "run_cpu_s", "worker"}
 """How long a run took and where: never the same twice."""
 
-CHANGED_ON_PURPOSE: dict[str, str] = {}
+CHANGED_ON_PURPOSE: dict[str, str] = {
+    "sim_time_s": "issue 9 §2: a flying mission ends when its job is done, not at a fixed 30/16 s",
+    "steps": "issue 9 §2: the mission ends when its job is done (fewer steps)",
+    "final_x_m": "issue 9 §2: the pond ends 1.5 s after walking 1 m on, not at 30 s",
+    "final_z_m": "issue 9 §2: read at the new end of the mission",
+    "distance_m": "issue 9 §2: final_x_m - start x, at the new end",
+    "max_abs_yaw_deg": "issue 9 §2: the maximum over a shorter log",
+    "time_cap_s": "issue 9 §2: new, the mission's time cap (derived from the battery)",
+    "ended_because": "issue 9 §2: new, job done / failure certain / time cap",
+    "touchdown_speed_mps": "issue 9 §1: the sink speed in the physics step contact began, not a tick later",
+    "touchdown_pitch_deg": "issue 9 §1: read in the physics step contact began",
+    "touchdown_x_m": "issue 9 §1: the body's x at the contact's time (from the log), not at the tick",
+    "landing_time_s": "issue 9 §1: the physics step contact began, not the next control tick",
+    "airborne_s": "issue 9 §1: landing_time_s - takeoff_time_s (landing at the contact's step)",
+    "flight_distance_m": "issue 9 §1: touchdown_x_m - the lift-off x",
+    "max_abs_pitch_in_flight_deg": "issue 9 §1: the flight ends at the contact's step",
+    "touchdown_impact_speed_mps": "issue 9 §1: new, the whole speed at first contact (a crash's impact)",
+    "touchdown_measured_in_step": "issue 9 §1: new, whether the touchdown was read in the physics step",
+    "crashed": "issue 9 §1: new, the first contact after lift-off came before the descent",
+    "design_fits": "issue 9 §6: new, the design table's fit rules applied to the flown design",
+    "design_fit_reasons": "issue 9 §6: new, why the design does not fit (empty if it does)",
+}
 """Field -> why it may differ from the recording (the issue that changed it)."""
 
 SKIP = TIMING | set(CHANGED_ON_PURPOSE)

@@ -6,9 +6,10 @@ import tomllib
 import numpy as np
 import pytest
 
-from rhex_mj.missions.config import MissionConfig
 from rhex_mj.errors import RhexError, run_cli
-from rhex_mj.missions.hybrid import Pond, Wall, box_extent, build
+from rhex_mj.missions.hybrid import build
+from rhex_mj.missions.obstacles import Pond, Wall, box_extent
+from rhex_mj.missions.spec import MissionSpec
 from rhex_mj.missions.registry import run_mission
 from rhex_mj.mission import main
 from rhex_mj.physics.model import load_model
@@ -43,7 +44,7 @@ def test_pond_is_crossed_dry_and_the_robot_walks_on(pond):
     assert x1 - x0 == pytest.approx(5.0)
     # no robot geom below the water surface over the pond (checked on every geom's bounding box)
     assert summary["min_clearance_m"] > 0.3
-    assert sim.mission.monitor.wet is None
+    assert sim.mission.watch.breach is None
     # and from the log alone: while the body is over the water it is high above it
     over = (log["x"] > x0) & (log["x"] < x1)
     assert over.any() and (log["z"][over] - sim.mission.airframe.reach_m).min() > summary["water_surface_z_m"]
@@ -77,7 +78,7 @@ def test_wall_is_climbed_without_touching_its_face_and_landed_on(wall):
     assert summary["success"], summary["failure_reason"]
     for key in JSON_FIELDS + ("wall_x_m", "wall_height_m"):
         assert summary[key] is not None, key
-    assert sim.mission.monitor.face_touch is None
+    assert sim.mission.watch.breach is None
     assert summary["min_clearance_m"] > 0.3
     # climbs above 7 m (thesis Fig. 4.6) and lands on the 4 m deep top, softly and upright
     assert summary["max_height_m"] > summary["wall_height_m"] + 0.5
@@ -126,7 +127,7 @@ def test_option_1_stops_at_the_pond_instead_of_walking_in():
     summary, log, sim = run_mission("pond", {"design.option": 1})
     assert summary["success"] is False and "not enough thrust" in summary["failure_reason"]
     assert summary["final_x_m"] < summary["pond_x0_m"] - 0.2
-    assert sim.mission.monitor.wet is None
+    assert sim.mission.watch.breach is None
     assert summary["final_phase"] == "refused"
 
 
@@ -179,11 +180,11 @@ def test_world_xml_and_mission_file_agree():
 
 
 def test_the_mission_file_moves_the_world():
-    sim = build(MissionConfig.load("wall", {"world.wall_height_m": 5.0, "world.wall_x_m": 1.5}))
+    sim = build(MissionSpec.load("wall", {"world.wall_height_m": 5.0, "world.wall_x_m": 1.5}))
     assert box_extent(sim.model, "wall") == pytest.approx((1.5, 5.5, 0.0, 5.0))
     assert isinstance(sim.mission.obstacle, Wall) and sim.mission.obstacle.surface(3.0) == 5.0
     assert sim.mission.pilot.plan.safe_z_m > 5.0 + sim.mission.airframe.reach_m
-    pond = build(MissionConfig.load("pond", {"world.pond_x1_m": 15.5})).mission.obstacle
+    pond = build(MissionSpec.load("pond", {"world.pond_x1_m": 15.5})).mission.obstacle
     assert isinstance(pond, Pond) and pond.surface(15.0) == pond.floor_z and pond.surface(16.0) == 0.0
 
 
@@ -195,7 +196,7 @@ def test_the_mission_file_moves_the_world():
 ])
 def test_bad_mission_values_are_one_clear_error(overrides, words):
     with pytest.raises(RhexError, match=words.replace("(", r"\(")):
-        build(MissionConfig.load("pond", overrides))
+        build(MissionSpec.load("pond", overrides))
 
 
 def test_bad_command_line_exits_2_without_a_traceback(capsys, tmp_path):

@@ -128,40 +128,38 @@ def _minimal(tmp_path: Path, kind: str) -> Path:
 
 
 @pytest.mark.parametrize("kind", ["wall", "pond"])
-def test_pilot_and_battery_defaults_are_what_the_old_reader_gave(tmp_path, kind):
-    config_mod = _old("rhex_mj.missions.config", "rhex_mj.config")
-    hybrid = _old("rhex_mj.missions.hybrid", "rhex_mj.hybrid")
-    path = _minimal(tmp_path, kind)
-    config = config_mod.MissionConfig.load(path)
-    spec = MissionSpec.load(path)
+def test_pilot_and_battery_defaults_are_the_pilots_own(tmp_path, kind):
+    """A file with only the required keys flies with the pilot's own defaults (``Gains``), and
+    the route is built from the spec's keys by the obstacle (``obstacles.*.route``)."""
+    from rhex_mj.control.pilot import Gains
+    from rhex_mj.missions import hybrid
+    from rhex_mj.missions.obstacles import obstacle_of
 
-    gains = hybrid.gains_from(config)
-    for f in dataclasses.fields(gains):
-        if f.name == "reserve_fraction":
-            assert spec.battery.reserve_fraction == gains.reserve_fraction
-        elif f.name == "battery_check":
-            assert spec.battery.check_before_flight is gains.battery_check
-        else:
-            assert getattr(spec.pilot, f.name) == getattr(gains, f.name), f.name
+    spec = MissionSpec.load(_minimal(tmp_path, kind))
+    gains = hybrid.gains_from(spec)
+    for f in dataclasses.fields(Gains):
+        assert getattr(gains, f.name) == f.default, f.name  # the defaults declared twice agree
 
     air = SimpleNamespace(reach_m=0.123)
-    obstacle = hybrid.obstacle_of(config)
-    plan = hybrid.plan_from(config, obstacle, air, spec.start.x_m)
+    obstacle = obstacle_of(spec)
+    plan = hybrid.plan_from(spec, obstacle, air)
     p, w = spec.pilot, spec.world
     assert plan.takeoff == p.takeoff and plan.settle_s == p.settle_s
     assert plan.landing_speed_mps == p.landing_speed_mps
     if kind == "pond":
         assert plan.takeoff_x_m == w.pond_x0_m - p.takeoff_before_edge_m
         assert plan.safe_z_m == w.bank_top_z_m + air.reach_m + p.clearance_m
+        assert plan.cruise_z_m == w.bank_top_z_m + air.reach_m + p.cruise_height_m
+        assert plan.descent_x_m == w.pond_x1_m + p.land_beyond_edge_m and plan.walk_on
         assert obstacle.bank_z == w.bank_top_z_m
     else:
         safe = w.wall_height_m + air.reach_m + p.clearance_m
         assert plan.safe_z_m == safe and plan.cruise_z_m == safe + p.cruise_above_clearance_m
-        assert plan.descent_x_m == w.wall_x_m + p.land_beyond_edge_m
+        assert plan.descent_x_m == w.wall_x_m + p.land_beyond_edge_m and not plan.walk_on
+        assert plan.takeoff_x_m == spec.start.x_m
 
-    gait = _old("rhex_mj.missions.ground", "rhex_mj.ground").gait_from(config)
+    gait = hybrid.gait_from(spec)
     assert gait.ramp_s == spec.gait.ramp_s and gait.clock.offset_rad == spec.gait.offset_rad
-    assert config.number("start.x_m", 0.0) == spec.start.x_m  # the default build() used
     assert spec.battery.endurance == "thesis" and spec.battery.used_fraction == 0.0
     assert spec.design.payload_kg == 0.0 and spec.design.option is None
 

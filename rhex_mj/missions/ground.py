@@ -1,8 +1,10 @@
-"""The ground mission: walk on flat ground with the Buehler-clock gait (thesis §3.2, SPEC §4).
+"""The ground mission: walk on flat ground with the Buehler-clock gait (thesis §3.2).
 
 Contact makes the ground phase; the gait drives the hips; the resistance 0.15 v^2 + 0.15 v
-acts while any leg touches. Success: the robot walks (mean speed over the last window at or
-above the file's minimum), stays upright and does not turn away.
+acts while any leg touches. Success: the robot walks (mean speed over the last
+``success.speed_window_s`` at or above ``success.min_mean_speed_mps``), stays upright and does
+not turn away. Its job is a speed over the walk's last seconds, so it walks for
+``mission.seconds`` (30 s). Every number comes from the mission's spec (``missions.spec``).
 """
 
 from __future__ import annotations
@@ -13,22 +15,19 @@ import time
 import mujoco
 import numpy as np
 
-from rhex_mj.missions.config import MissionConfig
 from rhex_mj.control.gait import BuehlerClock, Gait
+from rhex_mj.missions.spec import as_spec
 from rhex_mj.physics.model import load_model, load_spec, robot_mass
 from rhex_mj.paths import ROBOT_XML
 from rhex_mj.physics.sim import Log, Simulation
 
 
-def gait_from(config: MissionConfig) -> Gait:
-    """The mission file's ``[gait]`` section as a ``Gait``."""
-    clock = BuehlerClock(
-        period_s=config.number("gait.period_s", positive=True),
-        duty_factor=config.number("gait.duty_factor", positive=True, max=0.99),
-        sweep_rad=config.number("gait.sweep_rad", positive=True),
-        offset_rad=config.number("gait.offset_rad", 0.0),
-    )
-    return Gait(clock, ramp_s=config.number("gait.ramp_s", 0.3, min=0.0))
+def gait_from(spec) -> Gait:
+    """The mission's ``[gait]`` section as a ``Gait``."""
+    g = as_spec(spec).gait
+    clock = BuehlerClock(period_s=g.period_s, duty_factor=g.duty_factor, sweep_rad=g.sweep_rad,
+                         offset_rad=g.offset_rad)
+    return Gait(clock, ramp_s=g.ramp_s)
 
 
 def mean_speed(log: Log, window_s: float) -> float:
@@ -40,13 +39,14 @@ def mean_speed(log: Log, window_s: float) -> float:
     return float((x[-1] - x[start]) / (t[-1] - t[start]))
 
 
-def upright_failure(log: Log, max_pitch_deg: float, max_yaw_deg: float) -> str | None:
+def upright_failure(log: Log, max_pitch_deg: float, max_yaw_deg: float,
+                    flip_pitch_deg: float = 90.0) -> str | None:
     """A reason in words if the robot tipped or turned away, else None."""
     pitch, yaw, t = log["pitch_deg"], log["yaw_deg"], log["t"]
     over = np.flatnonzero(np.abs(pitch) > max_pitch_deg)
     if over.size:
         i = over[0]
-        verb = "flipped over" if abs(pitch).max() > 90 else "tipped"
+        verb = "flipped over" if abs(pitch).max() > flip_pitch_deg else "tipped"
         return f"{verb}: pitch reached {pitch[i]:+.0f} deg at t = {t[i]:.2f} s (limit {max_pitch_deg:g})"
     over = np.flatnonzero(np.abs(yaw) > max_yaw_deg)
     if over.size:
@@ -55,34 +55,39 @@ def upright_failure(log: Log, max_pitch_deg: float, max_yaw_deg: float) -> str |
     return None
 
 
-def build(config: MissionConfig, *, log_hz: float = 100.0) -> Simulation:
+def build(spec, *, log_hz: float = 100.0) -> Simulation:
     """The mission's simulation, reset to its start, controllers started (nothing run yet)."""
-    model = load_model(config.file("mission.world"))
-    gait = gait_from(config)
-    sim = Simulation(model, controllers=[gait], log_hz=log_hz,
-                     start_x_m=config.number("start.x_m", 0.0),
-                     start_dz_m=config.number("start.z_m", 0.0, min=0.0))
+    spec = as_spec(spec)
+    model = load_model(spec.mission.world)
+    gait = gait_from(spec)
+    sim = Simulation(model, controllers=[gait], log_hz=log_hz, start_x_m=spec.start.x_m,
+                     start_dz_m=spec.start.z_m)
     gait.start(sim)
     return sim
 
 
-def run(config: MissionConfig, *, seconds: float | None = None, progress: bool = False,
+def time_cap_s(spec, seconds: float | None = None) -> float:
+    """How long the walk lasts: ``seconds`` (``--seconds``) or ``mission.seconds``."""
+    return float(seconds) if seconds is not None else as_spec(spec).mission.seconds
+
+
+def run(spec, *, seconds: float | None = None, progress: bool = False,
         on_sample=None, log_hz: float = 100.0):
-    """Walk for ``seconds`` (default: the file's) and judge it; returns (summary, log, sim)."""
-    seconds = seconds if seconds is not None else config.number("mission.seconds", positive=True)
-    sim = build(config, log_hz=log_hz)
+    """Walk for ``seconds`` (default: ``mission.seconds``) and judge it: (summary, log, sim)."""
+    spec = as_spec(spec)
+    seconds = time_cap_s(spec, seconds)
+    sim = build(spec, log_hz=log_hz)
     model = sim.model
     t0 = time.perf_counter()
     log = sim.run(seconds, progress=progress, on_sample=on_sample)
     wall = time.perf_counter() - t0
 
-    window = config.number("success.speed_window_s", 10.0, positive=True)
-    speed = mean_speed(log, window)
-    failure = upright_failure(log, config.number("success.max_abs_pitch_deg", 30.0, positive=True),
-                              config.number("success.max_abs_yaw_deg", 30.0, positive=True))
-    min_speed = config.number("success.min_mean_speed_mps", 0.0, min=0.0)
-    if failure is None and speed < min_speed:
-        failure = f"too slow: {speed:.2f} m/s over the last {window:g} s (needs {min_speed:g})"
+    ok = spec.success
+    speed = mean_speed(log, ok.speed_window_s)
+    failure = upright_failure(log, ok.max_abs_pitch_deg, ok.max_abs_yaw_deg, ok.flip_pitch_deg)
+    if failure is None and speed < ok.min_mean_speed_mps:
+        failure = (f"too slow: {speed:.2f} m/s over the last {ok.speed_window_s:g} s "
+                   f"(needs {ok.min_mean_speed_mps:g})")
     summary = {
         "mission": "ground",
         "success": failure is None,
@@ -104,7 +109,7 @@ def run(config: MissionConfig, *, seconds: float | None = None, progress: bool =
 
 def free_leg_lap_s(torque_nm: float, leg: str = "hip_fl") -> tuple[float, float]:
     """One C-leg spun from rest by a constant torque, body fixed, no gravity (the thesis's free
-    leg, SPEC §4): (lap time in MuJoCo, the hip axis inertia)."""
+    leg, §3.2): (lap time in MuJoCo, the hip axis inertia)."""
     spec = load_spec(ROBOT_XML)
     for j in list(spec.body("torso").joints):
         spec.delete(j)

@@ -1,66 +1,84 @@
-"""The mission registry: mission name -> the module that builds, runs and judges it.
+"""The mission registry: mission kind -> the module that builds, runs and judges it.
 
 ``run_mission`` is the one entry point the command line, the sweeps, the benchmarks and the viewer
-share; ``build_mission`` hands back the ready-to-step ``Simulation`` (what the viewer drives).
+share; ``build_mission`` hands back the ready-to-step ``Simulation`` (what the viewer drives);
+``load_mission`` the module and the parsed ``MissionSpec``. Each takes ``overrides`` by dotted
+name (a ``{key: value}`` mapping, or ``spec.Override``s such as ``spec.parse_set`` makes) and the
+``source`` a bad override is blamed on (a sweep file's path, ``--set``), so that the error names
+who wrote the value: ``missions/sweeps/x.toml: pilot.cruise_speed_mps must be > 0 (got -1)``.
 """
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from rhex_mj.errors import RhexError
-from rhex_mj.missions.config import MissionConfig
+from rhex_mj.missions import ground, hybrid
+from rhex_mj.missions.spec import MissionSpec, Override
 
 MISSIONS = {
     "ground": "rhex_mj.missions.ground",
     "pond": "rhex_mj.missions.hybrid",
     "wall": "rhex_mj.missions.hybrid",
 }
-"""Mission name -> module with ``build(config, *, log_hz) -> Simulation`` (set up, controllers
-started, nothing run) and ``run(config, *, seconds, progress, on_sample, log_hz)`` returning
-``(summary: dict, log: Log, sim: Simulation)``."""
+"""Mission kind (``[mission] name``, and the shipped file ``missions/NAME.toml``) -> module with
+``build(spec, *, log_hz) -> Simulation`` (set up, controllers started, nothing run) and
+``run(spec, *, seconds, progress, on_sample, log_hz)`` returning ``(summary, log, sim)``."""
+
+_MODULES = {"rhex_mj.missions.ground": ground, "rhex_mj.missions.hybrid": hybrid}
+
+Overrides = Mapping[str, Any] | Iterable[Override] | None
 
 
-def load_mission(name: str, overrides: Mapping[str, Any] | None = None):
-    """(module, config) for a mission name, or for a path to a mission file of one's own
-    (``[mission] name`` says which kind of mission it is)."""
-    if name.endswith(".toml"):
-        config = MissionConfig.load(Path(name), overrides)
-        kind = config.raw("mission.name")
-        if kind not in MISSIONS:
-            raise RhexError(f"{config.path}: mission.name {kind!r} is not a mission"
-                            f" (choose from {', '.join(MISSIONS)})")
-        return importlib.import_module(MISSIONS[kind]), config
-    if name not in MISSIONS:
-        raise RhexError(f"unknown mission {name!r} (choose from {', '.join(MISSIONS)},"
-                        " or give a mission .toml file)")
-    return importlib.import_module(MISSIONS[name]), MissionConfig.load(name, overrides)
+def load_mission(name: str | Path, overrides: Overrides = None, *, source: str = "overrides"):
+    """(module, spec) for a mission name or a path to a mission file of one's own (its
+    ``[mission] name`` says which kind it is); ``overrides`` are blamed on ``source``."""
+    spec = MissionSpec.load(name, overrides, source=source)
+    return _MODULES[MISSIONS[spec.kind]], spec
 
 
-def build_mission(name: str, overrides: Mapping[str, Any] | None = None, *, log_hz: float = 100.0):
+def build_mission(name: str | Path, overrides: Overrides = None, *, source: str = "overrides",
+                  log_hz: float = 100.0):
     """The mission's ``Simulation``, ready to step (what the viewer drives)."""
-    module, config = load_mission(name, overrides)
-    return module.build(config, log_hz=log_hz)
+    module, spec = load_mission(name, overrides, source=source)
+    return module.build(spec, log_hz=log_hz)
 
 
-def run_mission(name: str, overrides: Mapping[str, Any] | None = None, *,
+def run_mission(name: str | Path, overrides: Overrides = None, *, source: str = "overrides",
                 seconds: float | None = None, progress: bool = False, on_sample=None,
                 log_hz: float = 100.0):
-    """Load ``missions/NAME.toml`` with ``overrides`` and run it: (summary, log, sim)."""
-    module, config = load_mission(name, overrides)
-    return module.run(config, seconds=seconds, progress=progress, on_sample=on_sample,
+    """Load the mission with ``overrides`` and run it: (summary, log, sim). ``seconds`` caps
+    its simulated time (else ``mission.seconds``, else the mission's own derived cap)."""
+    module, spec = load_mission(name, overrides, source=source)
+    return module.run(spec, seconds=seconds, progress=progress, on_sample=on_sample,
                       log_hz=log_hz)
 
 
+def mission_time_cap_s(name: str | Path, overrides: Overrides = None, *, source: str = "overrides",
+                       seconds: float | None = None) -> float:
+    """The longest the mission will run (for a progress bar or a video's length): ``seconds``,
+    else ``mission.seconds``, else the cap a flying mission derives from its battery (that
+    needs the mission built: about 50 ms)."""
+    module, spec = load_mission(name, overrides, source=source)
+    if module is ground:
+        return ground.time_cap_s(spec, seconds)
+    return hybrid.build(spec, seconds=seconds).mission.time_cap_s
+
+
 def format_summary(summary: Mapping[str, Any]) -> str:
-    """A few lines a person reads: verdict first, then the numbers."""
+    """A few lines a person reads: verdict first, a design the design table rules out said in
+    words, then the numbers."""
     verdict = "success" if summary["success"] else f"FAILED: {summary['failure_reason']}"
     lines = [f"{summary['mission']}: {verdict}"]
+    if summary.get("design_fits") is False:
+        lines.append("  note: the design table rules this design out: "
+                     + "; ".join(summary.get("design_fit_reasons") or ["(no reason given)"])
+                     + " (flown anyway)")
     for key, value in summary.items():
         if key in ("mission", "success", "failure_reason") or value is None:
             continue
+        if isinstance(value, (list, tuple)):
+            value = "; ".join(map(str, value)) if value else "-"
         lines.append(f"  {key:24s} {value:.4g}" if isinstance(value, float) else f"  {key:24s} {value}")
     return "\n".join(lines)

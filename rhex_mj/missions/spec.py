@@ -18,6 +18,9 @@ Values can be overridden by their dotted names (the names sweeps and ``--set`` u
     spec = spec.with_overrides([parse_set("pilot.takeoff=walk")])
     spec.pilot.cruise_speed_mps, spec.flat()["pilot.cruise_speed_mps"]
 
+Long because every key of every mission is declared here, each with its default, check and a
+line of meaning: the one place a user (and ``declared_keys``) reads what a mission file may say.
+
 Adding a section (``[wind]``, ``[robot]``, ``[course]``) is writing one ``Section`` dataclass and
 naming it in the ``KINDS`` entry of the missions that have it; adding a mission kind is one
 ``Kind`` entry. This module reads files and checks values; it builds nothing (it imports only
@@ -213,8 +216,28 @@ class MissionSection(Section):
 
     name: str = text(REQUIRED, "the kind of mission (ground, pond, wall): says which sections apply")
     world: Path = file(REQUIRED, "the world XML, relative to the mission file")
-    seconds: float | None = number(None, "explicit cap on simulated time, s (absent: the mission's"
-                                   " own end; the truth issue derives it from the battery)", gt=0)
+    seconds: float | None = number(None, "explicit cap on simulated time (absent: a flying mission"
+                                   " ends when its job is done or its failure is certain, capped by"
+                                   " the time the battery allows plus the walking)", gt=0)
+
+
+@dataclass(frozen=True)
+class GroundMission(MissionSection):
+    """``[mission]`` of the ground walk: its job is a speed over the walk's last seconds, so it
+    walks for a set time."""
+
+    seconds: float = number(30.0, "how long it walks (its job: the mean speed over the last"
+                            " success.speed_window_s)", gt=0)
+
+
+@dataclass(frozen=True)
+class FlyingMission(MissionSection):
+    """``[mission]`` of a mission that flies: it lasts as long as its job."""
+
+    after_failure_s: float = number(1.0, "a flying mission runs on this long once its failure is"
+                                    " certain (so the log shows how it ended)", ge=0)
+    slowest_walk_mps: float = number(0.25, "the derived time cap allows walking this slowly to"
+                                     " the take-off point and on after landing", gt=0)
 
 
 @dataclass(frozen=True)
@@ -428,6 +451,9 @@ class FlightSuccess(Section):
                                    gt=0, le=180)
     landing_margin_m: float = number(0.2, "the touchdown point must be this far onto the landing"
                                      " surface (the robot's half length)", ge=0)
+    hold_s: float = number(1.5, "the mission ends once its job's criteria (landed, walked on or"
+                           " standing) have held this long (the legs stand up in pilot.stand_up_s)",
+                           ge=0)
 
 
 @dataclass(frozen=True)
@@ -489,11 +515,11 @@ class Kind:
     checks: tuple[Callable[["MissionSpec", Callable[[str], str]], None], ...] = ()
 
 
-_FLYING = {"mission": MissionSection, "start": Start, "design": DesignSection,
+_FLYING = {"mission": FlyingMission, "start": Start, "design": DesignSection,
            "battery": BatterySection, "gait": Gait}
 
 KINDS: dict[str, Kind] = {
-    "ground": Kind({"mission": MissionSection, "start": Start, "gait": Gait,
+    "ground": Kind({"mission": GroundMission, "start": Start, "gait": Gait,
                     "success": GroundSuccess}),
     "pond": Kind({**_FLYING, "world": PondWorld, "pilot": PondPilot, "success": PondSuccess},
                  (_pond_route,)),
@@ -764,3 +790,16 @@ def _known(where: str, dotted: str, kind_name: str, kind: Kind) -> None:
     close = difflib.get_close_matches(dotted, pool, n=1, cutoff=0.6)
     hint = f"did you mean {close[0]}?" if close else f"[{section}] has no such key"
     raise RhexError(f"{where}: unknown key {dotted} ({hint})")
+
+
+def as_spec(mission: "MissionSpec | Any") -> MissionSpec:
+    """A ``MissionSpec`` as it is, or one from an object of the old reader (``missions.config.
+    MissionConfig``: its ``path`` and its table with the overrides already in), checked the
+    same way. For callers that have not moved to the spec yet; goes with ``config.py``."""
+    if isinstance(mission, MissionSpec):
+        return mission
+    path, table = getattr(mission, "path", None), getattr(mission, "data", None)
+    if path is None or not isinstance(table, Mapping):
+        raise TypeError(f"expected a MissionSpec, got {type(mission).__name__}")
+    return MissionSpec._build(Path(path).resolve(), table, ())
+
