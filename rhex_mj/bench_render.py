@@ -11,13 +11,15 @@ Three numbers answer "is filming a mission as cheap as it can be?":
 
 Their ratio shows what the simulation, the hook and start-up add to the unavoidable part. Each
 part runs in a fresh process so the two do not share a warm GL context or MuJoCo's choice of
-backend. ``render_benchmark`` is what ``rhex_mj.bench`` calls.
+backend. ``python -m rhex_mj.bench --render`` runs this command (``--json``) for its figures.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -25,25 +27,28 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+import imageio_ffmpeg
+
 from rhex_mj.errors import ArgumentParser, RhexError, positive_float, positive_int, run_cli
+from rhex_mj.media.frames import FAST, QUALITY, FrameRenderer, VideoSettings, caption_of
+from rhex_mj.media.video import VideoRecorder
+from rhex_mj.missions.config import MissionConfig
+from rhex_mj.missions.registry import build_mission, run_mission
+from rhex_mj.output import check_output_file, write_json
 
 FRAME_COST_FRAMES = 60
 
 
 def _cpu_s(*who: int) -> float:
     """User + system CPU seconds of this process and/or its waited-for children."""
-    import resource
-
     return sum(r.ru_utime + r.ru_stime for r in map(resource.getrusage, who))
 
 
 def _frame_costs(sim, n: int = FRAME_COST_FRAMES) -> dict:
     """ms a 640x480 frame (render only, no caption) for each quality, on a walking robot."""
-    from rhex_mj.media import video as render
     costs = {}
-    for name, quality in (("fast", render.FAST), ("quality", render.QUALITY)):
-        with render.FrameRenderer(sim.model, render.VideoSettings(quality=quality,
-                                                                  caption=False)) as r:
+    for name, quality in (("fast", FAST), ("quality", QUALITY)):
+        with FrameRenderer(sim.model, VideoSettings(quality=quality, caption=False)) as r:
             r.render_data(sim.data)  # first frame pays for uploading meshes and textures
             t0 = time.perf_counter()
             for _ in range(n):
@@ -55,18 +60,14 @@ def _frame_costs(sim, n: int = FRAME_COST_FRAMES) -> dict:
 
 def baseline(mission: str, seconds: float | None = None) -> dict:
     """Record the states a video would show, then time rendering and encoding them alone."""
-    from rhex_mj.media import video as render  # before mujoco: it selects the EGL backend
-    from rhex_mj.missions.config import MissionConfig
-    from rhex_mj.missions.registry import build_mission, run_mission
-
     if seconds is None:
         seconds = MissionConfig.load(mission).number("mission.seconds", positive=True)
-    settings = render.VideoSettings()
+    settings = VideoSettings()
     states = []
 
     def keep(sim):  # the recorder's frame times, without rendering
         if sim.time + 1e-9 >= len(states) / settings.fps:
-            state = (sim.data.qpos.copy(), render.caption_of(sim))
+            state = (sim.data.qpos.copy(), caption_of(sim))
             while sim.time + 1e-9 >= len(states) / settings.fps:
                 states.append(state)
 
@@ -77,11 +78,9 @@ def baseline(mission: str, seconds: float | None = None) -> dict:
 
     m = sim.model
     with tempfile.TemporaryDirectory() as tmp:
-        import resource
-
         cpu0 = _cpu_s(resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        with render.VideoRecorder(Path(tmp) / "baseline.mp4", settings) as video:
+        with VideoRecorder(Path(tmp) / "baseline.mp4", settings) as video:
             for qpos, caption in states:  # the recorder's render thread and ffmpeg, fed at once
                 video.film(m, qpos, caption)
         render_encode_s = time.perf_counter() - t0
@@ -106,18 +105,12 @@ def _run_part(argv: list[str]) -> dict:
 
 def _end_to_end(mission: str, extra: list[str]) -> tuple[float, int, int, float]:
     """(seconds, frames, bytes, CPU seconds) of ``python -m rhex_mj.mission MISSION --video``."""
-    import resource
-
-    import imageio_ffmpeg
-
     with tempfile.TemporaryDirectory() as tmp:
         video = Path(tmp) / f"{mission}.mp4"
-        env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
         cpu0 = _cpu_s(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         out = subprocess.run([sys.executable, "-m", "rhex_mj.mission", mission, "--video",
-                              str(video), "--quiet", *extra], capture_output=True, text=True,
-                             env=env)
+                              str(video), "--quiet", *extra], capture_output=True, text=True)
         seconds = time.perf_counter() - t0
         cpu = _cpu_s(resource.RUSAGE_CHILDREN) - cpu0  # the mission and its ffmpeg
         if out.returncode != 0:
@@ -187,24 +180,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--json", type=Path, metavar="PATH", help="write the figures as JSON")
     p.add_argument("--repeat", type=positive_int, default=1,
                    help="alternate the two timed runs N times and keep the fastest of each")
-    p.add_argument("--baseline", action="store_true", help=argparse_hidden())
+    p.add_argument("--baseline", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    if args.json:
+        check_output_file(args.json, "--json")
     if args.baseline:  # the child process of render_benchmark
         print(json.dumps(baseline(args.mission, args.seconds)))
         return 0
     result = render_benchmark(args.mission, args.seconds, args.repeat)
     if args.json:
-        from rhex_mj.output import write_json
-
-        write_json(args.json, result)
+        write_json(args.json, result, "--json")
     print(format_result(result))
     return 0
-
-
-def argparse_hidden() -> str:
-    import argparse
-
-    return argparse.SUPPRESS
 
 
 if __name__ == "__main__":

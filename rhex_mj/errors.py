@@ -2,14 +2,18 @@
 
 Anything a user can cause (a bad option, a broken XML, a setup that cannot fly, a simulation
 that diverges) raises a ``RhexError``; the command-line entry points turn it into one line on
-stderr. Programming errors stay ordinary exceptions with their tracebacks.
+stderr. Programming errors stay ordinary exceptions with their tracebacks. ``run_cli`` also
+turns SIGTERM and SIGHUP into the same clean stop as Ctrl-C (temporary files removed).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 
 
@@ -32,16 +36,74 @@ class ArgumentParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def run_cli(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | None = None) -> int:
-    """Run a command's ``main``; print a ``RhexError`` as one line and return 2."""
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised like Ctrl-C's ``KeyboardInterrupt`` so that every ``finally``
+    and ``except BaseException`` that removes a temporary file runs for them too."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+"""The signals a command treats as Ctrl-C (SIGINT is Python's ``KeyboardInterrupt`` already)."""
+
+
+def _raise_interrupted(signum: int, frame) -> None:
+    raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def stop_signals_interrupt():
+    """While inside, SIGTERM and SIGHUP raise ``Interrupted`` in the main thread (where Python
+    runs signal handlers). A signal someone set to be ignored (``nohup``) stays ignored, and
+    the handlers before are put back on leaving."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {}
+    for sig in STOP_SIGNALS:
+        if signal.getsignal(sig) == signal.SIG_DFL:
+            previous[sig] = signal.signal(sig, _raise_interrupted)
     try:
-        return main(argv)
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+@contextlib.contextmanager
+def signals_held():
+    """Hold off SIGINT, SIGTERM and SIGHUP while cleaning up (a second Ctrl-C must not cut the
+    removal of a temporary file short); main thread only, elsewhere a no-op."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, *STOP_SIGNALS)
+                if signal.getsignal(sig) is not None}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def run_cli(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | None = None) -> int:
+    """Run a command's ``main``; print a ``RhexError`` as one line and return 2.
+
+    Ctrl-C, SIGTERM and SIGHUP end it the same way: the files being written are removed on the
+    way out, one line says so, and the status is 128 + the signal's number (130, 143, 129)."""
+    try:
+        with stop_signals_interrupt():
+            return main(argv)
     except RhexError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print("interrupted" if signum == signal.SIGINT
+              else f"stopped by {signal.Signals(signum).name}", file=sys.stderr)
+        return 128 + int(signum)
 
 
 def _parse(text: str, convert, noun: str):

@@ -2,28 +2,38 @@
 
 Each mission is a world and a parameter file in ``missions/`` plus a small module that runs it
 and judges it. ``run_mission`` is the one entry point the command line, the sweeps and the
-viewer share.
+viewer share; this command adds the options (``--set KEY=VALUE`` for any value of the mission
+file) and the files: every output place (``--json``, ``--log``, ``--plot``, ``--video``) is
+checked before the simulation starts, and a file is written whole or not at all.
 """
 
 from __future__ import annotations
 
 import contextlib
 import sys
-from collections.abc import Mapping, Sequence
+import tomllib
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from rhex_mj.errors import ArgumentParser, RhexError, positive_float, positive_int, run_cli
-from rhex_mj.output import write_json
+from rhex_mj.media.frames import VideoSettings
+from rhex_mj.media.mission_plots import write_plots
+from rhex_mj.media.video import VideoRecorder, video_codec
+from rhex_mj.missions.config import MissionConfig
 from rhex_mj.missions.registry import MISSIONS, format_summary, run_mission
+from rhex_mj.missions.spec import parse_set
+from rhex_mj.output import check_distinct, check_output_file, check_output_folder, write_json
 from rhex_mj.paths import RENDERS_DIR
-
 
 
 def build_parser() -> ArgumentParser:
     p = ArgumentParser(prog="python -m rhex_mj.mission",
                        description="Run a mission headless and report how it went.")
     p.add_argument("mission", help=f"which mission: {', '.join(MISSIONS)}, or a mission .toml file")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set",
+                   help="change one value of the mission file by its dotted name (repeatable), "
+                        "e.g. --set pilot.cruise_speed_mps=1.5; the names sweeps use")
     p.add_argument("--seconds", type=positive_float, help="simulated time (default: the mission file's)")
     p.add_argument("--json", type=Path, metavar="PATH", help="write the summary as JSON")
     p.add_argument("--log", type=Path, metavar="PATH", help="write the time series as CSV (100 Hz)")
@@ -62,29 +72,76 @@ def design_overrides(args) -> dict[str, Any]:
     return overrides
 
 
+def set_overrides(texts: Sequence[str]) -> dict[str, Any]:
+    """``--set KEY=VALUE`` options as overrides (checked against the mission's spec at load)."""
+    return {o.key: o.value for o in map(parse_set, texts)}
+
+
+def mission_kind(target: str) -> str:
+    """The mission's name in its summary: the name given, or a mission file's ``mission.name``
+    (read leniently: a broken file is reported by the run itself)."""
+    if not target.endswith(".toml"):
+        return target
+    try:
+        name = tomllib.loads(Path(target).read_text()).get("mission", {}).get("name")
+    except (OSError, tomllib.TOMLDecodeError, AttributeError):
+        name = None
+    return name if isinstance(name, str) else Path(target).stem
+
+
+def planned_seconds(args, overrides) -> float | None:
+    """How long the run will be (for the video's progress bar), None where the file cannot say."""
+    if args.seconds is not None:
+        return args.seconds
+    try:
+        return MissionConfig.load(args.mission, overrides).number("mission.seconds", positive=True)
+    except (RhexError, KeyError, TypeError, ValueError):
+        return None
+
+
+class Outputs:
+    """Where this run's files go, every place checked before anything is simulated."""
+
+    def __init__(self, args):
+        kind = mission_kind(args.mission)
+        self.json = check_output_file(args.json, "--json") if args.json else None
+        self.log = check_output_file(args.log, "--log") if args.log else None
+        self.plot = None
+        if args.plot is not None:
+            self.plot = check_output_folder(Path(args.plot) if args.plot
+                                            else RENDERS_DIR / "plots" / kind, "--plot")
+        self.video = None
+        if args.video is not None:
+            self.video = Path(args.video) if args.video else RENDERS_DIR / f"{kind}.mp4"
+            check_output_file(self.video, "--video")
+            video_codec(self.video)
+        check_distinct({"--json": self.json, "--log": self.log, "--plot": self.plot,
+                        "--video": self.video})
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     overrides = design_overrides(args)
+    sets = set_overrides(args.set)
+    overrides.update(sets)
+    out = Outputs(args)
     video = None
-    if args.video is not None:  # imported only here: it picks MuJoCo's headless GL backend
-        from rhex_mj.media.video import recorder_for_cli
-        video = recorder_for_cli(args.mission, args.video or None, width=args.width,
-                                 height=args.height, fps=args.fps, camera=args.camera,
-                                 seconds=args.seconds,
-                                 progress=not args.quiet and sys.stderr.isatty())
+    if out.video is not None:
+        settings = VideoSettings(width=args.width, height=args.height, fps=args.fps,
+                                 camera=args.camera)
+        video = VideoRecorder(out.video, settings, seconds=planned_seconds(args, overrides),
+                              progress=not args.quiet and sys.stderr.isatty())
+    blame = {"source": "--set"} if sets else {}
     with video or contextlib.nullcontext():
         summary, log, sim = run_mission(args.mission, overrides, seconds=args.seconds,
                                         on_sample=video, progress=video is None and not args.quiet
-                                        and sys.stderr.isatty())
-    if args.json:
-        write_json(args.json, summary)
-    if args.log:
-        log.write_csv(args.log)
-    if args.plot is not None:
-        from rhex_mj.media.mission_plots import write_plots
-
-        folder = Path(args.plot) if args.plot else RENDERS_DIR / "plots" / summary["mission"]
-        for path in write_plots(summary, log, sim, folder):
+                                        and sys.stderr.isatty(), **blame)
+    if out.json:
+        write_json(out.json, summary, "--json")
+    if out.log:
+        log.write_csv(out.log)
+    if out.plot is not None:
+        for path in write_plots(summary, log, sim, out.plot):
             if not args.quiet:
                 print(f"wrote {path}")
     if not args.quiet:

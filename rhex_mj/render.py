@@ -1,9 +1,104 @@
-"""``python -m rhex_mj.render``: the command; its code is in ``rhex_mj.media.video``."""
+"""Regenerate the committed renders: ``python -m rhex_mj.render [MISSION ...] [--out DIR]``.
+
+A clip of each mission (``renders/NAME.mp4``, the wall also as a small GIF for the README) and
+``renders/rhex.png``, the README's picture. This command runs the missions and hands their
+frames to ``rhex_mj.media`` (which only takes frames); a video of one run of your own is
+``python -m rhex_mj.mission NAME --video``.
+"""
+
+from __future__ import annotations
 
 import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
 
-from rhex_mj.errors import run_cli
-from rhex_mj.media.video import main
+from rhex_mj.errors import ArgumentParser, RhexError, run_cli
+from rhex_mj.media.frames import CHASE, STILL, VideoSettings, still
+from rhex_mj.media.video import VideoRecorder
+from rhex_mj.missions.config import MissionConfig
+from rhex_mj.missions.registry import MISSIONS, build_mission, run_mission
+from rhex_mj.output import check_output_file, check_output_folder
+from rhex_mj.paths import RENDERS_DIR
+
+CLIP_SECONDS = {"ground": 10.0}
+"""Clip length for renders/ where a whole mission would be long to watch (the rest: the whole)."""
+CLIP_CAMERA = {"pond": CHASE}
+"""The pond from the ``side`` camera is sky and mud while the robot flies 3 m up: chase it."""
+GIFS = {"wall": VideoSettings(width=320, height=240, fps=10)}
+"""GIFs for the README, which shows a GIF inline but only links an MP4 (~1.7 MB for the wall)."""
+STILL_AT_S = 2.74
+"""The picture: mid-stride on the flat, three tripods' worth of walking in..."""
+STILL_ZOOM = 4.0
+"""...in a close side view (the side camera's lens four times longer)."""
+
+
+def mission_seconds(name: str, overrides: Mapping[str, Any] | None = None) -> float:
+    """How long a mission runs by its file (the progress bar's and the frame count's length)."""
+    return MissionConfig.load(name, overrides).number("mission.seconds", positive=True)
+
+
+def record_mission(name: str, path: str | Path, overrides: Mapping[str, Any] | None = None, *,
+                   settings: VideoSettings = VideoSettings(), seconds: float | None = None,
+                   progress: bool = False):
+    """Run a mission while filming it: (summary, log, sim), the video at ``path``."""
+    if seconds is None:
+        seconds = mission_seconds(name, overrides)
+    with VideoRecorder(path, settings, seconds=seconds, progress=progress) as video:
+        return run_mission(name, overrides, seconds=seconds, on_sample=video)
+
+
+def render_plan(out: Path, missions: Sequence[str]) -> list[tuple[str, Path, VideoSettings]]:
+    """(mission, file, settings) of every clip ``make_renders`` writes into ``out``."""
+    plan = []
+    for name in missions:
+        camera = CLIP_CAMERA.get(name, "side")
+        plan.append((name, out / f"{name}.mp4", VideoSettings(camera=camera)))
+        if name in GIFS:
+            plan.append((name, out / f"{name}.gif", replace(GIFS[name], camera=camera)))
+    return plan
+
+
+def make_renders(out: str | Path = RENDERS_DIR, missions: Sequence[str] | None = None, *,
+                 progress: bool = False) -> list[Path]:
+    """Regenerate ``out``: the clips of ``render_plan`` and ``rhex.png``; the paths written."""
+    out = Path(out)
+    plan = render_plan(out, list(missions or MISSIONS))
+    check_output_folder(out, "--out")
+    for _, path, settings in plan:  # every place checked before the first mission runs
+        check_output_file(path, "video")
+        settings.check("gif" if path.suffix == ".gif" else "h264")
+    check_output_file(out / "rhex.png", "image")
+    written = []
+    for name, path, settings in plan:
+        record_mission(name, path, seconds=CLIP_SECONDS.get(name), settings=settings,
+                       progress=progress)
+        written.append(path)
+    sim = build_mission("ground")
+    sim.advance(round(STILL_AT_S / sim.dt))
+    written.append(still(sim, out / "rhex.png", STILL, zoom=STILL_ZOOM))
+    return written
+
+
+def build_parser() -> ArgumentParser:
+    p = ArgumentParser(prog="python -m rhex_mj.render",
+                       description="Regenerate the committed renders: a clip of each mission "
+                                   "and rhex.png (for videos of one run: mission --video).")
+    p.add_argument("missions", nargs="*", help=f"which clips (default: all of {', '.join(MISSIONS)})")
+    p.add_argument("--out", type=Path, default=RENDERS_DIR, help="folder (default renders/)")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    for name in args.missions:
+        if name not in MISSIONS:
+            raise RhexError(f"unknown mission {name!r} (choose from {', '.join(MISSIONS)})")
+    for path in make_renders(args.out, args.missions or None, progress=sys.stderr.isatty()):
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
 
 if __name__ == "__main__":
     sys.exit(run_cli(main))

@@ -75,7 +75,8 @@ def test_missing_xml(tmp_path, capsys):
     mission = _mission_copy(tmp_path)
     (tmp_path / "assets" / "scene.xml").unlink()
     code, err = _cli(capsys, str(mission), "--quiet")
-    assert code == 2 and "scene.xml" in err and "no such" in err
+    assert code == 2 and "scene.xml" in err and ("no such" in err or "missing" in err)
+    assert len(err.splitlines()) == 1
 
 
 @pytest.mark.parametrize("edit, words", [

@@ -7,8 +7,9 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from rhex_mj.media import video as render  # first: it selects MuJoCo's EGL backend
+from rhex_mj import render as render_command
 from rhex_mj.errors import RhexError, run_cli
+from rhex_mj.media import video as render
 from rhex_mj.missions.registry import build_mission, run_mission
 from rhex_mj.mission import main
 
@@ -232,7 +233,7 @@ def test_zoom_brings_the_robot_closer():
 
 
 def test_renders_command_refuses_an_unknown_mission(capsys):
-    assert run_cli(render.main, ["moon"]) == 2
+    assert run_cli(render_command.main, ["moon"]) == 2
     err = capsys.readouterr().err.strip()
     assert "unknown mission 'moon'" in err and len(err.splitlines()) == 1
 

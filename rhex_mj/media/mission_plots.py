@@ -5,16 +5,19 @@ thrust (4.4). Wall (§4.3): x (4.5), height (4.6), the x-z path (4.7), pitch (4.
 Every mission gets all five plots (the thesis has no pitch figure for the pond) and one sheet
 with all of them. The obstacle's outline is read from the simulated model by geom name, so
 the picture shows what the robot flew over, not what a file says. Time plots shade the
-airborne span. Files are written to a temporary name and renamed: no half-written PNG.
+airborne span. Figures are drawn on their own Agg canvas (no global matplotlib backend is
+chosen) and written whole or not at all (``rhex_mj.media.canvas``).
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
+import mujoco
 import numpy as np
+
+from rhex_mj.media.canvas import new_figure, save_figure
+from rhex_mj.missions.hybrid import box_extent
 
 THESIS_FIGURES = {
     "pond": {"x": "4.1", "z": "4.2", "path": "4.3", "thrust": "4.4"},
@@ -25,10 +28,6 @@ PLOTS = ("x", "z", "path", "pitch", "thrust")
 
 def obstacle_outline(model) -> list[tuple[np.ndarray, np.ndarray, dict]]:
     """Polylines (x, z, style) of the world's named boxes: banks, water, wall."""
-    import mujoco
-
-    from rhex_mj.missions.hybrid import box_extent
-
     out = []
     styles = {"near_bank": dict(color="#4a7a2c", label="bank"), "far_bank": dict(color="#4a7a2c"),
               "water": dict(color="#2a6fd6", label="water", fill=True),
@@ -106,37 +105,16 @@ def draw(ax, kind: str, summary: dict, log, model) -> None:
         ax.legend(fontsize=7, loc="best")
 
 
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 is for secrets, not figures
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
 def write_plots(summary: dict, log, sim, folder: str | Path) -> list[Path]:
     """Write x.png, z.png, path.png, pitch.png, thrust.png and mission.png (all) into ``folder``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     folder = Path(folder)
     written = []
     for kind in PLOTS:
-        fig, ax = plt.subplots(figsize=(6.4, 3.6))
-        draw(ax, kind, summary, log, sim.model)
-        written.append(_save(fig, folder / f"{kind}.png"))
-        plt.close(fig)
-    fig, axes = plt.subplots(3, 2, figsize=(12, 10))
+        fig = new_figure((6.4, 3.6))
+        draw(fig.add_subplot(), kind, summary, log, sim.model)
+        written.append(save_figure(fig, folder / f"{kind}.png", dpi=110, bbox_inches="tight"))
+    fig = new_figure((12, 10))
+    axes = fig.subplots(3, 2)
     for ax, kind in zip(axes.flat, PLOTS):
         draw(ax, kind, summary, log, sim.model)
     verdict = "success" if summary.get("success") else f"failed: {summary.get('failure_reason')}"
@@ -144,8 +122,7 @@ def write_plots(summary: dict, log, sim, folder: str | Path) -> list[Path]:
     axes.flat[-1].text(0.0, 0.9, _facts(summary, verdict), va="top", family="monospace", fontsize=8,
                        wrap=True)
     fig.tight_layout()
-    written.append(_save(fig, folder / "mission.png"))
-    plt.close(fig)
+    written.append(save_figure(fig, folder / "mission.png", dpi=110, bbox_inches="tight"))
     return written
 
 

@@ -2,7 +2,9 @@
 
 The flight figures are the thesis's set for each option (Figs. 3.15-3.87): body x and z (the
 thesis's y) as position, velocity and acceleration; pitch and yaw as angle, rate and
-acceleration; the vertical drag force. Mission plots live in ``rhex_mj.mission_plots``.
+acceleration; the vertical drag force. Mission plots live in
+``rhex_mj.media.mission_plots``. Each figure has its own Agg canvas (``rhex_mj.media.canvas``):
+no global matplotlib backend is chosen.
 """
 
 from __future__ import annotations
@@ -10,29 +12,23 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from rhex_mj.physics.sim import Log  # noqa: E402
+from rhex_mj.hardware.design import MIN_THRUST_TO_WEIGHT
+from rhex_mj.media.canvas import new_figure, save_figure
+from rhex_mj.missions.flight_test import free_air_rise_m
+from rhex_mj.physics.sim import Log
 
 
 def _save(fig, path: Path) -> Path:
-    """Save through a temporary name, so an interrupted run leaves no half-written PNG."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    """Save through a temporary name: an interrupted run leaves no half-written PNG."""
+    return save_figure(fig, path, dpi=110)
 
 
 def _stack(t, series: Sequence[tuple[str, np.ndarray]], title: str, path: Path,
            overlay: dict[int, tuple[str, np.ndarray]] | None = None) -> Path:
-    fig, axes = plt.subplots(len(series), 1, figsize=(7, 2.1 * len(series) + 0.6), sharex=True,
-                             squeeze=False)
+    fig = new_figure((7, 2.1 * len(series) + 0.6))
+    axes = fig.subplots(len(series), 1, sharex=True, squeeze=False)
     for k, (label, y) in enumerate(series):
         ax = axes[k, 0]
         ax.plot(t, y, lw=1.4, label="MuJoCo")
@@ -55,8 +51,6 @@ def flight_figures(log: Log, summary: dict, out_dir: str | Path,
                    which: Sequence[str] = FLIGHT_FIGURES) -> list[Path]:
     """The thesis's flight figures for one test (those named in ``which``) as PNGs in
     ``out_dir``; returns their paths."""
-    from rhex_mj.missions.flight_test import free_air_rise_m
-
     out = Path(out_dir)
     opt = summary["option"]
     throttles = summary.get("throttles", [1.0])
@@ -94,7 +88,8 @@ def flight_figures(log: Log, summary: dict, out_dir: str | Path,
 
 def design_figure(rows: Sequence[dict], selected: dict, path: str | Path) -> Path:
     """Thrust-to-weight against mass for every option and battery; the selection circled."""
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig = new_figure((7, 4.2))
+    ax = fig.add_subplot()
     for r in rows:
         color = "tab:green" if r["suitable"] else "tab:red"
         ax.scatter(r["mass_kg"], r["thrust_to_weight"], color=color, s=30,
@@ -104,8 +99,6 @@ def design_figure(rows: Sequence[dict], selected: dict, path: str | Path) -> Pat
     ax.scatter(selected["mass_kg"], selected["thrust_to_weight"], s=180, facecolors="none",
                edgecolors="k", label=f"selected: option {selected['option']}, battery "
                                      f"{selected['battery']}")
-    from rhex_mj.hardware.design import MIN_THRUST_TO_WEIGHT
-
     ax.axhline(MIN_THRUST_TO_WEIGHT, color="grey", ls="--", lw=1,
                label=f"thrust/weight {MIN_THRUST_TO_WEIGHT:g}")
     ax.set_xlabel("robot mass with legs (kg)")
