@@ -1,9 +1,74 @@
-"""``python -m rhex_mj.design``: the command; its code is in ``rhex_mj.hardware.design``."""
+"""``python -m rhex_mj.design``: export a design as a stand-alone MJCF file, or weigh every design.
+
+    python -m rhex_mj.design export 6 1 -o d/robot.xml   # d/robot.xml + d/meshes/c_leg.stl
+    python -m rhex_mj.design table [--markdown] [--json t.json]
+
+``export`` writes the robot with a propulsion option and battery applied; the file and the
+``meshes/`` folder beside it load from anywhere (``mujoco.MjModel.from_xml_path``). ``table``
+prints every option against every battery, the selected setup and the criteria it was picked
+by (thesis §3.4-3.5). The work is ``rhex_mj.hardware.design``'s; this module is the command line:
+arguments, printing, files.
+"""
+
+from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 
-from rhex_mj.errors import run_cli
-from rhex_mj.hardware.design import main
+from rhex_mj.errors import ArgumentParser, RhexError, positive_int, run_cli
+from rhex_mj.hardware.catalog import add_catalog_arguments, catalog_from_arguments
+from rhex_mj.hardware.design import (CRITERIA, Design, design_rows, export_xml, jsonable_row,
+                                     markdown_table, select, selection_line, text_table)
+from rhex_mj.output import write_json
+from rhex_mj.paths import ROBOT_XML
+
+
+def parser() -> ArgumentParser:
+    p = ArgumentParser(prog="python -m rhex_mj.design",
+                       description="Apply a design to the robot, or weigh every design.")
+    sub = p.add_subparsers(dest="command", required=True)
+    ex = sub.add_parser("export", help="write the robot with a design as a stand-alone MJCF file "
+                                       "(its meshes copied into meshes/ beside it)")
+    ex.add_argument("option", type=positive_int, help="propulsion option (catalog number)")
+    ex.add_argument("battery", type=positive_int, help="battery number")
+    ex.add_argument("-o", "--output", required=True, help="the XML file to write")
+    ex.add_argument("--batteries", type=int, default=2, help="packs carried (default 2)")
+    ex.add_argument("--payload-kg", type=float, default=0.0, help="payload at the centre, kg")
+    ex.add_argument("--xml", default=str(ROBOT_XML), help="robot or world XML to start from")
+    tb = sub.add_parser("table", help="every option against every battery, and the selection")
+    tb.add_argument("--json", help="write rows and the selection as JSON")
+    tb.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    for q in (ex, tb):
+        add_catalog_arguments(q)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    catalog = catalog_from_arguments(args)
+
+    if args.command == "export":
+        design = Design.of(args.option, args.battery, batteries=args.batteries,
+                           payload_kg=args.payload_kg, catalog=catalog)
+        try:
+            path = export_xml(design, args.output, args.xml, catalog)
+        except OSError as exc:
+            raise RhexError(f"cannot write {args.output}: {exc.strerror or exc}") from None
+        print(f"wrote {path} (meshes in {path.parent / 'meshes'})")
+        return 0
+
+    rows = design_rows(catalog)
+    selected = select(rows)
+    if args.json:
+        try:
+            write_json(args.json, {"rows": [jsonable_row(r) for r in rows],
+                                   "selected": jsonable_row(selected)})
+        except OSError as exc:
+            raise RhexError(f"cannot write {args.json}: {exc.strerror or exc}") from None
+    table = markdown_table(rows, selected) if args.markdown else text_table(rows, selected)
+    print("\n".join([table, "", selection_line(selected), "", "criteria: " + "; ".join(CRITERIA)]))
+    return 0
+
 
 if __name__ == "__main__":
     sys.exit(run_cli(main))

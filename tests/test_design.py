@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -10,10 +11,13 @@ import mujoco
 import numpy as np
 import pytest
 
+from rhex_mj import design as design_cli
+from rhex_mj import flight as flight_cli
 from rhex_mj.hardware import design as dz
 from rhex_mj.hardware import layouts
-from rhex_mj.hardware.catalog import load_catalog
-from rhex_mj.hardware.catalog import BATTERIES_TOML, PROPULSION_TOML
+from rhex_mj.hardware.catalog import (BATTERIES_TOML, PROPULSION_TOML, default_catalog,
+                                      load_catalog)
+from rhex_mj.hardware.fit import design_fit
 from rhex_mj.errors import RhexError
 from rhex_mj.physics.forces import KGF_N
 from rhex_mj.physics.model import load_model, robot_mass
@@ -94,19 +98,39 @@ def test_bad_designs_are_clear_errors():
         dz.build_model(dz.selected_design(), "nope.xml")
 
 
-def test_export_loads_on_its_own_elsewhere(tmp_path):
-    out = tmp_path / "deep" / "robot.xml"
-    assert dz.main(["export", "6", "1", "-o", str(out)]) == 0
-    code = ("import mujoco, sys; m = mujoco.MjModel.from_xml_path(sys.argv[1]); "
-            "print(m.nbody, sum(m.body_mass))")
-    res = subprocess.run([sys.executable, "-c", code, str(out)], cwd=tmp_path, text=True,
-                         capture_output=True, check=True)
-    nbody, mass = res.stdout.split()
-    ref, _ = dz.build_model(dz.selected_design(), ROBOT_XML)
-    assert int(nbody) == ref.nbody and float(mass) == pytest.approx(ref.body_mass.sum())
-    exported = mujoco.MjModel.from_xml_path(str(out))
+LOAD_AND_WEIGH = ("import mujoco, sys; m = mujoco.MjModel.from_xml_path(sys.argv[1]); "
+                  "print(m.nbody, m.nmesh, sum(m.body_mass))")
+
+
+@pytest.mark.parametrize("xml", [ROBOT_XML, MISSIONS_DIR / "pond.xml"], ids=lambda p: p.name)
+def test_export_carries_its_mesh_and_loads_after_the_folder_moves(tmp_path, xml):
+    """Issue 9 §4: the export and its meshes/ folder are the whole robot; move them anywhere."""
+    made = tmp_path / "made" / "d"
+    assert design_cli.main(["export", "6", "1", "-o", str(made / "robot.xml"),
+                            "--xml", str(xml)]) == 0
+    assert (made / "meshes" / "c_leg.stl").read_bytes() == \
+        (ROBOT_XML.parent / "meshes" / "c_leg.stl").read_bytes()
+    moved = tmp_path / "elsewhere" / "deeper" / "d"
+    moved.parent.mkdir(parents=True)
+    shutil.move(str(made), str(moved))
+    assert not made.exists()
+    # a fresh process in an unrelated folder: nothing of the checkout on the relative paths
+    res = subprocess.run([sys.executable, "-c", LOAD_AND_WEIGH, str(moved / "robot.xml")],
+                         cwd=tmp_path / "elsewhere", text=True, capture_output=True, check=True)
+    nbody, nmesh, mass = res.stdout.split()
+    ref, _ = dz.build_model(dz.selected_design(), xml)
+    assert int(nbody) == ref.nbody and int(nmesh) == ref.nmesh == 1
+    assert float(mass) == pytest.approx(ref.body_mass.sum())
+    exported = mujoco.MjModel.from_xml_path(str(moved / "robot.xml"))
     assert np.allclose(exported.body_inertia, ref.body_inertia)
+    assert np.array_equal(exported.mesh_vert, ref.mesh_vert)  # the same leg mesh, not a stand-in
     assert mujoco.mj_name2id(exported, mujoco.mjtObj.mjOBJ_KEY, "stand") >= 0
+
+
+def test_export_refused_writes_nothing(tmp_path):
+    with pytest.raises(RhexError, match="no battery 5"):
+        design_cli.main(["export", "6", "5", "-o", str(tmp_path / "d" / "robot.xml")])
+    assert not (tmp_path / "d").exists()
 
 
 def test_table_selects_option_6_battery_1_by_its_criteria(tmp_path):
@@ -114,11 +138,16 @@ def test_table_selects_option_6_battery_1_by_its_criteria(tmp_path):
     assert len(rows) == 7 * 3
     s = dz.select(rows)
     assert (s["option"], s["battery"]) == (6, 1)
-    assert s["thrust_kgf"] == pytest.approx(5.88)
-    assert s["cost_eur"] == pytest.approx(454)  # 340 + 2 x 57
-    assert s["component_sum_kg"] == pytest.approx(4.604)
-    assert s["mass_kg"] == pytest.approx(4.75952)
-    assert s["endurance_thesis_s"] == 67
+    assert s["thrust_kgf"] == pytest.approx(5.88)  # thesis Table 3.15
+    assert s["cost_eur"] == pytest.approx(454)  # thesis Table 3.15: 340 + 2 x 57
+    # the masses from the catalog's parts and the robot file's body and legs
+    cat, bare = default_catalog(), load_model(ROBOT_XML)
+    body = float(bare.body_mass[mujoco.mj_name2id(bare, mujoco.mjtObj.mjOBJ_BODY, "torso")])
+    parts = 2 * cat.unit(6).mass_g / 1000 + 2 * cat.battery(1).mass_g / 1000
+    assert s["component_sum_kg"] == pytest.approx(body + parts)
+    assert s["mass_kg"] == pytest.approx(robot_mass(bare) + parts)
+    assert s["thrust_to_weight"] == pytest.approx(4.2 * 1.4 * KGF_N / (s["mass_kg"] * KGF_N))
+    assert s["endurance_thesis_s"] == 67  # thesis Table 3.14
     by = {(r["option"], r["battery"]): r for r in rows}
     assert all(not by[(o, b)]["suitable"] for o in (1, 2, 3, 4) for b in (1, 2, 3))
     assert "wider than the 12 cm body" in by[(3, 1)]["reason"]
@@ -143,9 +172,15 @@ def test_selection_follows_the_catalog_not_a_typed_answer(tmp_path):
 
 def test_table_cli_json_and_markdown(tmp_path, capsys):
     out = tmp_path / "t.json"
-    assert dz.main(["table", "--json", str(out), "--markdown"]) == 0
+    assert design_cli.main(["table", "--json", str(out), "--markdown"]) == 0
     text = capsys.readouterr().out
     assert text.startswith("| option | battery |") and "**6**" in text
+    # issue 9 §6: the Markdown keeps the selection line the text table has
+    selected = [line for line in text.splitlines() if line.startswith("selected: ")]
+    assert selected == [dz.selection_line(dz.select(dz.design_rows()))]
+    assert selected[0].startswith("selected: option 6 with battery 1")
+    assert design_cli.main(["table"]) == 0
+    assert selected[0] in capsys.readouterr().out.splitlines()
     data = json.loads(out.read_text())
     keys = {"option", "battery", "suitable", "reason", "mass_kg", "thrust_n", "thrust_to_weight",
             "endurance_s", "endurance_thesis_s", "endurance_power_s", "cost_eur"}
@@ -171,7 +206,6 @@ def test_cli_bad_input_exit_2(tmp_path, argv, needle):
 
 def test_a_user_catalog_extends_the_table_and_flies(tmp_path, capsys):
     """A user adds option 8 to a copy of the catalog: the table weighs it, flight flies it."""
-    from rhex_mj.missions import flight_test as flight
     extra = """
 [[unit]]
 option = 8
@@ -191,11 +225,43 @@ cells = 5
     units = tmp_path / "units.toml"
     units.write_text(PROPULSION_TOML.read_text() + extra)
     out = tmp_path / "t.json"
-    assert dz.main(["table", "--units-toml", str(units), "--json", str(out)]) == 0
+    assert design_cli.main(["table", "--units-toml", str(units), "--json", str(out)]) == 0
     data = json.loads(out.read_text())
     assert len(data["rows"]) == 8 * 3
     assert (data["selected"]["option"], data["selected"]["battery"]) == (8, 1)  # lighter still
-    assert flight.main(["8", "--units-toml", str(units), "--seconds", "1",
+    assert flight_cli.main(["8", "--units-toml", str(units), "--seconds", "1",
                         "--json", str(tmp_path / "f.json")]) == 0
     f = json.loads((tmp_path / "f.json").read_text())
     assert f["thrust_n"] == pytest.approx(4.0 * 1.4 * KGF_N) and f["lifts_off"]
+
+
+# -- the one set of fit rules ------------------------------------------------------------------
+
+def test_design_fit_rules_by_the_numbers():
+    """Each rule against the catalog's figures and the body's size, not the code's own words."""
+    cat = default_catalog()
+    width_cm = layouts.BODY_SIZE_M[1] * 100
+    for option, unit in cat.units.items():
+        for number, pack in cat.batteries.items():
+            design = dz.Design.of(option, number)
+            fits, reasons = design_fit(design)
+            too_wide = unit.diameter_cm > width_cm
+            wrong_cells = unit.cells is not None and pack.cells != unit.cells
+            # two packs in the bays fore and aft of a central duct: each bay is
+            # (25 cm - duct) / 2 long and the whole body wide and high; one pack each
+            duct = unit.diameter_cm / 100 if unit.kind == "edf" else 0.0
+            bay = ((layouts.BODY_SIZE_M[0] - duct) / 2, *layouts.BODY_SIZE_M[1:])
+            dims = sorted(d / 1000 for d in pack.dimensions_mm)
+            packs_fit = all(a <= b + 1e-9 for a, b in zip(dims, sorted(bay)))
+            assert fits == (not too_wide and not wrong_cells and packs_fit), (option, number)
+            assert len(reasons) == too_wide + wrong_cells + (not packs_fit)
+    assert design_fit(dz.Design.of(4, 1)) == (False, ["38.1 cm rotor is wider than the 12 cm body"])
+    assert design_fit(dz.Design.of(6, 1)) == (True, [])
+
+
+def test_the_table_says_what_design_fit_says():
+    """One rule set: every row's reason begins with design_fit's reasons, in its words."""
+    for row in dz.design_rows():
+        fits, reasons = design_fit(row["design"])
+        if not fits:
+            assert not row["suitable"] and row["reason"].startswith("; ".join(reasons))

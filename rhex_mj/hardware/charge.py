@@ -1,6 +1,9 @@
-"""The battery through a flight: charge drawn from the throttle, bounded by full-throttle endurance.
+"""The battery's charge through a flight: drawn from the throttle, bounded by full-throttle endurance.
 
-The thesis (eq. 50-52, SPEC §6) only gives the pack's life at full throttle. Between zero and full
+``Charge`` is the state of the packs in the air (how much is used); the packs themselves, as the
+catalog lists them, are ``hardware.catalog.BatteryPack``.
+
+The thesis (§3.4.1, eq. 50-52) only gives the pack's life at full throttle. Between zero and full
 we use the ideal-rotor law, written out so it can be checked:
 
 - a fan's thrust and its shaft torque both grow as the square of its speed (constant thrust and
@@ -41,7 +44,7 @@ def seconds_at(throttle: float, endurance_s: float, exponent: float = CURRENT_EX
 
 
 @dataclass
-class Battery:
+class Charge:
     """Charge used so far, as a share of the usable charge (0 full, 1 exhausted)."""
 
     endurance_s: float  # usable charge lasts this long at full throttle
@@ -86,3 +89,8 @@ class Battery:
     def share_for(self, throttle: float, seconds: float) -> float:
         """Share of the usable charge that ``seconds`` at ``throttle`` would draw."""
         return current_share(throttle, self.exponent) * seconds / self.endurance_s
+
+
+Battery = Charge
+"""The old name, kept while ``control/pilot.py``, ``missions/hybrid.py`` and ``tests/test_pilot.py``
+(other owners' files) still import it; new code says ``Charge``."""

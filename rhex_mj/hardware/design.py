@@ -1,4 +1,4 @@
-"""A design (propulsion option, battery, counts, payload) applied to the robot, and the design table.
+"""A design applied to the robot, its stand-alone export, and the design table.
 
 The robot XML on disk stays the one truth: ``build_spec`` reads it (or any world that
 ``<include>``s it) into an ``MjSpec`` and adds what the design brings: each piece's mass where it
@@ -7,99 +7,43 @@ at the centre), the fore/aft thruster sites of a tandem layout, and visual geoms
 The thrust itself is not in the XML: ``build_spec`` returns the ``forces.Thruster`` list that
 ``forces.ForceModel`` applies.
 
-``python -m rhex_mj.design export OPTION BATTERY -o robot.xml`` writes a variant that loads on
-its own; ``python -m rhex_mj.design table`` weighs every option against every battery and picks
-the setup by declared criteria (see ``CRITERIA``), as thesis §3.5 does by hand.
+``export_xml`` writes a variant that loads on its own from any folder (its mesh copied beside
+it); ``design_rows`` weighs every option against every battery and ``select`` picks the setup
+by declared criteria (see ``CRITERIA``), as thesis §3.5 does by hand. The command is
+``python -m rhex_mj.design`` (``rhex_mj/design.py``). ``Design``, ``resolve``, ``thrusters_of``
+(``hardware.parts``) and ``battery_placements`` (``hardware.fit``) are importable from here too.
 """
 
 from __future__ import annotations
 
 import math
 import os
-import sys
+import shutil
+import tempfile
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from functools import lru_cache
 from pathlib import Path
 
 import mujoco
 
-from rhex_mj.hardware import layouts
-from rhex_mj.hardware.catalog import (Battery, Catalog, PropulsionUnit, add_catalog_arguments,
-                             catalog_from_arguments, default_catalog)
-from rhex_mj.errors import ArgumentParser, ModelError, RhexError, positive_int, run_cli
+from rhex_mj.errors import ModelError, RhexError
+from rhex_mj.hardware import endurance, layouts
+from rhex_mj.hardware.catalog import Catalog, default_catalog
+from rhex_mj.hardware.fit import battery_placements, fit_reasons
+from rhex_mj.hardware.parts import Design, Parts, resolve, thrusters_of
+from rhex_mj.output import atomic_write_text
+from rhex_mj.paths import ROBOT_XML
 from rhex_mj.physics.forces import KGF_N, Thruster
 from rhex_mj.physics.model import compile_spec, load_model, load_spec
-from rhex_mj.paths import ROBOT_XML
+
+__all__ = ["Design", "Parts", "resolve", "thrusters_of", "battery_placements", "build_spec",
+           "build_model", "export_xml", "component_mass_kg", "design_masses_kg", "cost_eur",
+           "MIN_THRUST_TO_WEIGHT", "MIN_ENDURANCE_S", "CRITERIA", "design_rows", "design_row",
+           "select", "selected_design", "jsonable_row", "markdown_table", "text_table",
+           "selection_line"]
 
 PAYLOAD_RADIUS_M = 0.02  # a payload is drawn and weighed as a small solid sphere at the centre
-
-
-@dataclass(frozen=True)
-class Design:
-    """What the robot carries: propulsion ``option`` (catalog number) and ``battery`` pack.
-
-    ``units`` is how many propulsion pieces (motor + rotor or fan) and must match the layout
-    (1 for a single rotor, 2 for tandem and coaxial pairs: the thesis's "two pieces");
-    ``batteries`` how many packs (in parallel: the capacity adds up, the voltage stays).
-    ``component_masses`` False gives the thesis's flight-test robot (Table 3.2): thrust only,
-    no fan, battery or payload mass.
-    """
-
-    option: int
-    battery: int
-    units: int = 2
-    batteries: int = 2
-    payload_kg: float = 0.0
-    component_masses: bool = True
-
-    def __post_init__(self) -> None:
-        if self.units < 1:
-            raise RhexError(f"a design needs at least one propulsion unit, got {self.units}")
-        if self.batteries < 0:
-            raise RhexError(f"battery count must not be negative, got {self.batteries}")
-        if not (self.payload_kg >= 0 and math.isfinite(self.payload_kg)):
-            raise RhexError(f"payload must be >= 0 kg, got {self.payload_kg}")
-
-    @classmethod
-    def of(cls, option: int, battery: int, batteries: int = 2, payload_kg: float = 0.0,
-           component_masses: bool = True, catalog: Catalog | None = None) -> "Design":
-        """A design with as many pieces as the option's layout takes."""
-        unit = (catalog or default_catalog()).unit(option)
-        return cls(option, battery, units=layouts.layout(unit.layout).pieces, batteries=batteries,
-                   payload_kg=payload_kg, component_masses=component_masses)
-
-
-@dataclass(frozen=True)
-class Parts:
-    """A design resolved against the catalog: the unit, its layout, the pack."""
-
-    unit: PropulsionUnit
-    layout: layouts.Layout
-    battery: Battery | None
-
-    @property
-    def diameter_m(self) -> float:
-        return self.unit.diameter_cm / 100.0
-
-
-def resolve(design: Design, catalog: Catalog | None = None) -> Parts:
-    """Look the design's parts up and check the counts against the layout."""
-    catalog = catalog or default_catalog()
-    unit = catalog.unit(design.option)
-    lay = layouts.layout(unit.layout)
-    if design.units != lay.pieces:
-        raise RhexError(f"option {design.option} is a {lay.name} layout of {lay.pieces} "
-                        f"piece(s); the design asks for {design.units}")
-    battery = catalog.battery(design.battery) if design.batteries > 0 else None
-    return Parts(unit, lay, battery)
-
-
-def thrusters_of(design: Design, catalog: Catalog | None = None) -> list[Thruster]:
-    """The design's thrusters (site names as ``build_spec`` makes them)."""
-    parts = resolve(design, catalog)
-    return [Thruster(p.site, p.max_thrust_n, p.reaction_nm_per_n, p.name)
-            for p in parts.layout.thrusters(parts.unit.thrust_kgf, parts.unit.torque_nm)]
 
 
 @lru_cache(maxsize=1)
@@ -118,28 +62,6 @@ def _visual(spec: mujoco.MjSpec) -> mujoco.MjsDefault | None:
     return spec.find_default("visual")
 
 
-def battery_placements(parts: Parts, count: int):
-    """Each pack's (name, centre, oriented size, fits) in the bays fore and aft of the duct."""
-    if parts.battery is None or count == 0:
-        return []
-    ducted = parts.unit.kind == "edf" and parts.layout.central  # a duct cuts the body
-    bays = layouts.battery_bays(parts.diameter_m if ducted else 0.0)
-    dims = tuple(d / 1000.0 for d in parts.battery.dimensions_mm)
-    if not bays:
-        return [(f"battery_{k + 1}", (0.0, 0.0, 0.0), dims, False) for k in range(count)]
-    per_bay = [count // len(bays) + (1 if i < count % len(bays) else 0) for i in range(len(bays))]
-    out, k = [], 0
-    for bay, n in zip(bays, per_bay):
-        fit = layouts.stacked_fit(dims, n, bay.size_m)
-        oriented, axis = fit if fit else (dims, 0)
-        for i in range(n):
-            pos = [bay.x_m, 0.0, 0.0]
-            pos[axis] += (i - (n - 1) / 2) * oriented[axis]
-            k += 1
-            out.append((f"battery_{k}", tuple(pos), oriented, fit is not None))
-    return out
-
-
 def build_spec(design: Design, xml: str | Path = ROBOT_XML,
                catalog: Catalog | None = None) -> tuple[mujoco.MjSpec, list[Thruster]]:
     """The robot (or a world including it) read from ``xml`` with ``design`` applied."""
@@ -151,7 +73,7 @@ def build_spec(design: Design, xml: str | Path = ROBOT_XML,
     visual = _visual(spec)
     site_default = spec.find_default("rhex")
     d = parts.diameter_m
-    placements = parts.layout.thrusters(parts.unit.thrust_kgf, parts.unit.torque_nm)
+    placements = parts.placements()
 
     for p in placements:
         if spec.site(p.site) is None:
@@ -195,8 +117,7 @@ def build_spec(design: Design, xml: str | Path = ROBOT_XML,
             body.add_geom(default=visual, name="payload_ball", type=mujoco.mjtGeom.mjGEOM_SPHERE,
                           size=[r, 0, 0], rgba=[0.8, 0.2, 0.2, 1])
 
-    thrusters = [Thruster(p.site, p.max_thrust_n, p.reaction_nm_per_n, p.name) for p in placements]
-    return spec, thrusters
+    return spec, [p.thruster for p in placements]
 
 
 def build_model(design: Design, xml: str | Path = ROBOT_XML,
@@ -206,26 +127,56 @@ def build_model(design: Design, xml: str | Path = ROBOT_XML,
     return compile_spec(spec, str(xml)), thrusters
 
 
+MESH_FOLDER = "meshes"
+"""An export's meshes are copied into this folder beside the exported XML."""
+
+
+def _copy_file_atomic(src: Path, dst: Path) -> None:
+    """Copy ``src`` to ``dst`` through a temporary file renamed into place (mode from the umask)."""
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", suffix=".tmp", dir=dst.parent)
+    os.close(fd)
+    try:
+        shutil.copyfile(src, tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, dst)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
 def export_xml(design: Design, out: str | Path, xml: str | Path = ROBOT_XML,
                catalog: Catalog | None = None) -> Path:
-    """Write the design as an MJCF file that loads on its own (its mesh folder re-pointed)."""
-    from rhex_mj.output import atomic_write_text
+    """Write the design as an MJCF file that loads from any folder, moved or copied anywhere.
 
+    Every mesh the model uses is copied into ``meshes/`` beside ``out`` and the file's
+    ``meshdir`` says ``meshes``: the XML and that folder are the whole robot (the checkout or
+    the installed wheel it came from is no longer needed). Nothing is written if the design does
+    not compile.
+    """
     spec, _ = build_spec(design, xml, catalog)
     compile_spec(spec, str(xml))  # refuse to write what does not compile
     out = Path(out)
-    src_dir = Path(xml).resolve().parent
-    mesh_dir = (src_dir / (spec.meshdir or "")).resolve()
-    spec.meshdir = str(mesh_dir)  # absolute while MuJoCo writes (it reloads the meshes) ...
+    src_dir = (Path(xml).resolve().parent / (spec.meshdir or "")).resolve()
+    meshes = [(src_dir / m.file, Path(m.file)) for m in spec.meshes
+              if m.file and not Path(m.file).is_absolute()]
+    for src, _ in meshes:
+        if not src.is_file():
+            raise ModelError(f"{xml}: mesh file {src} is missing (python -m rhex_mj.meshes makes it)")
+    spec.meshdir = str(src_dir)  # absolute while MuJoCo writes (it reloads the meshes) ...
     text = spec.to_xml()
-    try:  # ... then relative to the output, so the checkout can move
-        rel = os.path.relpath(mesh_dir, out.resolve().parent)
-        text = text.replace(f'meshdir="{mesh_dir}', f'meshdir="{rel}', 1)
-    except ValueError:  # another drive: the absolute path still loads
-        pass
+    text = text.replace(f'meshdir="{src_dir}"', f'meshdir="{MESH_FOLDER}"', 1)  # ... then beside
     header = (f"<!-- rhex_mj.design export: option {design.option}, battery {design.battery}, "
               f"{design.units} unit(s), {design.batteries} pack(s), payload {design.payload_kg:g} kg. "
-              f"Thrust is applied by rhex_mj.forces; sites mark where. -->\n")
+              f"Thrust is applied by rhex_mj.physics.forces; sites mark where. Meshes: the "
+              f"{MESH_FOLDER}/ folder beside this file (keep the two together). -->\n")
+    mesh_out = out.parent / MESH_FOLDER
+    for src, rel in meshes:
+        dst = mesh_out / rel
+        if dst.resolve() != src.resolve():
+            _copy_file_atomic(src, dst)
     return atomic_write_text(out, header + text)
 
 
@@ -304,9 +255,10 @@ def design_rows(catalog: Catalog | None = None, batteries: int = 2,
 
 
 def design_row(design: Design, catalog: Catalog | None = None) -> dict:
-    """The design weighed against ``CRITERIA``: every figure of the table and its verdict."""
-    from rhex_mj.hardware import endurance  # imports this module: load it when first needed
+    """The design weighed against ``CRITERIA``: every figure of the table and its verdict.
 
+    The fit rules are ``fit.design_fit``'s (the same words a mission or a sweep reports); then
+    thrust over weight, then endurance (said only when nothing else rules the design out)."""
     catalog = catalog or default_catalog()
     parts = resolve(design, catalog)
     unit, battery = parts.unit, parts.battery
@@ -314,17 +266,7 @@ def design_row(design: Design, catalog: Catalog | None = None) -> dict:
     thrust_n = sum(t.max_thrust_n for t in thrusters_of(design, catalog))
     weight_n = masses["with_legs_kg"] * KGF_N
     t2w = thrust_n / weight_n
-    reasons = []
-    if not layouts.fits_width(parts.diameter_m):
-        reasons.append(f"{unit.diameter_cm:g} cm rotor is wider than the "
-                       f"{layouts.BODY_SIZE_M[1] * 100:g} cm body")
-    packs = battery_placements(parts, design.batteries)
-    if packs and not all(fit for *_, fit in packs):
-        dims = "x".join(f"{d:g}" for d in battery.dimensions_mm)
-        beside = f"beside the {unit.diameter_cm:g} cm duct" if unit.kind == "edf" else "in the body"
-        reasons.append(f"{design.batteries} x {dims} mm packs do not fit {beside}")
-    if battery and unit.cells is not None and battery.cells != unit.cells:
-        reasons.append(f"{battery.cells}S pack for a {unit.cells}S motor")
+    reasons = fit_reasons(design, parts)
     if t2w < MIN_THRUST_TO_WEIGHT:
         reasons.append(f"thrust/weight {t2w:.2f} < {MIN_THRUST_TO_WEIGHT:g}")
     ours = endurance.full_throttle_endurance_s(design, catalog)
@@ -357,7 +299,8 @@ def select(rows: Sequence[dict]) -> dict:
     return {**best, "criteria": list(CRITERIA)}
 
 
-def _jsonable(row: dict) -> dict:
+def jsonable_row(row: dict) -> dict:
+    """A table row as JSON can hold it (the design as its fields)."""
     out = {k: v for k, v in row.items() if k != "design"}
     if "design" in row:
         out["design"] = asdict(row["design"])
@@ -392,7 +335,8 @@ def markdown_table(rows: Sequence[dict], selected: dict | None = None) -> str:
     return "\n".join(lines)
 
 
-def _text_table(rows: Sequence[dict], selected: dict) -> str:
+def text_table(rows: Sequence[dict], selected: dict) -> str:
+    """The table as aligned text (the selected row starred)."""
     lines = [f"{'opt':>3} {'bat':>3} {'kg':>5} {'kgf':>5} {'T/W':>5} {'end s':>6} {'thesis':>12} "
              f"{'P/V s':>6} {'EUR':>5}  verdict"]
     for r in rows:
@@ -402,61 +346,14 @@ def _text_table(rows: Sequence[dict], selected: dict) -> str:
                      f"{r['thrust_to_weight']:5.2f} {_fmt(r['endurance_s'], '.0f'):>6} {thesis:>12} "
                      f"{_fmt(r['endurance_power_s'], '.0f'):>6} {_fmt(r['cost_eur'], '.0f'):>5} "
                      f"{star}{'ok' if r['suitable'] else 'no'}: {r['reason']}")
-    s = selected
-    lines += ["", f"selected: option {s['option']} with battery {s['battery']} ({s['units']} units, "
-              f"{s['batteries']} packs): {s['thrust_kgf']:.2f} kgf, {s['cost_eur']:.0f} EUR "
-              f"({s['cost_all_pieces_eur']:.0f} EUR paying every piece), mass "
-              f"{s['component_sum_kg']:.2f} kg component sum / {s['mass_kg']:.2f} kg with legs "
-              f"(thesis Table 3.15: 4.52 kg), endurance {s['endurance_s']:.0f} s "
-              f"(thesis {_fmt(s['endurance_thesis_s'], '.0f')} s)",
-              "criteria: " + "; ".join(CRITERIA)]
     return "\n".join(lines)
 
 
-# -- command line ---------------------------------------------------------------------------------
-
-def main(argv: Sequence[str] | None = None) -> int:
-    from rhex_mj.output import write_json
-
-    parser = ArgumentParser(prog="python -m rhex_mj.design",
-                            description="Apply a design to the robot, or weigh every design.")
-    sub = parser.add_subparsers(dest="command", required=True)
-    ex = sub.add_parser("export", help="write the robot with a design as a stand-alone MJCF file")
-    ex.add_argument("option", type=positive_int, help="propulsion option (catalog number)")
-    ex.add_argument("battery", type=positive_int, help="battery number")
-    ex.add_argument("-o", "--output", required=True, help="the XML file to write")
-    ex.add_argument("--batteries", type=int, default=2, help="packs carried (default 2)")
-    ex.add_argument("--payload-kg", type=float, default=0.0, help="payload at the centre, kg")
-    ex.add_argument("--xml", default=str(ROBOT_XML), help="robot or world XML to start from")
-    tb = sub.add_parser("table", help="every option against every battery, and the selection")
-    tb.add_argument("--json", help="write rows and the selection as JSON")
-    tb.add_argument("--markdown", action="store_true", help="print the table as Markdown")
-    for p in (ex, tb):
-        add_catalog_arguments(p)
-    args = parser.parse_args(argv)
-    catalog = catalog_from_arguments(args)
-
-    if args.command == "export":
-        design = Design.of(args.option, args.battery, batteries=args.batteries,
-                           payload_kg=args.payload_kg, catalog=catalog)
-        try:
-            path = export_xml(design, args.output, args.xml, catalog)
-        except OSError as exc:
-            raise RhexError(f"cannot write {args.output}: {exc.strerror or exc}") from None
-        print(f"wrote {path}")
-        return 0
-
-    rows = design_rows(catalog)
-    selected = select(rows)
-    if args.json:
-        try:
-            write_json(args.json, {"rows": [_jsonable(r) for r in rows],
-                                   "selected": _jsonable(selected)})
-        except OSError as exc:
-            raise RhexError(f"cannot write {args.json}: {exc.strerror or exc}") from None
-    print(markdown_table(rows, selected) if args.markdown else _text_table(rows, selected))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(run_cli(main))
+def selection_line(s: dict) -> str:
+    """The selected setup in one line, beside the thesis's Table 3.15 figures."""
+    return (f"selected: option {s['option']} with battery {s['battery']} ({s['units']} units, "
+            f"{s['batteries']} packs): {s['thrust_kgf']:.2f} kgf, {_fmt(s['cost_eur'], '.0f')} EUR "
+            f"({_fmt(s['cost_all_pieces_eur'], '.0f')} EUR paying every piece), mass "
+            f"{s['component_sum_kg']:.2f} kg component sum / {s['mass_kg']:.2f} kg with legs "
+            f"(thesis Table 3.15: 4.52 kg), endurance {s['endurance_s']:.0f} s "
+            f"(thesis {_fmt(s['endurance_thesis_s'], '.0f')} s)")

@@ -1,4 +1,4 @@
-"""How long the batteries last at full throttle (thesis §3.4.1, eq. 50-52; SPEC §6).
+"""How long the batteries last at full throttle (thesis §3.4.1, eq. 50-52).
 
 The thesis's method: K_t = 1/K_v with K_v in rad/s per volt, so K_t = 60 / (2 pi K_v[rpm/V])
 N m/A (eq. 50); the current at full throttle is I = tau / K_t (eq. 51); the life is
@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 from rhex_mj.hardware.catalog import Catalog, default_catalog
-from rhex_mj.hardware.design import Design, resolve
+from rhex_mj.hardware.parts import Design, resolve
 
 DISCHARGE_SAFETY = 0.2
 """Eq. 52: the share of a LiPo's charge left unused (the thesis: "generally 20 %")."""

@@ -1,8 +1,8 @@
-"""How propulsion pieces are mounted on the body, as named rules (thesis §3.3.5-3.3.6, SPEC §3, §5).
+"""How propulsion pieces are mounted on the body, as named rules (thesis §3.3.5-3.3.6).
 
 A layout turns one catalog unit (one piece's rated thrust and torque) into the thrusters the
-simulator applies (site, full-throttle thrust in N, reaction torque per newton) and the places
-where the pieces' masses sit. Four rules, one per way the thesis mounts its rotors:
+simulator applies (a ``forces.Thruster``: site, full-throttle thrust in N, reaction torque per
+newton, mounted at a position on the body) and the places where the pieces' masses sit. Four rules, one per way the thesis mounts its rotors:
 
 - ``single_rotor``: one rotor at the body centre (the middle hip, L_m = 0). Its reaction torque
   is proportional to thrust, k = tau_rated / T_rated per newton, opposite to its spin, and
@@ -21,10 +21,10 @@ where the pieces' masses sit. Four rules, one per way the thesis mounts its roto
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import permutations
 
 from rhex_mj.errors import RhexError
-
-KGF_N = 9.81  # the thesis converts kgf with g = 9.81 (as rhex_mj.forces)
+from rhex_mj.physics.forces import KGF_N, Thruster
 
 BODY_SIZE_M = (0.25, 0.12, 0.07)
 """The body box, length x width x height (Table 3.2; the same box as assets/rhex.xml's shell)."""
@@ -43,13 +43,15 @@ CENTRE_SITE = "thruster"  # the site assets/rhex.xml places at the body centre
 
 @dataclass(frozen=True)
 class ThrusterPlacement:
-    """One thrust source of a layout: where it acts and how strong it is at full throttle."""
+    """One thrust source of a layout: the ``Thruster`` the force model applies (its site, full
+    thrust, reaction torque) and where on the body its site goes (torso frame, m)."""
 
-    site: str
-    pos_m: tuple[float, float, float]  # in the torso frame
-    max_thrust_n: float
-    reaction_nm_per_n: float  # torque about the site +z per newton of thrust
-    name: str
+    thruster: Thruster
+    pos_m: tuple[float, float, float]
+
+    @property
+    def site(self) -> str:
+        return self.thruster.site
 
 
 @dataclass(frozen=True)
@@ -79,7 +81,7 @@ class Layout:
 
     def thrust_n(self, thrust_kgf: float, torque_nm: float) -> float:
         """Total full-throttle thrust, N."""
-        return sum(t.max_thrust_n for t in self.thrusters(thrust_kgf, torque_nm))
+        return sum(p.thruster.max_thrust_n for p in self.thrusters(thrust_kgf, torque_nm))
 
 
 def torque_per_newton(thrust_kgf: float, torque_nm: float) -> float:
@@ -91,27 +93,27 @@ def torque_per_newton(thrust_kgf: float, torque_nm: float) -> float:
 def single_rotor(thrust_kgf: float, torque_nm: float) -> list[ThrusterPlacement]:
     """One rotor at the centre spinning about +z: the body feels -k T about +z, uncancelled."""
     k = torque_per_newton(thrust_kgf, torque_nm)
-    return [ThrusterPlacement(CENTRE_SITE, (0.0, 0.0, 0.0), thrust_kgf * KGF_N, -k, "rotor")]
+    return [ThrusterPlacement(Thruster(CENTRE_SITE, thrust_kgf * KGF_N, -k, "rotor"), (0.0, 0.0, 0.0))]
 
 
 def tandem(thrust_kgf: float, torque_nm: float) -> list[ThrusterPlacement]:
     """Front rotor spins about +z, rear about -z: equal throttles cancel, unequal ones yaw."""
     k = torque_per_newton(thrust_kgf, torque_nm)
     t = thrust_kgf * KGF_N
-    return [ThrusterPlacement("thruster_front", (TANDEM_OFFSET_M, 0.0, 0.0), t, -k, "front rotor"),
-            ThrusterPlacement("thruster_rear", (-TANDEM_OFFSET_M, 0.0, 0.0), t, +k, "rear rotor")]
+    return [ThrusterPlacement(Thruster("thruster_front", t, -k, "front rotor"), (TANDEM_OFFSET_M, 0.0, 0.0)),
+            ThrusterPlacement(Thruster("thruster_rear", t, +k, "rear rotor"), (-TANDEM_OFFSET_M, 0.0, 0.0))]
 
 
 def coaxial_propellers(thrust_kgf: float, torque_nm: float) -> list[ThrusterPlacement]:
-    """Upper rotor at full rating, lower at 0.8 of it; matched torques cancel (SPEC §5)."""
+    """Upper rotor at full rating, lower at 0.8 of it; matched torques cancel (thesis ref. [22])."""
     total = thrust_kgf * (1.0 + LOWER_ROTOR_SHARE) * KGF_N
-    return [ThrusterPlacement(CENTRE_SITE, (0.0, 0.0, 0.0), total, 0.0, "coaxial rotors")]
+    return [ThrusterPlacement(Thruster(CENTRE_SITE, total, 0.0, "coaxial rotors"), (0.0, 0.0, 0.0))]
 
 
 def coaxial_edf(thrust_kgf: float, torque_nm: float) -> list[ThrusterPlacement]:
     """The contra-rotating fan pair gives 1.4 x one fan's rating; the torques cancel."""
     total = thrust_kgf * CONTRA_EDF_GAIN * KGF_N
-    return [ThrusterPlacement(CENTRE_SITE, (0.0, 0.0, 0.0), total, 0.0, "contra-rotating fans")]
+    return [ThrusterPlacement(Thruster(CENTRE_SITE, total, 0.0, "contra-rotating fans"), (0.0, 0.0, 0.0))]
 
 
 def _coaxial_pieces() -> list[PiecePlacement]:
@@ -181,8 +183,6 @@ def stacked_fit(dims_m: tuple[float, float, float], count: int,
     """
     if count <= 0:
         return (tuple(dims_m), 0)
-    from itertools import permutations
-
     for oriented in sorted(set(permutations(dims_m))):
         for axis in range(3):
             need = list(oriented)

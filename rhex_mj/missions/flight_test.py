@@ -1,36 +1,42 @@
-"""The thesis's free-air flight tests of propulsion options 1-7 (§3.3.5-3.3.6, SPEC §5).
+"""The thesis's free-air flight tests of propulsion options 1-7 (§3.3.5-3.3.6).
 
 The thesis's robot (Table 3.2: body and legs, no fan or battery mass) hangs in free air (the
 robot XML alone has no floor), every rotor at full throttle (or the tandem's rear at
 ``--rear-throttle``) for 10 s. The legs are held by their servos at a trim angle that puts the
 system's centre of mass on the thrust line, as in the thesis's planar model where a leg
 pointing down has its CoM under its hip. A C-leg's arc bulges forward (its CoM sits 0.032 m ahead
-of the hip when the leg points down), so the trim angle is computed from the compiled model,
-not assumed: without it the thrust would pitch the body from the first instant.
+of the hip when the leg points down), so the trim angle is computed from the compiled model
+(``control.pilot.Airframe.trim``, the pilot's own take-off trim), not assumed: without it the
+thrust would pitch the body from the first instant.
 
 Nothing runs in Python per step: one controller sets the throttles and the leg holds at t = 0.
+The command is ``python -m rhex_mj.flight`` (``rhex_mj/flight.py``); it draws the figures.
+A test that pitches past 90 deg (the tandem with unequal throttles) *tumbles*: the summary says
+when (``t_pitch90_s``), and a test that rises and then tumbles is not said to "lift off".
 
-    python -m rhex_mj.flight 6 --json out.json --log out.csv --plot renders/flight
-    python -m rhex_mj.flight 3 --rear-throttle 0.995
+``design_for`` builds the design a test flies from ``--set`` style dotted keys, the names
+mission files use (``design.battery``, ``design.batteries``, ``design.payload_kg``), checked by
+the mission spec's own rules.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
-import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import mujoco
 import numpy as np
 
-from rhex_mj.hardware.catalog import Catalog, add_catalog_arguments, catalog_from_arguments
-from rhex_mj.hardware.design import Design, build_spec, resolve
-from rhex_mj.errors import (ArgumentParser, RhexError, nonnegative_float, positive_float,
-                            positive_int, run_cli)
-from rhex_mj.physics.forces import GRAVITY_MPS2, AirAndGround, ForceModel
 from rhex_mj.control.gait import command_hip
-from rhex_mj.physics.model import LEGS, RobotIndex, compile_spec, robot_mass
+from rhex_mj.control.pilot import Airframe
+from rhex_mj.errors import RhexError
+from rhex_mj.hardware.catalog import Catalog
+from rhex_mj.hardware.design import Design, build_spec, resolve, selected_design
+from rhex_mj.missions.spec import DesignSection, Override
 from rhex_mj.paths import ROBOT_XML
+from rhex_mj.physics.forces import GRAVITY_MPS2, AirAndGround, ForceModel
+from rhex_mj.physics.model import LEGS, RobotIndex, compile_spec, robot_mass
 from rhex_mj.physics.sim import Log, Simulation
 
 TRIM_KEY = "flight_trim"
@@ -49,39 +55,16 @@ def thrust_centre_x(thrusters, positions_x: Sequence[float], throttles: Sequence
     return float(np.dot(t, positions_x) / t.sum()) if t.sum() > 0 else 0.0
 
 
-def com_offset_x(m: mujoco.MjModel, d: mujoco.MjData, index: RobotIndex, hip_angle: float) -> float:
-    """The system CoM's x in the body frame with every leg at ``hip_angle`` (body level)."""
-    d.qpos[:] = 0.0
-    d.qpos[index.hip_qpos] = hip_angle
-    mujoco.mj_kinematics(m, d)
-    mujoco.mj_comPos(m, d)
-    return float(d.subtree_com[index.torso][0] - d.xpos[index.torso][0])
+def trim_angle(model: mujoco.MjModel, thrusters) -> float:
+    """The common hip angle that puts the system CoM on the thrusters' thrust line.
 
-
-def trim_angle(m: mujoco.MjModel, target_x: float = 0.0) -> float:
-    """The common hip angle that puts the system CoM at ``target_x`` (the thrust line).
-
-    Scans the legs' lower half-turn for a sign change and bisects it; the root closest to
-    straight down wins (legs hanging, as in the thesis). Raises if no angle reaches the line.
-    """
-    d = mujoco.MjData(m)
-    index = RobotIndex.of(m)
-    grid = np.linspace(-math.pi / 2, math.pi / 2, 181)
-    f = np.array([com_offset_x(m, d, index, a) - target_x for a in grid])
-    roots = [i for i in range(len(grid) - 1) if f[i] == 0 or f[i] * f[i + 1] < 0]
-    if not roots:
-        raise RhexError(f"no leg pose puts the CoM on the thrust line at x = {target_x:+.3f} m")
-    i = min(roots, key=lambda j: abs(grid[j]))
-    lo, hi = grid[i], grid[i + 1]
-    flo = f[i]
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        fm = com_offset_x(m, d, index, mid) - target_x
-        if (fm < 0) == (flo < 0):
-            lo, flo = mid, fm
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    The pilot's trim (``Airframe.trim``: each leg's CoM turns about its hip, solved in closed
+    form, the root nearest straight down); raises if no angle reaches the line."""
+    angle, left_m = Airframe.of(model, ForceModel(model, thrusters)).trim(range(len(LEGS)))
+    if abs(left_m) > 1e-9:
+        raise RhexError(f"no leg pose puts the CoM on the thrust line (it stays {left_m:+.4f} m "
+                        "off it)")
+    return angle
 
 
 def hinge_inertia(m: mujoco.MjModel, axis: str = "yaw", key: str = TRIM_KEY) -> float:
@@ -157,7 +140,7 @@ def build_flight(option: int, rear_throttle: float = 1.0, catalog: Catalog | Non
     sites_x = [float(model.site_pos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, t.site)][0])
                for t in thrusters]
     target = thrust_centre_x(thrusters, sites_x, [1.0] * len(thrusters))
-    angle = trim_angle(model, target)
+    angle = trim_angle(model, thrusters)
 
     index = RobotIndex.of(model)
     qpos = np.array(model.qpos0)
@@ -215,6 +198,7 @@ def summarize(option: int, sim: Simulation, log: Log, info: dict) -> dict:
     t, z, yaw, pitch = log["t"], log["z"], log["yaw_deg"], log["pitch_deg"]
     z0 = float(z[0])
     k = sim.forces.env.drag_coefficient
+    t_pitch90 = first_crossing_s(t, pitch, 90.0)
     return {
         "option": option, "layout": info["layout"],
         "mass_kg": mass, "thrust_n": thrust, "weight_n": mass * GRAVITY_MPS2,
@@ -226,7 +210,7 @@ def summarize(option: int, sim: Simulation, log: Log, info: dict) -> dict:
         "t_yaw45_s": first_crossing_s(t, yaw, 45.0),
         "t_yaw45_analytic_s": yaw45_time_s(inertia, yaw_torque),
         "yaw_inertia_kgm2": inertia, "yaw_torque_nm": yaw_torque,
-        "t_pitch90_s": first_crossing_s(t, pitch, 90.0),
+        "t_pitch90_s": t_pitch90,
         "t_pitch90_analytic_s": pitch90_time_s(pitch_inertia, pitch_torque),
         "pitch_inertia_kgm2": pitch_inertia, "pitch_torque_nm": pitch_torque,
         "max_abs_yaw_deg": float(np.abs(yaw).max()),
@@ -234,7 +218,9 @@ def summarize(option: int, sim: Simulation, log: Log, info: dict) -> dict:
         "max_abs_pitch_deg": float(np.abs(pitch).max()),
         "max_abs_x_m": float(np.abs(log["x"]).max()),
         "vertical_only": bool(np.abs(pitch).max() < 1.0),
-        "lifts_off": bool(float(z.max()) - z0 > 0.01),
+        "max_rise_m": float(z.max()) - z0,
+        "tumbles": t_pitch90 is not None,
+        "lifts_off": bool(float(z.max()) - z0 > 0.01) and t_pitch90 is None,
         "drag_coefficient": k,
     }
 
@@ -248,59 +234,40 @@ def run_flight(option: int, rear_throttle: float = 1.0, seconds: float = 10.0,
     return summarize(option, sim, log, info), log, sim
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    from rhex_mj.output import write_json
+# -- the design a test flies, from dotted keys -------------------------------------------------------
 
-    parser = ArgumentParser(prog="python -m rhex_mj.flight",
-                            description="Free-air full-throttle flight test of a propulsion option "
-                                        "(thesis §3.3.5-3.3.6).")
-    parser.add_argument("option", type=positive_int, help="propulsion option (1-7 in the catalog)")
-    parser.add_argument("--rear-throttle", type=nonnegative_float, default=1.0,
-                        help="tandem only: the rear rotor's throttle, 0..1 (thesis: 0.995)")
-    parser.add_argument("--seconds", type=positive_float, default=10.0, help="simulated time")
-    parser.add_argument("--battery", type=positive_int,
-                        help="fly the whole setup instead: the pieces' masses and two packs of this "
-                             "battery (default: the thesis's Table 3.2 robot, thrust only)")
-    parser.add_argument("--json", help="write the summary as JSON")
-    add_catalog_arguments(parser)
-    parser.add_argument("--log", help="write the time series as CSV")
-    parser.add_argument("--plot", metavar="DIR", help="draw the thesis's figures as PNGs in DIR")
-    args = parser.parse_args(argv)
-    if args.rear_throttle > 1.0:
-        parser.error("--rear-throttle must be between 0 and 1")
-
-    catalog = catalog_from_arguments(args)
-    design = Design.of(args.option, args.battery, catalog=catalog) if args.battery else None
-    summary, log, _ = run_flight(args.option, args.rear_throttle, args.seconds, catalog=catalog,
-                                 progress=sys.stderr.isatty(), design=design)
-    try:
-        if args.json:
-            write_json(args.json, summary)
-        if args.log:
-            log.write_csv(args.log)
-        if args.plot:
-            from rhex_mj.media.plots import flight_figures
-
-            for path in flight_figures(log, summary, args.plot):
-                print(f"wrote {path}")
-    except OSError as exc:
-        raise RhexError(f"cannot write {exc.filename or 'output'}: {exc.strerror or exc}") from None
-    s = summary
-    yaw = f"{s['t_yaw45_s']:.3f} s" if s["t_yaw45_s"] is not None else "never"
-    pitch = f"{s['t_pitch90_s']:.2f} s" if s["t_pitch90_s"] is not None else "never"
-    print(f"option {s['option']} ({s['layout']}): mass {s['mass_kg']:.3f} kg, thrust "
-          f"{s['thrust_n']:.1f} N vs weight {s['weight_n']:.1f} N, legs trimmed at "
-          f"{s['trim_hip_angle_deg']:.1f} deg")
-    analytic = (f" (m z'' = T - m g - k z'|z'|: {s['z_end_analytic_m']:+.2f} m)"
-                if s["vertical_only"] else "")
-    print(f"  after {s['seconds']:g} s: z {s['z_end_m']:+.2f} m{analytic}, "
-          f"vz {s['vz_end_mps']:+.2f} m/s, {'lifts off' if s['lifts_off'] else 'does not lift'}")
-    print(f"  yaw 45 deg at {yaw} (analytic "
-          f"{'-' if s['t_yaw45_analytic_s'] is None else format(s['t_yaw45_analytic_s'], '.3f') + ' s'}), "
-          f"max |yaw| {s['max_abs_yaw_deg']:.1f} deg; pitch 90 deg at {pitch}, max |pitch| "
-          f"{s['max_abs_pitch_deg']:.1f} deg")
-    return 0
+DESIGN_KEYS = tuple(f"design.{f.name}" for f in DesignSection.keys() if f.name != "option")
+"""The keys ``--set`` takes: the mission files' ``[design]`` keys but the option (the test's
+OPTION argument)."""
 
 
-if __name__ == "__main__":
-    sys.exit(run_cli(main))
+def design_for(option: int, overrides: Iterable[Override] = (), battery: int | None = None,
+               catalog: Catalog | None = None) -> Design | None:
+    """The design a test of ``option`` flies: None (the thesis's Table 3.2 robot, thrust only)
+    unless ``battery`` or an override names a ``[design]`` key; then the whole setup (pieces,
+    packs, payload), the design table's selection filling what is not given.
+
+    Each override is checked as a mission file's key is (``DesignSection``); an unknown key is
+    an error naming its source and the nearest known key."""
+    values: dict[str, object] = {}
+    for o in overrides:
+        if o.key == "design.option":
+            raise RhexError(f"{o.source}: design.option is the command's OPTION argument "
+                            "(python -m rhex_mj.flight OPTION), not a key to set")
+        if o.key not in DESIGN_KEYS:
+            close = difflib.get_close_matches(o.key, DESIGN_KEYS, n=1, cutoff=0.6)
+            hint = f"did you mean {close[0]}?" if close else f"known: {', '.join(DESIGN_KEYS)}"
+            raise RhexError(f"{o.source}: unknown key {o.key} ({hint})")
+        field_ = next(f for f in DesignSection.keys() if f"design.{f.name}" == o.key)
+        try:
+            values[field_.name] = field_.metadata["check"].convert(o.value)
+        except ValueError as exc:
+            raise RhexError(f"{o.source}: {o.key} {exc}") from None
+    if battery is not None:
+        values.setdefault("battery", battery)
+    if not values:
+        return None
+    chosen = selected_design()
+    return Design.of(option, int(values.get("battery", chosen.battery)),
+                     batteries=int(values.get("batteries", chosen.batteries)),
+                     payload_kg=float(values.get("payload_kg", 0.0)), catalog=catalog)

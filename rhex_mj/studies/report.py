@@ -1,7 +1,9 @@
-"""The report: every figure the thesis states (SPEC §4-7) beside ours, with the difference.
+"""The report: every figure the thesis states (its chapters 3 and 4) beside ours, with the difference.
 
-``python -m rhex_mj.report`` runs what it needs (free-leg laps, the flight tests of options 1-7,
-the design table) and writes ``renders/REPORT.md`` with its plots under ``renders/report/``.
+``build_report`` runs what it needs (free-leg laps, the flight tests of options 1-7, the design
+table, the missions) and writes ``renders/REPORT.md`` with its plots under ``renders/report/``.
+The command is ``python -m rhex_mj.report`` (``rhex_mj/report.py``). The design pictures are
+``rhex_mj.media``'s stills (offscreen GL chosen there, no environment variable set here).
 
 The comparison table is a list of rows built by the functions in ``ROW_BUILDERS``, each taking
 the shared ``Context`` (which runs and caches the simulations) and returning ``Row`` objects.
@@ -10,22 +12,25 @@ To add a comparison, write one such function and append it to ``ROW_BUILDERS``.
 
 from __future__ import annotations
 
-import os
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # the design pictures render headless
+import mujoco
 
-import math  # noqa: E402
-import sys  # noqa: E402
-from collections.abc import Callable, Sequence  # noqa: E402
-from dataclasses import dataclass, field  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-
-from rhex_mj.errors import ArgumentParser, RhexError, run_cli  # noqa: E402
-from rhex_mj.missions.ground import free_leg_lap_s  # noqa: E402
-from rhex_mj.paths import RENDERS_DIR, SCENE_XML  # noqa: E402
+from rhex_mj.errors import RhexError
+from rhex_mj.hardware.design import CRITERIA, Design, build_spec, design_rows, markdown_table, select
+from rhex_mj.hardware.endurance import thesis_factor
+from rhex_mj.media.plots import design_figure, flight_figures
+from rhex_mj.media.video import QUALITY, VideoSettings, still
+from rhex_mj.missions.flight_test import run_flight
+from rhex_mj.missions.ground import free_leg_lap_s
+from rhex_mj.missions.registry import MISSIONS, run_mission
+from rhex_mj.output import atomic_write_text
+from rhex_mj.paths import RENDERS_DIR, SCENE_XML
+from rhex_mj.physics.model import compile_spec
+from rhex_mj.physics.sim import Simulation
 
 Value = float | int | str | bool | None
 
@@ -80,11 +85,6 @@ def design_picture(design, path: Path, width: int = 800, height: int = 450) -> P
     Built from the scene XML with the design applied, plus a camera aimed at the torso; the
     rendering itself is ``rhex_mj.render``'s.
     """
-    from rhex_mj.hardware.design import build_spec
-    from rhex_mj.physics.model import compile_spec
-    from rhex_mj.media.video import QUALITY, VideoSettings, still
-    from rhex_mj.physics.sim import Simulation
-
     spec, _ = build_spec(design, SCENE_XML)
     shell = spec.geom("shell")
     if shell is not None:
@@ -111,13 +111,9 @@ class Context:
     def flight(self, option: int, rear_throttle: float = 1.0) -> dict:
         key = (option, rear_throttle)
         if key not in self._flights:
-            from rhex_mj.missions.flight_test import run_flight
-
             summary, log, _ = run_flight(option, rear_throttle)
             self._flights[key] = summary
             if self.figures_dir is not None:
-                from rhex_mj.media.plots import flight_figures
-
                 which = ("x", "z", "pitch", "yaw") if rear_throttle != 1.0 else ("z", "yaw")
                 for path in flight_figures(log, summary, self.figures_dir, which):
                     self.figures.append((f"option {option}" + (f", rear {rear_throttle:g}"
@@ -127,15 +123,11 @@ class Context:
     def mission(self, name: str) -> dict:
         """The mission's summary (run once, headless, as ``python -m rhex_mj.mission NAME``)."""
         if name not in self._missions:
-            from rhex_mj.missions.registry import run_mission
-
             self._missions[name] = run_mission(name)[0]
         return self._missions[name]
 
     def design(self) -> tuple[list[dict], dict]:
         if self._design is None:
-            from rhex_mj.hardware.design import design_rows, select
-
             rows = design_rows()
             self._design = (rows, select(rows))
         return self._design
@@ -172,9 +164,7 @@ def walk_rows(ctx: Context) -> list[Row]:
 
 
 def mission_rows(ctx: Context) -> list[Row]:
-    """Chapter 4 (SPEC §8): what the thesis reports of the pond and wall flights."""
-    from rhex_mj.missions.registry import MISSIONS
-
+    """Thesis chapter 4: what the thesis reports of the pond and wall flights."""
     rows: list[Row] = []
     if "pond" in MISSIONS:
         s = ctx.mission("pond")
@@ -195,7 +185,7 @@ def mission_rows(ctx: Context) -> list[Row]:
 
 
 def flight_rows(ctx: Context) -> list[Row]:
-    """§3.3.5-3.3.6 (SPEC §5): what each free-air test does."""
+    """Thesis §3.3.5-3.3.6: what each free-air test does."""
     rows: list[Row] = []
     for option in (1, 2):
         s = ctx.flight(option)
@@ -243,7 +233,7 @@ def flight_rows(ctx: Context) -> list[Row]:
 
 
 def endurance_rows(ctx: Context) -> list[Row]:
-    """§3.4-3.5 (SPEC §6): Table 3.14 beside the thesis's own formula and the P/V estimate."""
+    """Thesis §3.4-3.5: Table 3.14 beside the thesis's own formula and the P/V estimate."""
     rows_, _ = ctx.design()
     out = []
     for r in rows_:
@@ -263,7 +253,7 @@ def endurance_rows(ctx: Context) -> list[Row]:
 
 
 def selection_rows(ctx: Context) -> list[Row]:
-    """Table 3.15 (SPEC §7): the selection and its figures."""
+    """Thesis Table 3.15: the selection and its figures."""
     rows_, s = ctx.design()
     cheapest = min((r for r in rows_ if r["suitable"] and r["cost_eur"] is not None),
                    key=lambda r: r["cost_eur"])
@@ -323,11 +313,6 @@ def build_report(out_dir: str | Path = RENDERS_DIR,
                  builders: Sequence[Callable[[Context], list[Row]]] | None = None,
                  pictures: bool = True) -> Path:
     """Run everything, write ``out_dir/REPORT.md`` and its PNGs; returns the report's path."""
-    from rhex_mj.hardware.design import CRITERIA, markdown_table
-    from rhex_mj.hardware.endurance import thesis_factor
-    from rhex_mj.output import atomic_write_text
-    from rhex_mj.media.plots import design_figure
-
     out_dir = Path(out_dir)
     fig_dir = out_dir / "report"
     fig_dir.mkdir(parents=True, exist_ok=True)  # an unwritable folder fails now, not after the runs
@@ -344,8 +329,6 @@ def build_report(out_dir: str | Path = RENDERS_DIR,
     factors = thesis_factor()
     shots: list[str] = []
     if pictures:
-        from rhex_mj.hardware.design import Design
-
         for caption, design, name in (
                 (f"selected: option {selected['option']}, battery {selected['battery']}",
                  selected["design"], "design_selected.png"),
@@ -357,7 +340,7 @@ def build_report(out_dir: str | Path = RENDERS_DIR,
 
     md = ["# rhex-mj: the thesis's figures beside ours", "",
           "Generated by `python -m rhex_mj.report` (do not edit by hand: run it again). "
-          "Source: *Parametric Design Analysis of Hybrid RHex Robot*, as read in SPEC.md.", "",
+          "Source: the thesis *Parametric Design Analysis of Hybrid RHex Robot*.", "",
           *shots, "",
           "## Every stated figure", "", rows_markdown(rows), "",
           "## Free-air flight tests (thesis §3.3.5-3.3.6)", "",
@@ -390,21 +373,3 @@ def build_report(out_dir: str | Path = RENDERS_DIR,
            f"factor reproduces all four exactly (a factor ln 2 matches {hits} of {len(factors)} "
            "after rounding: a guess, not the thesis's stated method). We report both.", ""]
     return atomic_write_text(out_dir / "REPORT.md", "\n".join(md))
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = ArgumentParser(prog="python -m rhex_mj.report",
-                            description="Write REPORT.md: the thesis's figures beside ours.")
-    parser.add_argument("--out", default=str(RENDERS_DIR),
-                        help="folder for REPORT.md (plots go to its report/ subfolder)")
-    args = parser.parse_args(argv)
-    try:
-        path = build_report(args.out)
-    except OSError as exc:
-        raise RhexError(f"cannot write the report under {args.out}: {exc.strerror or exc}") from None
-    print(f"wrote {path}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(run_cli(main))

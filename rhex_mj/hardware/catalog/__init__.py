@@ -1,7 +1,8 @@
-"""The thesis's component catalog as data: propulsion units and batteries, loaded from TOML.
+"""The thesis's component catalog as data: propulsion units and battery packs, loaded from TOML.
 
 ``propulsion.toml`` (Tables 3.3-3.9) and ``batteries.toml`` (Tables 3.10-3.14) sit beside this
-file; a user edits or extends them. Loading checks every entry against a declared schema (field
+file (``paths.CATALOG_DIR``); a user edits or extends them. A catalog entry for a pack is a
+``BatteryPack``; the charge a pack holds during a flight is ``hardware.charge.Charge``. Loading checks every entry against a declared schema (field
 name, type, sign) so a typo, a missing field or a negative mass is one clear ``RhexError`` that
 names the file and the entry, not a ``KeyError`` deep inside a design study.
 """
@@ -10,14 +11,15 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from rhex_mj.errors import RhexError
+from rhex_mj.hardware.layouts import LAYOUTS
+from rhex_mj.paths import CATALOG_DIR
 
-CATALOG_DIR = Path(__file__).resolve().parent
 PROPULSION_TOML = CATALOG_DIR / "propulsion.toml"
 BATTERIES_TOML = CATALOG_DIR / "batteries.toml"
 
@@ -55,8 +57,8 @@ class PropulsionUnit:
 
 
 @dataclass(frozen=True)
-class Battery:
-    """One LiPo pack."""
+class BatteryPack:
+    """One LiPo pack of the catalog (Tables 3.10-3.13): its ratings, size, price."""
 
     number: int
     table: str
@@ -101,8 +103,6 @@ _BATTERY_SCHEMA: dict[str, tuple[type, Any]] = {
 
 
 def _required(cls) -> set[str]:
-    from dataclasses import MISSING
-
     return {f.name for f in fields(cls) if f.default is MISSING}
 
 
@@ -113,8 +113,6 @@ def _number(value: Any, where: str, name: str) -> float:
 
 
 def _check(entry: dict, schema: dict, cls, where: str) -> dict:
-    from rhex_mj.hardware.layouts import LAYOUTS
-
     unknown = sorted(set(entry) - set(schema))
     if unknown:
         raise CatalogError(f"{where}: unknown field {unknown[0]!r} "
@@ -207,9 +205,9 @@ def load_units(path: str | Path = PROPULSION_TOML) -> dict[int, PropulsionUnit]:
     return _load(Path(path), "unit", "option", PropulsionUnit, _UNIT_SCHEMA)
 
 
-def load_batteries(path: str | Path = BATTERIES_TOML) -> dict[int, Battery]:
+def load_batteries(path: str | Path = BATTERIES_TOML) -> dict[int, BatteryPack]:
     """The batteries of ``path``, by number."""
-    return _load(Path(path), "battery", "number", Battery, _BATTERY_SCHEMA)
+    return _load(Path(path), "battery", "number", BatteryPack, _BATTERY_SCHEMA)
 
 
 @dataclass(frozen=True)
@@ -217,7 +215,7 @@ class Catalog:
     """Every propulsion unit and battery, looked up by number."""
 
     units: dict[int, PropulsionUnit]
-    batteries: dict[int, Battery]
+    batteries: dict[int, BatteryPack]
 
     def unit(self, option: int) -> PropulsionUnit:
         try:
@@ -226,7 +224,7 @@ class Catalog:
             raise CatalogError(f"no propulsion option {option} in the catalog "
                                f"(options: {', '.join(map(str, sorted(self.units)))})") from None
 
-    def battery(self, number: int) -> Battery:
+    def battery(self, number: int) -> BatteryPack:
         try:
             return self.batteries[number]
         except KeyError:
