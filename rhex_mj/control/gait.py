@@ -7,8 +7,9 @@ stance arc) and ``offset_rad`` (the stance centre; 0 is straight down). Tripod A
 and tripod B (fr, ml, rr) run half a period apart.
 
 The set-angle advances at a constant speed within each segment, so the controller only acts at
-segment boundaries: it sets each hip servo's set-speed and re-anchors its integrated set-angle
-to the clock's exact value; MuJoCo's intvelocity servo integrates in between, every step.
+segment boundaries: it returns a ``Command`` that sets each hip servo's set-speed and re-anchors
+its integrated set-angle to the clock's exact value; MuJoCo's intvelocity servo integrates in
+between, every step.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 
 from rhex_mj.errors import RhexError
 from rhex_mj.physics.model import LEGS
+from rhex_mj.physics.sim import Command
 
 TWO_PI = 2.0 * math.pi
 TRIPOD_A = ("fl", "mr", "rl")
@@ -82,7 +84,10 @@ class BuehlerClock:
 
 
 def command_hip(sim, leg: int, angle: float, speed: float) -> None:
-    """Point hip ``leg``'s servo at ``angle`` (rad), moving on at ``speed`` (rad/s)."""
+    """Point hip ``leg``'s servo at ``angle`` (rad), moving on at ``speed`` (rad/s), now.
+
+    For holding a pose outside a run (tests, a flight test's set-up); a controller returns a
+    ``Command`` instead, which the simulation applies."""
     idx, d = sim.index, sim.data
     d.act[idx.hip_act_state[leg]] = angle
     d.ctrl[idx.hip_pos_act[leg]] = speed
@@ -97,14 +102,21 @@ def nearest_turn(angle: float, reference: float) -> float:
 class Gait:
     """Walks the robot with a Buehler clock: a controller for ``Simulation``.
 
-    ``start(sim)`` begins with a ``ramp_s`` glide from the legs' present angles to the clock's
-    first pose (no jolt), after which the clock runs. Only segment boundaries need Python.
+    ``start(sim)`` arms it: its first event, at once, glides the legs over ``ramp_s`` from their
+    present angles to the clock's first pose (no jolt), after which the clock runs. Only
+    segment boundaries need Python. A controller that drives the gait itself (the pilot) calls
+    ``command(sim, step, out)`` to have its leg commands written into its own ``Command``.
     """
 
     def __init__(self, clock: BuehlerClock | None = None, ramp_s: float = 0.3):
         self.clock = clock or BuehlerClock()
         self.ramp_s = ramp_s
         self.active = False
+        self._ramp: dict[int, tuple[float, float]] = {}
+        self._ramp_steps = 1
+        self._clock_start = 0
+        self._turns = np.zeros(len(LEGS))
+        self._next = 0
 
     def start(self, sim) -> None:
         dt = sim.dt
@@ -113,12 +125,13 @@ class Gait:
         self._clock_start = sim.step + self._ramp_steps  # step at which clock time is 0
         q = sim.data.qpos[sim.index.hip_qpos]
         self._turns = np.zeros(len(LEGS))
+        self._ramp = {}
         for leg, shift in enumerate(LEG_PHASE):
             first = self.clock.angle(0.0, shift)
             target = nearest_turn(first, q[leg])
             self._turns[leg] = target - first
-            command_hip(sim, leg, q[leg], (target - q[leg]) / (self._ramp_steps * dt))
-        self._next = self._clock_start
+            self._ramp[leg] = (q[leg], (target - q[leg]) / (self._ramp_steps * dt))
+        self._next = sim.step  # the ramp goes out at the first event, now
 
     def stop(self) -> None:
         self.active = False
@@ -126,15 +139,27 @@ class Gait:
     def next_event(self, step: int) -> int | None:
         return self._next if self.active else None
 
-    def update(self, sim, step: int) -> None:
+    def update(self, sim, step: int) -> Command | None:
+        out = Command()
+        self.command(sim, step, out)
+        return out if out.hips else None
+
+    def command(self, sim, step: int, out: Command) -> None:
+        """This event's leg commands, into ``out`` (nothing before the next event)."""
         if not self.active or step < self._next:
+            return
+        if self._ramp:  # the first event: the glide to the clock's first pose
+            out.hips.update(self._ramp)
+            self._ramp = {}
+            self._next = self._clock_start
             return
         dt = sim.dt
         t = (step - self._clock_start) * dt
         probe = t + 0.5 * dt  # the segment this step starts
         nxt = math.inf
+        hips = out.hips
         for leg, shift in enumerate(LEG_PHASE):
             angle = self.clock.angle(t, shift) + self._turns[leg]
-            command_hip(sim, leg, angle, self.clock.speed(probe, shift))
+            hips[leg] = (angle, self.clock.speed(probe, shift))
             nxt = min(nxt, self.clock.next_switch(probe, shift))
         self._next = self._clock_start + max(step - self._clock_start + 1, round(nxt / dt))

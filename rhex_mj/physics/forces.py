@@ -19,7 +19,7 @@ Where we follow the thesis and where not:
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
@@ -102,9 +102,11 @@ class AirAndGround:
 class ForceModel:
     """All added forces for one compiled model; call it as MuJoCo's passive callback.
 
-    Set ``throttle[i]`` (0..1) for thruster i from a controller; read back ``thrust_n``,
-    ``drag_n``, ``resistance_n`` and ``ground_contact`` for logging. Values are those of the
-    last step.
+    ``throttle[i]`` (0..1) is thruster i's input: ``Simulation.apply`` sets it from the
+    controllers' commands. Read back ``thrust_n``, ``drag_n``, ``resistance_n`` and
+    ``ground_contact`` for logging; values are those of the last step. ``on_contact_begin``, if
+    set, is called as ``(model, data)`` in the step in which contact begins after a step with
+    none (``physics.touchdown``).
     """
 
     model: mujoco.MjModel
@@ -153,6 +155,7 @@ class ForceModel:
         self.drag_n = 0.0
         self.resistance_n = 0.0
         self.ground_contact = False
+        self.on_contact_begin: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None
 
     def set_thrust_scale(self, scale: float) -> None:
         """Every thruster's full-throttle thrust = its rating x ``scale`` (a thrust scatter or a
@@ -193,6 +196,8 @@ class ForceModel:
         qfrc[dz] += drag
         self.drag_n = drag
         contact = d.ncon > 0
+        if contact and not self.ground_contact and self.on_contact_begin is not None:
+            self.on_contact_begin(m, d)
         self.ground_contact = contact
         if contact:
             dx = self._dof_x

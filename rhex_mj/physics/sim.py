@@ -5,8 +5,13 @@ chunks of ``mj_step(m, d, nstep=n)``: Python runs only where something must happ
 controller's event, a log sample), so a walk costs little more than MuJoCo's own stepping.
 
 A controller is any object with ``next_event(step) -> int | None`` (the next step at which it
-wants to run, or None) and ``update(sim, step)``. Each log sample also checks the state: a NaN
-or a MuJoCo warning stops the run with a ``DivergenceError`` saying when and what.
+wants to run, or None) and ``update(sim, step) -> Command | None``: it reads the robot through
+the simulation's named accessors (``body_height()``, ``legs_in_contact()``, ...) and *returns*
+what it wants (a ``Command``: throttle per thruster, hip set-angles and set-speeds), which the
+simulation applies (``apply``) before the next physics step; nothing else writes the throttle.
+Each log sample also checks the state: a NaN or a MuJoCo warning stops the run with a
+``DivergenceError`` saying when and what. ``touchdowns`` lists every step in which the robot's
+contact with the world began (``physics.touchdown``).
 """
 
 from __future__ import annotations
@@ -14,13 +19,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from rhex_mj.errors import DivergenceError
+from rhex_mj.output import atomic_write_text
 from rhex_mj.physics.forces import ForceModel, installed
-from rhex_mj.physics.model import RobotIndex
+from rhex_mj.physics.model import LEGS, RobotIndex
+from rhex_mj.physics.touchdown import Touchdown, TouchdownRecorder
 
 LOG_COLUMNS = ("t", "x", "z", "pitch_deg", "yaw_deg", "vx", "vz", "thrust_n", "drag_n",
                "ground_contact")
@@ -39,6 +47,26 @@ _WARNINGS = [(int(getattr(mujoco.mjtWarning, name)), name)
              for name in dir(mujoco.mjtWarning) if name.startswith("mjWARN_")]
 
 
+@dataclass(slots=True)
+class Command:
+    """What a controller asks for at one of its events; ``Simulation.apply`` carries it out.
+
+    ``throttle``: every thruster's throttle (one number) or one per thruster, 0..1; None leaves
+    them as they are. ``hips``: leg (index into ``model.LEGS``) -> (set-angle rad, set-speed
+    rad/s) of its hip servo; MuJoCo's intvelocity servo integrates the set-angle on at the
+    set-speed until the next command. Legs not named keep what they had."""
+
+    throttle: float | Sequence[float] | None = None
+    hips: dict[int, tuple[float, float]] = field(default_factory=dict)
+
+    def hip(self, leg: int, angle: float, speed: float) -> None:
+        """Point hip ``leg``'s servo at ``angle`` (rad), moving on at ``speed`` (rad/s)."""
+        self.hips[leg] = (angle, speed)
+
+    def __bool__(self) -> bool:
+        return self.throttle is not None or bool(self.hips)
+
+
 @dataclass
 class Log:
     """A time series sampled at a fixed rate: ``columns`` and a 2-D array ``rows``."""
@@ -54,15 +82,17 @@ class Log:
 
     def write_csv(self, path) -> None:
         """Write as CSV with a header line (to a temporary name first, then renamed)."""
-        from rhex_mj.output import atomic_write_text
-
         lines = [",".join(self.columns)]
         lines += [",".join(f"{v:.6g}" for v in row) for row in self.rows]
         atomic_write_text(path, "\n".join(lines) + "\n")
 
 
 class Simulation:
-    """A compiled model, its data, the added forces and the controllers that drive it."""
+    """A compiled model, its data, the added forces and the controllers that drive it.
+
+    ``mission`` is whatever the mission that built this simulation keeps beside it for running
+    and judging it (``missions.hybrid.Mission``: obstacle, design, airframe, pilot, monitor,
+    endurance); None for a bare simulation (a flight test, the viewer on an XML)."""
 
     def __init__(self, model: mujoco.MjModel, forces: ForceModel | None = None,
                  controllers: Sequence = (), log_hz: float = 100.0, keyframe: str | None = "stand",
@@ -81,7 +111,44 @@ class Simulation:
         self.extra_columns = list(extra_columns)
         self.columns = LOG_COLUMNS + tuple(name for name, _ in self.extra_columns)
         self.start_x_m, self.start_dz_m = start_x_m, start_dz_m
+        self.mission: Any = None
+        self.touchdowns: list[Touchdown] = []
+        """One per physics step in which robot-world contact began after a step with none."""
+        self.throttle_override: float | None = None
+        """While set (0..1), every thruster runs at this instead of what controllers command
+        (the viewer's thrust key); ``override_throttle`` sets it."""
+        self.commanded_throttle = np.zeros(len(self.forces.thrusters))
+        """What the controllers last asked for, per thruster (applied unless overridden)."""
+        self.forces.on_contact_begin = TouchdownRecorder(model, self.data, self.index, self.touchdowns)
+        self._bind_views()
+        self.step = 0
         self.reset()
+
+    def _bind_views(self) -> None:
+        """Flat memoryviews on the MjData arrays the accessors and ``apply`` read and write:
+        indexing one gives a Python float (no numpy scalar), which keeps per-event reads cheap."""
+        d, idx = self.data, self.index
+        self._qpos = memoryview(d.qpos)
+        self._qvel = memoryview(d.qvel)
+        self._act = memoryview(d.act)
+        self._ctrl = memoryview(d.ctrl)
+        self._sensor = memoryview(d.sensordata)
+        self._hip_act = [int(i) for i in idx.hip_act_state]
+        self._hip_ctrl = [(int(p), int(v)) for p, v in zip(idx.hip_pos_act, idx.hip_vel_act)]
+        self._qx, self._qz = idx.qpos_x, idx.qpos_z
+        self._qpitch, self._qyaw = idx.qpos_pitch, idx.qpos_yaw
+        self._vx, self._vz, self._vpitch = idx.dof_x, idx.dof_z, idx.dof_pitch
+        m = self.model
+        adr = []
+        for leg in LEGS:
+            sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"contact_{leg}")
+            if sid < 0 or m.sensor_type[sid] != mujoco.mjtSensor.mjSENS_CONTACT:
+                adr = None  # a model without the six leg contact sensors: read MuJoCo's contacts
+                break
+            adr.append(int(m.sensor_adr[sid]))
+        self._contact_adr = adr
+        leg_bodies = {int(b): i for i, b in enumerate(idx.leg_bodies)}
+        self._geom_leg = {int(g): leg_bodies.get(int(m.geom_bodyid[g])) for g in idx.robot_geoms}
 
     # -- state -----------------------------------------------------------------------------
     def reset(self) -> None:
@@ -95,9 +162,15 @@ class Simulation:
             mujoco.mj_resetData(m, d)
         d.qpos[self.index.qpos_x] += self.start_x_m  # the keyframe, moved to the start
         d.qpos[self.index.qpos_z] += self.start_dz_m
-        self.forces.throttle[:] = 0.0
+        self.commanded_throttle[:] = 0.0
+        self.forces.throttle[:] = 0.0 if self.throttle_override is None else self.throttle_override
         with installed(self.forces):
             mujoco.mj_forward(m, d)
+        del self.touchdowns[:]  # the reset's own contact is no touchdown
+        # the root slides measure from the torso's place in the XML: world = joint + offset
+        pos = d.xpos[self.index.torso]
+        self._x_off = float(pos[0] - d.qpos[self.index.qpos_x])
+        self._z_off = float(pos[2] - d.qpos[self.index.qpos_z])
         self.step = 0
         self._rows: list[tuple] = []
         self._warning_stats = [d.warning[i] for i, _ in _WARNINGS]  # views into d, read cheaply
@@ -108,17 +181,93 @@ class Simulation:
     def time(self) -> float:
         return self.step * self.dt
 
+    # -- what controllers read (named, as dm_control's Physics accessors) --------------------
     def body_pos(self) -> np.ndarray:
+        """The body centre's world position (x, y, z), m (a view into MuJoCo's data)."""
         return self.data.xpos[self.index.torso]
+
+    def body_x(self) -> float:
+        """The body centre's world x, m."""
+        return self._qpos[self._qx] + self._x_off
+
+    def body_height(self) -> float:
+        """The body centre's world z, m."""
+        return self._qpos[self._qz] + self._z_off
+
+    def body_velocity(self) -> tuple[float, float]:
+        """The body centre's (v_x, v_z), m/s."""
+        qvel = self._qvel
+        return qvel[self._vx], qvel[self._vz]
 
     @property
     def pitch(self) -> float:
-        """Body pitch, rad, nose up positive (SPEC §1)."""
-        return float(self.data.qpos[self.index.qpos_pitch])
+        """Body pitch, rad, nose up positive (the root pitch hinge turns about -y)."""
+        return self._qpos[self._qpitch]
+
+    def pitch_rate(self) -> float:
+        """d(pitch)/dt, rad/s."""
+        return self._qvel[self._vpitch]
 
     @property
     def yaw(self) -> float:
-        return float(self.data.qpos[self.index.qpos_yaw])
+        """Body yaw, rad, about world z."""
+        return self._qpos[self._qyaw]
+
+    def hip_set_angles(self) -> list[float]:
+        """Each hip servo's integrated set-angle (``LEGS`` order), rad: where it is pulling the leg."""
+        act = self._act
+        return [act[i] for i in self._hip_act]
+
+    def legs_in_contact(self) -> list[bool]:
+        """Whether each leg (``LEGS`` order) touches the world, from the XML's ``contact_*``
+        sensors (as of the last physics step)."""
+        if self._contact_adr is None:
+            touching = [False] * len(LEGS)
+            d = self.data
+            for i in range(d.ncon):
+                c = d.contact[i]
+                for g in (c.geom1, c.geom2):
+                    leg = self._geom_leg.get(g)
+                    if leg is not None:
+                        touching[leg] = True
+            return touching
+        sensor = self._sensor
+        return [sensor[a] > 0.0 for a in self._contact_adr]
+
+    def in_contact(self) -> bool:
+        """Whether any part of the robot touches the world: a leg (its ``contact_*`` sensor) or
+        the body (MuJoCo's contact list: the body has no sensor, and robot geoms only ever
+        touch the world)."""
+        adr = self._contact_adr
+        if adr is not None:
+            sensor = self._sensor
+            for a in adr:
+                if sensor[a] > 0.0:
+                    return True
+        return self.data.ncon > 0
+
+    # -- what controllers ask for ------------------------------------------------------------
+    def apply(self, command: Command) -> None:
+        """Carry out a controller's ``Command``: the thrusters' throttle (unless overridden) and
+        the hip servos' set-angles and set-speeds. The one place that writes them in a run."""
+        if command.throttle is not None:
+            self.commanded_throttle[:] = command.throttle
+            if self.throttle_override is None:
+                self.forces.throttle[:] = command.throttle
+        if command.hips:
+            act, ctrl = self._act, self._ctrl
+            hip_act, hip_ctrl = self._hip_act, self._hip_ctrl
+            for leg, (angle, speed) in command.hips.items():
+                act[hip_act[leg]] = angle
+                p, v = hip_ctrl[leg]
+                ctrl[p] = speed
+                ctrl[v] = speed
+
+    def override_throttle(self, value: float | None) -> None:
+        """Run every thruster at ``value`` (0..1) whatever the controllers ask, or (None) go back
+        to what they last asked for."""
+        self.throttle_override = None if value is None else float(value)
+        self.forces.throttle[:] = self.commanded_throttle if value is None else value
 
     # -- logging and health ----------------------------------------------------------------
     def sample(self) -> None:
@@ -165,7 +314,11 @@ class Simulation:
                 for c in self.controllers:
                     nxt = c.next_event(self.step)
                     if nxt is not None and nxt <= self.step:
-                        c.update(self, self.step)
+                        command = c.update(self, self.step)
+                        if command is None:
+                            command = _unreturned_command(c, self.step)
+                        if command is not None:
+                            self.apply(command)
                 target = min(end, (self.step // self.log_every + 1) * self.log_every)
                 for c in self.controllers:
                     nxt = c.next_event(self.step)
@@ -195,3 +348,11 @@ class Simulation:
         self.sample()
         return self.log()
 
+
+def _unreturned_command(controller, step: int) -> Command | None:
+    """The command ``controller`` made at ``step`` if a wrapper around it dropped ``update``'s
+    return value (a controller that returns its commands also keeps the last one as
+    ``command``, made at ``command_step``): applied once, in the step it was made for."""
+    if getattr(controller, "command_step", None) == step:
+        return getattr(controller, "command", None)
+    return None

@@ -1,0 +1,122 @@
+"""The legs' patterns: glides on the ground and the flight pattern of three left/right pairs.
+
+Each pattern commands the hip servos at the pilot's events: the set-angle where the pattern is
+now and the set-speed that carries it to where the pattern is at the next event, so MuJoCo's
+intvelocity servo integrates the motion exactly in between. A pattern writes its leg commands
+into the event's ``Command`` (``command.hip(leg, angle, speed)``); the simulation applies it.
+
+Why the flight pattern is what it is (every number computed from the model, nothing typed in):
+
+- **pairs half a turn apart**: a spinning leg is a pendulum under thrust, and its swinging CoM
+  torques the body. The two legs of a spinning pair fly half a turn apart, so their combined
+  CoM stays on the hip axis whatever their common angle: the body feels no torque from their
+  spinning, only the motors' torque;
+- **tabs**: only thrust acting through a CoM offset can change the robot's angular momentum in
+  the air. A tab pair tilted a little off the trim moves the CoM off the thrust line, and the
+  thrust then torques the body: the pilot steers the robot's angular momentum with it.
+"""
+
+from __future__ import annotations
+
+import math
+
+from rhex_mj.physics.sim import Command
+
+PAIRS = ((0, 1), (2, 3), (4, 5))
+"""Left/right leg pairs (indices into ``model.LEGS``): front, middle, rear."""
+FRONT = 0
+"""The front pair, the wheel: the pitch PD's torque goes through its hip motors."""
+
+WHEEL, FLYWHEEL, TAB = "wheel", "flywheel", "tab"
+"""The roles a pair can fly in (see ``Pairs``)."""
+
+
+def smoothstep(s: float) -> float:
+    """0 -> 1 with zero slope at both ends (for glides without a jolt)."""
+    if s <= 0.0:
+        return 0.0
+    if s >= 1.0:
+        return 1.0
+    return s * s * (3.0 - 2.0 * s)
+
+
+class Glide:
+    """Every leg from its set-angle to ``target`` at constant speed, then held (on the ground)."""
+
+    def __init__(self, t0: float, start, target, seconds: float):
+        self.t0, self.span = t0, seconds
+        self.start = [float(a) for a in start]
+        self.target = [float(a) for a in target]
+
+    def command(self, out: Command, t: float, dt: float) -> bool:
+        """Command the legs into ``out``; True once the glide is over (the legs then hold still)."""
+        s0 = min(1.0, (t - self.t0) / self.span) if self.span > 0 else 1.0
+        s1 = min(1.0, (t + dt - self.t0) / self.span) if self.span > 0 else 1.0
+        hips = out.hips
+        for leg, (a, b) in enumerate(zip(self.start, self.target)):
+            hips[leg] = (a + s0 * (b - a), (s1 - s0) * (b - a) / dt)
+        return s0 >= 1.0
+
+
+class Pairs:
+    """The flight pattern: each left/right pair about a common angle, in one of three roles.
+
+    - ``wheel`` (the front pair): half a turn apart; its common speed is the pitch PD's;
+    - ``flywheel``: half a turn apart, spinning to hold momentum the legs had (walking take-off);
+    - ``tab``: both legs together at a set angle near the trim, moving the CoM a little off the
+      thrust line so that the thrust torques the body: the one way to change the robot's
+      angular momentum in the air (the pilot uses it to steer the legs' speeds where it wants).
+
+    A pair's half-split (half the angle between its legs) glides from its value at the switch to
+    pi/2 + k pi (spinning pairs: equal and opposite moves, no net momentum) or to 0 (tabs). Every
+    pair's common angle is integrated event by event at the speed set for the interval."""
+
+    def __init__(self, t0: float, angles, roles: tuple[str, str, str], blend_s: float):
+        self.t0, self.blend_s, self.roles = t0, blend_s, roles
+        self.t = t0
+        self.common, self.split0, self.split1 = [], [], []
+        for (left, right), role in zip(PAIRS, roles):
+            c, s = 0.5 * (angles[left] + angles[right]), 0.5 * (angles[left] - angles[right])
+            self.common.append(c)
+            self.split0.append(s)
+            self.split1.append(math.pi * round(s / math.pi) if role == TAB else  # legs together
+                               math.pi / 2 + math.pi * round((s - math.pi / 2) / math.pi))
+        self.speed = [0.0, 0.0, 0.0]
+
+    def advance(self, t: float) -> None:
+        """Carry every common angle to time t at the speeds it ran since."""
+        dt = t - self.t
+        for p in range(3):
+            self.common[p] += self.speed[p] * dt
+        self.t = t
+
+    def steer(self, pair: int, angle: float, dt: float, max_speed: float) -> None:
+        """Set a pair's speed so its common angle reaches ``angle`` in ``dt`` (speed-limited)."""
+        v = (angle - self.common[pair]) / dt
+        self.speed[pair] = max(-max_speed, min(max_speed, v))
+
+    def pair_angles(self, p: int, t: float) -> tuple[float, float]:
+        """(left, right) angles of pair p at time t."""
+        w = smoothstep((t - self.t0) / self.blend_s)
+        c = self.common[p] + self.speed[p] * (t - self.t)
+        s = self.split0[p] + w * (self.split1[p] - self.split0[p])
+        return c + s, c - s
+
+    def angles(self, t: float) -> list[float]:
+        out = [0.0] * 6
+        for p, (left, right) in enumerate(PAIRS):
+            out[left], out[right] = self.pair_angles(p, t)
+        return out
+
+    def blending(self, t: float) -> bool:
+        return t - self.t0 < self.blend_s + 1e-9
+
+    def command(self, out: Command, t: float, dt: float, pairs=(0, 1, 2)) -> None:
+        """Command the legs of ``pairs`` into ``out`` (a pair not commanded turns on at its last
+        speed, as ``advance`` assumes)."""
+        hips = out.hips
+        for p in pairs:
+            (l0, r0), (l1, r1) = self.pair_angles(p, t), self.pair_angles(p, t + dt)
+            left, right = PAIRS[p]
+            hips[left] = (l0, (l1 - l0) / dt)
+            hips[right] = (r0, (r1 - r0) / dt)

@@ -1,0 +1,78 @@
+"""Touchdowns, measured in the physics step where the robot's contact with the world begins.
+
+A landing is judged on how fast the robot was sinking when it hit, and that is only known in
+the step in which MuJoCo first finds the contact: one step later the contact impulse has
+already braked the body, and at the pilot's next control tick (up to 5 ms later at 200 Hz) the
+legs have taken much of the speed. So ``ForceModel`` (which runs in every step anyway, as the
+passive-force callback, after MuJoCo's collision detection) notices the step in which contact
+begins after a step with none and calls ``TouchdownRecorder``, which writes one ``Touchdown``:
+the body's state at the start of that step (before the contact force acts) and the names of the
+geoms touching. A step with contact after a step with contact costs one comparison.
+
+Robot geoms only ever touch the world (``assets/rhex.xml``: contype 2, conaffinity 1), so any
+contact MuJoCo lists is one between a robot geom and a world geom.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+
+from rhex_mj.physics.model import RobotIndex
+
+
+@dataclass(frozen=True)
+class Touchdown:
+    """The robot's state in the physics step in which its contact with the world began.
+
+    Velocities are the body centre's at the start of that step, before the contact acts."""
+
+    t_s: float  # time of that step's start (step x timestep), s
+    step: int  # the physics step's number since the reset
+    x_m: float  # body centre, world frame
+    z_m: float
+    vx_mps: float
+    sink_speed_mps: float  # -v_z: > 0 moving down
+    speed_mps: float  # |(v_x, v_z)|
+    pitch_deg: float  # nose up positive
+    geoms: tuple[str, ...]  # robot geoms touching (unnamed ones as "geom <id>")
+    others: tuple[str, ...]  # world geoms touched
+
+
+class TouchdownRecorder:
+    """Appends a ``Touchdown`` to ``records`` when called by the force callback (``ForceModel``'s
+    ``on_contact_begin``) in the step where contact begins; only for the one ``MjData`` it
+    watches."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, index: RobotIndex,
+                 records: list[Touchdown]):
+        self.data, self.records = data, records
+        self._index = index
+        self._dt = float(model.opt.timestep)
+        self._robot = {int(g) for g in index.robot_geoms}
+        self._names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom {g}"
+                       for g in range(model.ngeom)]
+
+    def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if d is not self.data:
+            return
+        idx = self._index
+        step = round(d.time / self._dt)
+        vx, vz = float(d.qvel[idx.dof_x]), float(d.qvel[idx.dof_z])
+        pos = d.xpos[idx.torso]
+        robot: list[str] = []
+        world: list[str] = []
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for mine, other in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if mine in self._robot and other not in self._robot:
+                    for name, into in ((self._names[mine], robot), (self._names[other], world)):
+                        if name not in into:
+                            into.append(name)
+        self.records.append(Touchdown(
+            t_s=step * self._dt, step=step, x_m=float(pos[0]), z_m=float(pos[2]), vx_mps=vx,
+            sink_speed_mps=-vz, speed_mps=math.hypot(vx, vz),
+            pitch_deg=math.degrees(float(d.qpos[idx.qpos_pitch])),
+            geoms=tuple(robot), others=tuple(world)))
