@@ -208,3 +208,215 @@ def test_bad_command_line_exits_2_without_a_traceback(capsys, tmp_path):
     with pytest.raises(SystemExit) as exc:
         main(["wall", "--battery", "zero"])
     assert exc.value.code == 2
+
+
+# -- the verdict is about the landing (issue 9 §1) ---------------------------------------------------
+
+class StepWatch:
+    """An independent per-step record: a controller that looks after every physics step.
+
+    After ``mj_step`` MuJoCo's contact list is the one its collision found at the start of that
+    step; so the first look that sees contacts after a look with none means contact began in
+    the step that started at the previous look, and that look's velocity is the one the body
+    had then."""
+
+    def __init__(self):
+        self.onsets: list[tuple[float, float, float]] = []  # (t, sink speed, speed)
+        self._prev = None
+
+    def next_event(self, step):
+        return step
+
+    def update(self, sim, step):
+        d, idx = sim.data, sim.index
+        now = (sim.time, -float(d.qvel[idx.dof_z]), float(np.hypot(d.qvel[idx.dof_x], d.qvel[idx.dof_z])))
+        if self._prev is not None and d.ncon > 0 and self._prev_ncon == 0:
+            self.onsets.append(self._prev)
+        self._prev, self._prev_ncon = now, d.ncon
+        return None
+
+
+def _run_watched(monkeypatch, name, overrides=None):
+    """run_mission with a ``StepWatch`` beside the mission's controllers."""
+    from rhex_mj.missions import hybrid
+
+    watch = StepWatch()
+    build_ = hybrid.build
+
+    def build_watched(*args, **kwargs):
+        sim = build_(*args, **kwargs)
+        sim.controllers.append(watch)
+        return sim
+
+    monkeypatch.setattr(hybrid, "build", build_watched)
+    summary, log, sim = run_mission(name, overrides)
+    if not hasattr(sim, "touchdowns"):
+        pytest.skip("the simulation keeps no per-step touchdown record yet (physics.touchdown)")
+    return summary, log, sim, watch
+
+
+def _first_after(onsets, t0):
+    return next(o for o in onsets if o[0] > t0)
+
+
+@pytest.mark.parametrize("name", ["wall", "pond"])
+def test_the_touchdown_reported_is_the_sink_speed_in_the_step_contact_began(monkeypatch, name):
+    summary, log, sim, watch = _run_watched(monkeypatch, name)
+    assert summary["success"], summary["failure_reason"]
+    t, sink, _ = _first_after(watch.onsets, summary["takeoff_time_s"])
+    assert summary["landing_time_s"] == pytest.approx(t, abs=1e-9)
+    assert summary["touchdown_speed_mps"] == pytest.approx(sink, rel=1e-9)
+    # a control tick later the legs have braked the body: the log's next sample is slower
+    later = log["t"] > t
+    assert -log["vz"][later][0] < summary["touchdown_speed_mps"]
+
+
+def test_a_hard_landing_is_failed_on_its_impact_speed(monkeypatch):
+    hard = {"pilot.touchdown_rate_mps": 1.8, "pilot.descent_rate_mps": 1.8,
+            "pilot.descent_gain_per_s": 20.0}
+    summary, log, sim, watch = _run_watched(monkeypatch, "wall", hard)
+    t, sink, _ = _first_after(watch.onsets, summary["takeoff_time_s"])
+    assert summary["success"] is False
+    assert f"hard landing: {sink:.1f} m/s" in summary["failure_reason"]
+    assert "hard landing: 1.9 m/s" in summary["failure_reason"]  # issue 9: it hits at 1.87 m/s
+    assert summary["touchdown_speed_mps"] == pytest.approx(sink, rel=1e-9)
+    # the mission ends once the failure is certain (plus mission.after_failure_s)
+    assert summary["ended_because"] == "failure certain"
+    assert summary["sim_time_s"] == pytest.approx(t + 1.0, abs=0.11)
+
+
+def test_a_walking_take_off_at_the_pond_is_called_a_crash(monkeypatch):
+    summary, log, sim, watch = _run_watched(monkeypatch, "pond", {"pilot.takeoff": "walk"})
+    reason = summary["failure_reason"]
+    assert summary["success"] is False and summary["crashed"] is True
+    t, _, speed = _first_after(watch.onsets, summary["takeoff_time_s"])
+    before = (log["t"] >= summary["takeoff_time_s"]) & (log["t"] <= t)
+    assert np.abs(log["pitch_deg"][before]).max() > 90  # it tumbled before it hit
+    assert reason.startswith("crashed: it tumbled in the air (|pitch| past 90 deg")
+    assert f"hit the far bank at {speed:.1f} m/s" in reason
+    assert summary["touchdown_impact_speed_mps"] == pytest.approx(speed, rel=1e-9)
+
+
+# -- a mission lasts as long as its job (issue 9 §2) -------------------------------------------------
+
+def test_the_wall_ends_once_the_robot_stands_on_the_top(wall):
+    summary, log, sim = wall
+    assert summary["ended_because"] == "job done" and summary["final_phase"] == "stand"
+    hold = sim.mission.spec.success.hold_s
+    stood = sim.mission.pilot.done_at  # when the pilot's last phase (stand) began
+    assert summary["sim_time_s"] == pytest.approx(stood + hold, abs=0.11)
+    last = log["t"] >= summary["sim_time_s"] - hold
+    assert (log["z"][last] > summary["wall_height_m"]).all()
+
+
+def test_the_pond_ends_once_the_robot_has_walked_on(pond):
+    summary, log, sim = pond
+    assert summary["ended_because"] == "job done"
+    walk_on = sim.mission.spec.success.walk_on_m
+    x_td, hold = summary["touchdown_x_m"], sim.mission.spec.success.hold_s
+    walked = log["t"][np.flatnonzero(log["x"] - x_td >= walk_on)[0]]
+    assert summary["sim_time_s"] == pytest.approx(walked + hold, abs=0.12)
+
+
+def test_the_time_cap_comes_from_the_battery_and_seconds_overrides_it():
+    sim = build(MissionSpec.load("wall"))
+    ms = sim.mission
+    air, charge = ms.airframe, ms.pilot.battery
+    hover_s = charge.endurance_s / (air.weight_n / air.max_thrust_n) ** 1.5  # I ~ u^1.5
+    assert ms.time_cap_s > hover_s and ms.time_cap_s < hover_s + 20.0
+    assert "derived" in ms.time_cap_source
+    summary, _, _ = run_mission("wall", seconds=5.0)
+    assert summary["sim_time_s"] == pytest.approx(5.0) and summary["ended_because"] == "time cap"
+    assert summary["failure_reason"].startswith("never landed: still climb")
+    assert "time cap of 5 s ran out (--seconds" in summary["failure_reason"]
+    capped, _, _ = run_mission("wall", {"mission.seconds": 6.0})
+    assert capped["sim_time_s"] == pytest.approx(6.0) and "(mission.seconds" in capped["failure_reason"]
+
+
+# -- spec wiring, obstacles as types, user errors (issue 10, issue 9 §3 and §6) ---------------------
+
+def _mission_cli(*args, cwd=None):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", "rhex_mj.mission", *args, "--quiet"],
+                          capture_output=True, text=True, timeout=120, cwd=cwd)
+
+
+def _own_copy(tmp_path, name, replace):
+    text = (MISSIONS_DIR / f"{name}.toml").read_text()
+    text = text.replace(f'world = "{name}.xml"', f'world = "{MISSIONS_DIR / (name + ".xml")}"')
+    for old, new in replace.items():
+        assert old in text, old
+        text = text.replace(old, new)
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("where, words", [
+    ("file", "wall.toml: unknown key pilot.max_pich_deg (did you mean pilot.max_pitch_deg?)"),
+    ("--set", "--set: unknown key pilot.cruise_sped_mps (did you mean pilot.cruise_speed_mps?)"),
+])
+def test_a_typo_is_exit_2_with_did_you_mean(tmp_path, where, words):
+    if where == "file":
+        path = _own_copy(tmp_path, "wall", {"max_pitch_deg = 17.0": "max_pich_deg = 2.0"})
+        proc = _mission_cli(str(path))
+    else:
+        proc = _mission_cli("wall", "--set", "pilot.cruise_sped_mps=5.0")
+    assert proc.returncode == 2, proc.stderr
+    err = proc.stderr.strip()
+    assert "\n" not in err and "Traceback" not in err and words in err
+
+
+def test_the_wall_refuses_a_cruise_height_and_says_what_to_set(tmp_path):
+    proc = _mission_cli("wall", "--set", "pilot.cruise_height_m=5")
+    assert proc.returncode == 2
+    assert "the wall mission has no such key" in proc.stderr and "pilot.clearance_m" in proc.stderr
+
+
+def test_a_missing_world_and_zero_batteries_are_one_line_naming_the_file_and_key(tmp_path):
+    path = _own_copy(tmp_path, "wall", {})
+    path.write_text(path.read_text().replace(f'world = "{MISSIONS_DIR / "wall.xml"}"', 'world = "nowhere.xml"'))
+    proc = _mission_cli(str(path))
+    err = proc.stderr.strip()
+    assert proc.returncode == 2 and "\n" not in err and "Traceback" not in err
+    assert f"{path.name}: mission.world = 'nowhere.xml' names a missing file" in err
+    path = _own_copy(tmp_path, "pond", {"batteries = 2": "batteries = 0"})
+    proc = _mission_cli(str(path))
+    err = proc.stderr.strip()
+    assert proc.returncode == 2 and "\n" not in err
+    assert f"{path.name}: design.batteries must be >= 1 (got 0)" in err
+
+
+def test_a_bad_override_is_blamed_on_its_source():
+    with pytest.raises(RhexError, match=r"^missions/sweeps/x\.toml: pilot\.cruise_speed_mps must be > 0"):
+        run_mission("wall", {"pilot.cruise_speed_mps": -1.0}, source="missions/sweeps/x.toml")
+    with pytest.raises(RhexError, match=r"^--set: unknown key world\.wall_heigth_m \(did you mean world\.wall_height_m\?\)"):
+        run_mission("wall", {"world.wall_heigth_m": 9.0}, source="--set")
+
+
+@pytest.mark.parametrize("option, words", [(4, "38.1 cm rotor is wider than the 12 cm body"),
+                                           (5, "5S pack for a 6S motor")])
+def test_a_design_the_table_rules_out_says_so(capsys, option, words):
+    assert main(["wall", "--option", str(option)]) == 0
+    out = capsys.readouterr().out
+    assert "the design table rules this design out: " in out and words in out
+    summary, _, _ = run_mission("wall", {"design.option": option})
+    assert summary["design_fits"] is False and words in summary["design_fit_reasons"]
+    ok, _, _ = run_mission("wall", seconds=0.5)
+    assert ok["design_fits"] is True and ok["design_fit_reasons"] == []
+
+
+def test_no_mission_module_asks_an_obstacle_its_kind():
+    """Obstacles are types: what differs between the pond and the wall is in their classes."""
+    import re
+    from rhex_mj.missions import obstacles
+
+    for path in (MISSIONS_DIR.parent / "rhex_mj" / "missions").glob("*.py"):
+        text = path.read_text()
+        assert not re.search(r"isinstance\([^)]*\b(Pond|Wall)\b", text), path.name
+        assert not re.search(r"kind\s*==\s*['\"](pond|wall)['\"]", text), path.name
+    for cls in obstacles.KIND.values():
+        for method in ("of", "surface", "apply", "route", "watch", "landing_failure",
+                       "job_failure", "summary"):
+            assert callable(getattr(cls, method)), (cls.__name__, method)

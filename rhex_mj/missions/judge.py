@@ -51,6 +51,8 @@ class Contact:
     speed_mps: float
     pitch_deg: float
     others: tuple[str, ...] = ()  # world geoms touched
+    x_m: float | None = None  # body centre then (None: read from the log)
+    z_m: float | None = None
     measured_in_step: bool = True  # False: read at the pilot's next control tick
 
 
@@ -60,15 +62,15 @@ def contacts(sim) -> list[Contact]:
     records = getattr(sim, "touchdowns", None)
     if records is not None:
         return [Contact(float(r.t_s), float(r.sink_speed_mps), float(r.speed_mps),
-                        float(r.pitch_deg), tuple(r.others)) for r in records]
+                        float(r.pitch_deg), tuple(r.others), getattr(r, "x_m", None),
+                        getattr(r, "z_m", None)) for r in records]
     pilot = sim.mission.pilot
     found = []
     for rec in (pilot.collision, pilot.touchdown):
         if rec is None:
             continue
-        vz, vx = rec.get("vz"), rec.get("vx")
-        found.append(Contact(float(rec["t"]), -float(vz) if vz is not None else math.nan,
-                             math.hypot(vx, vz) if vz is not None else math.nan,
+        vz, vx = rec.get("vz", math.nan), rec.get("vx", math.nan)
+        found.append(Contact(float(rec["t"]), -float(vz), math.hypot(vx, vz),
                              float(rec.get("pitch_deg", math.nan)), (), measured_in_step=False))
     return sorted(found, key=lambda c: c.t_s)
 
@@ -122,7 +124,9 @@ def landing_of(sim, log_t, log_x, log_z) -> Landing | None:
         return None
     descend = descent_start(pilot)
     crash = descend is None or c.t_s < descend
-    return Landing(c, crash, float(np.interp(c.t_s, log_t, log_x)), float(np.interp(c.t_s, log_t, log_z)))
+    x = c.x_m if c.x_m is not None else float(np.interp(c.t_s, log_t, log_x))
+    z = c.z_m if c.z_m is not None else float(np.interp(c.t_s, log_t, log_z))
+    return Landing(c, crash, x, z)
 
 
 def crash_reason(sim, landing: Landing, t, pitch, flip_deg: float) -> str:
@@ -279,9 +283,12 @@ class Progress:
             return self.end_s
         if c is not None and label in GROUND_PHASES and pilot.done_at is not None:
             pos = sim.body_pos()
-            if self._touchdown_x is None:  # once: the body's x at the contact, from the log so far
-                log = sim.log()
-                self._touchdown_x = float(np.interp(c.t_s, log["t"], log["x"]))
+            if self._touchdown_x is None:  # once: the body's x at the contact
+                if c.x_m is not None:
+                    self._touchdown_x = c.x_m
+                else:  # from the log so far
+                    log = sim.log()
+                    self._touchdown_x = float(np.interp(c.t_s, log["t"], log["x"]))
             job = ms.obstacle.job_failure(float(pos[0]), float(pos[2]), self._touchdown_x, label, ok)
             if job is None:
                 self.met_since = t if self.met_since is None else self.met_since
