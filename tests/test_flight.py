@@ -9,10 +9,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex_mj.missions import flight_test as flight
+from rhex_mj import flight as flight_cli
+from rhex_mj.errors import run_cli
 from rhex_mj.hardware.catalog import default_catalog
+from rhex_mj.hardware.design import selected_design
+from rhex_mj.missions import flight_test as flight
+from rhex_mj.paths import ROBOT_XML
 from rhex_mj.physics.forces import GRAVITY_MPS2, KGF_N, AirAndGround
-from rhex_mj.physics.model import RobotIndex
+from rhex_mj.physics.model import RobotIndex, load_model, robot_mass
 
 OPTIONS = (1, 2, 3, 4, 5, 6, 7)
 
@@ -79,8 +83,7 @@ def test_altitude_at_10s_matches_the_vertical_equation(runs, option):
 def test_single_rotor_cannot_lift_and_yaws_45_in_the_analytic_time(runs, option):
     summary, log, sim = runs[option]
     assert summary["thrust_n"] < summary["weight_n"]
-    assert not summary["lifts_off"]
-    assert summary["z_end_m"] < -100  # falls (10 s, drag-limited)
+    assert not summary["lifts_off"] and not summary["tumbles"]
     torque = default_catalog().unit(option).torque_nm  # full throttle: the rated torque
     assert abs(summary["yaw_torque_nm"]) == pytest.approx(torque, rel=1e-9)
     inertia = yaw_inertia_by_parts(sim.model)
@@ -93,7 +96,7 @@ def test_single_rotor_cannot_lift_and_yaws_45_in_the_analytic_time(runs, option)
 
 def test_tandem_at_equal_throttles_rises_with_no_pitch_and_no_yaw(runs):
     summary, log, sim = runs[3]
-    assert summary["lifts_off"] and summary["z_end_m"] > 100
+    assert summary["lifts_off"] and not summary["tumbles"]
     assert summary["max_abs_pitch_deg"] < 0.01
     assert summary["max_abs_yaw_deg"] < 0.01
     assert summary["max_abs_x_m"] < 1e-3
@@ -101,16 +104,33 @@ def test_tandem_at_equal_throttles_rises_with_no_pitch_and_no_yaw(runs):
 
 def test_tandem_with_rear_at_0995_pitches_to_90_and_picks_up_yaw(tandem_pitch):
     summary, log, sim = tandem_pitch
-    assert 1.5 <= summary["t_pitch90_s"] <= 4.0  # thesis: about 3 s
     # first principles: the pitch torque 0.125 m x 0.5 % of one rotor's thrust, from rest
     unit = default_catalog().unit(3)
     torque = 0.125 * 0.005 * unit.thrust_kgf * KGF_N
     assert summary["pitch_torque_nm"] == pytest.approx(torque, rel=1e-9)
     alpha0 = math.radians(log["pitch_acc_dps2"][1])
     assert alpha0 == pytest.approx(torque / summary["pitch_inertia_kgm2"], rel=0.01)
-    assert summary["t_pitch90_s"] == pytest.approx(summary["t_pitch90_analytic_s"], rel=0.05)
+    # constant torque from rest: 90 deg at sqrt(pi I / tau) (the thesis's "about 3 s" is its
+    # own model's figure, beside ours in REPORT.md, not a bound here)
+    assert summary["t_pitch90_s"] == pytest.approx(
+        math.sqrt(math.pi * summary["pitch_inertia_kgm2"] / torque), rel=0.05)
     assert summary["max_abs_yaw_deg"] > 1.0  # the rotors' torque difference yaws the body
     assert summary["max_abs_x_m"] > 1.0  # pitched thrust carries it along x
+
+
+def test_tandem_at_0995_tumbles_and_is_not_said_to_lift_off(tandem_pitch, capsys):
+    """Issue 9 §6: it rises, pitches past 90 deg and falls; it tumbles, it does not lift off."""
+    summary, log, sim = tandem_pitch
+    t, pitch = log["t"], np.abs(log["pitch_deg"])
+    first = int(np.flatnonzero(pitch >= 90.0)[0])  # the first log sample past 90 deg
+    assert t[first - 1] < summary["t_pitch90_s"] <= t[first]
+    assert summary["tumbles"] and not summary["lifts_off"]
+    assert summary["z_end_m"] < 0 < summary["max_rise_m"] == pytest.approx(
+        log["z"].max() - log["z"][0])
+    assert flight_cli.main(["3", "--rear-throttle", "0.995", "--seconds", "4"]) == 0
+    out = capsys.readouterr().out
+    assert "lifts off" not in out
+    assert f"tumbles: |pitch| passes 90 deg at t = {summary['t_pitch90_s']:.2f} s" in out
 
 
 @pytest.mark.parametrize("option", (4, 5, 6, 7))
@@ -121,13 +141,23 @@ def test_coaxial_options_rise_with_no_yaw(runs, option):
     assert summary["max_abs_pitch_deg"] < 0.01
 
 
+def com_x_from_hips(model, angle):
+    """The system CoM's x from the torso, every leg at ``angle``, by MuJoCo's own kinematics."""
+    d = mujoco.MjData(model)
+    index = RobotIndex.of(model)
+    d.qpos[:] = 0.0
+    d.qpos[index.hip_qpos] = angle
+    mujoco.mj_kinematics(model, d)
+    mujoco.mj_comPos(model, d)
+    return float(d.subtree_com[index.torso][0] - d.xpos[index.torso][0])
+
+
 def test_trim_puts_the_com_on_the_thrust_line_and_is_needed(runs):
-    sim = runs[6][2]
-    m, d, index = sim.model, mujoco.MjData(sim.model), sim.index
-    angle = flight.trim_angle(m)
-    assert abs(flight.com_offset_x(m, d, index, angle)) < 1e-9
+    summary, log, sim = runs[6]
+    angle = math.radians(summary["trim_hip_angle_deg"])
+    assert abs(com_x_from_hips(sim.model, angle)) < 1e-9
     # legs straight down: the C-legs' bulge puts the CoM >1 mm ahead, enough to pitch it
-    assert flight.com_offset_x(m, d, index, 0.0) > 1e-3
+    assert com_x_from_hips(sim.model, 0.0) > 1e-3
     # a thin arc's CoM (2r/pi ahead, r below the hip) hangs under the hip at atan(2/pi)
     assert math.degrees(angle) == pytest.approx(math.degrees(math.atan(2 / math.pi)), abs=0.5)
 
@@ -145,7 +175,7 @@ def test_log_has_the_contract_columns(runs):
 
 def test_cli_writes_json_log_and_plots(tmp_path, capsys):
     out = tmp_path / "f.json"
-    rc = flight.main(["6", "--seconds", "2", "--json", str(out), "--log", str(tmp_path / "f.csv"),
+    rc = flight_cli.main(["6", "--seconds", "2", "--json", str(out), "--log", str(tmp_path / "f.csv"),
                       "--plot", str(tmp_path / "png")])
     assert rc == 0
     data = json.loads(out.read_text())
@@ -165,12 +195,18 @@ def test_cli_writes_json_log_and_plots(tmp_path, capsys):
     (["6", "--rear-throttle", "0.9"], "needs a tandem layout"),
     (["3", "--rear-throttle", "1.5"], "between 0 and 1"),
     (["6", "--seconds", "-1"], "must be a positive number"),
+    (["6", "--set", "design.batterys=2"], "--set: unknown key design.batterys (did you mean"),
+    (["6", "--set", "design.paylod_kg=0.5"], "did you mean design.payload_kg?"),
+    (["6", "--set", "pilot.cruise_speed_mps=1"], "--set: unknown key pilot.cruise_speed_mps"),
+    (["6", "--set", "design.batteries=0"], "--set: design.batteries must be >= 1 (got 0)"),
+    (["6", "--set", "design.payload_kg=-1"], "--set: design.payload_kg must be >= 0"),
+    (["6", "--set", "design.option=5"], "OPTION argument"),
+    (["6", "--set", "design.batteries"], "expected KEY=VALUE"),
+    (["6", "--set", "design.batteries=1"], "no leg pose puts the CoM on the thrust line"),
 ])
 def test_cli_bad_input_is_one_line_exit_2(argv, needle, capsys, tmp_path):
-    from rhex_mj.errors import run_cli
-
     try:
-        rc = run_cli(flight.main, argv + ["--json", str(tmp_path / "x.json")])
+        rc = run_cli(flight_cli.main, argv + ["--json", str(tmp_path / "x.json")])
     except SystemExit as exc:  # argparse usage errors exit directly
         rc = exc.code
     err = capsys.readouterr().err.strip()
@@ -179,12 +215,36 @@ def test_cli_bad_input_is_one_line_exit_2(argv, needle, capsys, tmp_path):
     assert not (tmp_path / "x.json").exists()
 
 
-def test_the_selected_setup_flies_with_its_masses():
-    """The whole setup (fans and packs in place, 4.76 kg) still obeys the vertical equation."""
-    from rhex_mj.hardware.design import selected_design
+def setup_mass_kg(option, battery, packs, payload_kg=0.0):
+    """The robot file's body and legs plus the catalog's pieces, packs and the payload."""
+    cat = default_catalog()
+    return (robot_mass(load_model(ROBOT_XML)) + 2 * cat.unit(option).mass_g / 1000
+            + packs * cat.battery(battery).mass_g / 1000 + payload_kg)
 
+
+def test_the_selected_setup_flies_with_its_masses():
+    """The whole setup (fans and packs in place) still obeys the vertical equation."""
     summary, log, sim = flight.run_flight(6, seconds=5.0, design=selected_design())
-    assert summary["mass_kg"] == pytest.approx(4.75952)
+    mass = setup_mass_kg(6, 1, 2)
+    assert summary["mass_kg"] == pytest.approx(mass)
     k = AirAndGround().drag_coefficient
-    assert summary["z_end_m"] == pytest.approx(rk4_rise(4.75952, summary["thrust_n"], k, 5.0), rel=0.01)
+    assert summary["z_end_m"] == pytest.approx(rk4_rise(mass, summary["thrust_n"], k, 5.0), rel=0.01)
     assert summary["max_abs_pitch_deg"] < 0.01 and summary["max_abs_yaw_deg"] < 0.01
+
+
+@pytest.mark.parametrize("settings, battery, packs, payload", [
+    (["design.batteries=4"], 1, 4, 0.0),
+    (["design.batteries=2", "design.payload_kg=0.5"], 1, 2, 0.5),
+    (["design.battery=3"], 3, 2, 0.0),
+])
+def test_set_flies_the_whole_setup_with_the_mission_files_names(tmp_path, settings, battery, packs,
+                                                                payload):
+    """``--set`` takes the ``[design]`` names a mission file uses; the mass follows the catalog."""
+    out = tmp_path / "f.json"
+    argv = ["6", "--seconds", "1", "--json", str(out)]
+    for text in settings:
+        argv += ["--set", text]
+    assert flight_cli.main(argv) == 0
+    data = json.loads(out.read_text())
+    assert data["mass_kg"] == pytest.approx(setup_mass_kg(6, battery, packs, payload))
+    assert data["weight_n"] == pytest.approx(data["mass_kg"] * GRAVITY_MPS2)

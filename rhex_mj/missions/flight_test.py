@@ -62,8 +62,9 @@ def trim_angle(model: mujoco.MjModel, thrusters) -> float:
     form, the root nearest straight down); raises if no angle reaches the line."""
     angle, left_m = Airframe.of(model, ForceModel(model, thrusters)).trim(range(len(LEGS)))
     if abs(left_m) > 1e-9:
-        raise RhexError(f"no leg pose puts the CoM on the thrust line (it stays {left_m:+.4f} m "
-                        "off it)")
+        raise RhexError(f"no leg pose puts the CoM on the thrust line: at the best one it stays "
+                        f"{left_m:+.4f} m off it (masses placed unevenly fore and aft, such as an "
+                        "odd number of packs, tip the body whatever the legs do)")
     return angle
 
 
