@@ -11,18 +11,16 @@ from __future__ import annotations
 
 import contextlib
 import sys
-import tomllib
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 from rhex_mj.errors import ArgumentParser, RhexError, positive_float, positive_int, run_cli
 from rhex_mj.media.frames import VideoSettings
 from rhex_mj.media.mission_plots import write_plots
 from rhex_mj.media.video import VideoRecorder, video_codec
-from rhex_mj.missions.config import MissionConfig
-from rhex_mj.missions.registry import MISSIONS, format_summary, run_mission
-from rhex_mj.missions.spec import parse_set
+from rhex_mj.missions.registry import (MISSIONS, format_summary, load_mission,
+                                       mission_time_cap_s, run_mission)
+from rhex_mj.missions.spec import Override, parse_set
 from rhex_mj.output import check_distinct, check_output_file, check_output_folder, write_json
 from rhex_mj.paths import RENDERS_DIR
 
@@ -60,50 +58,23 @@ def build_parser() -> ArgumentParser:
     return p
 
 
-def design_overrides(args) -> dict[str, Any]:
-    """``--option``/``--battery`` as mission-file overrides (only missions that fly have a design)."""
-    overrides = {}
+def design_overrides(args) -> list[Override]:
+    """``--option``/``--battery`` as overrides blamed on their options (only missions that fly
+    have a design)."""
+    overrides = []
     if args.option is not None:
-        overrides["design.option"] = args.option
+        overrides.append(Override("design.option", args.option, "--option"))
     if args.battery is not None:
-        overrides["design.battery"] = args.battery
+        overrides.append(Override("design.battery", args.battery, "--battery"))
     if overrides and MISSIONS.get(args.mission) == "rhex_mj.missions.ground":
         raise RhexError("--option and --battery apply to the missions that fly (pond, wall)")
     return overrides
 
 
-def set_overrides(texts: Sequence[str]) -> dict[str, Any]:
-    """``--set KEY=VALUE`` options as overrides (checked against the mission's spec at load)."""
-    return {o.key: o.value for o in map(parse_set, texts)}
-
-
-def mission_kind(target: str) -> str:
-    """The mission's name in its summary: the name given, or a mission file's ``mission.name``
-    (read leniently: a broken file is reported by the run itself)."""
-    if not target.endswith(".toml"):
-        return target
-    try:
-        name = tomllib.loads(Path(target).read_text()).get("mission", {}).get("name")
-    except (OSError, tomllib.TOMLDecodeError, AttributeError):
-        name = None
-    return name if isinstance(name, str) else Path(target).stem
-
-
-def planned_seconds(args, overrides) -> float | None:
-    """How long the run will be (for the video's progress bar), None where the file cannot say."""
-    if args.seconds is not None:
-        return args.seconds
-    try:
-        return MissionConfig.load(args.mission, overrides).number("mission.seconds", positive=True)
-    except (RhexError, KeyError, TypeError, ValueError):
-        return None
-
-
 class Outputs:
     """Where this run's files go, every place checked before anything is simulated."""
 
-    def __init__(self, args):
-        kind = mission_kind(args.mission)
+    def __init__(self, args, kind: str):
         self.json = check_output_file(args.json, "--json") if args.json else None
         self.log = check_output_file(args.log, "--log") if args.log else None
         self.plot = None
@@ -121,21 +92,21 @@ class Outputs:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    overrides = design_overrides(args)
-    sets = set_overrides(args.set)
-    overrides.update(sets)
-    out = Outputs(args)
+    overrides = design_overrides(args) + [parse_set(text) for text in args.set]
+    _, spec = load_mission(args.mission, overrides)  # a typo or a bad value: before any output
+    out = Outputs(args, spec.kind)
     video = None
     if out.video is not None:
         settings = VideoSettings(width=args.width, height=args.height, fps=args.fps,
-                                 camera=args.camera)
-        video = VideoRecorder(out.video, settings, seconds=planned_seconds(args, overrides),
+                                 camera=args.camera).check(video_codec(out.video))
+        video = VideoRecorder(out.video, settings,
+                              seconds=mission_time_cap_s(args.mission, overrides,
+                                                         seconds=args.seconds),
                               progress=not args.quiet and sys.stderr.isatty())
-    blame = {"source": "--set"} if sets else {}
     with video or contextlib.nullcontext():
         summary, log, sim = run_mission(args.mission, overrides, seconds=args.seconds,
                                         on_sample=video, progress=video is None and not args.quiet
-                                        and sys.stderr.isatty(), **blame)
+                                        and sys.stderr.isatty())
     if out.json:
         write_json(out.json, summary, "--json")
     if out.log:

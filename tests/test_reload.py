@@ -282,7 +282,8 @@ def test_every_shipped_xml_compiles_with_plain_mujoco(path):
 def test_view_command_line(capsys):
     """--help lists the keys; a bad target is one line and exit status 2, before any viewer."""
     from rhex_mj.errors import run_cli
-    from rhex_mj.live.viewer import KEYS, main
+    from rhex_mj.live.viewer import KEYS
+    from rhex_mj.view import main
 
     with pytest.raises(SystemExit) as exit_info:
         main(["--help"])

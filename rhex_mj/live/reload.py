@@ -1,12 +1,15 @@
 """Rebuild the simulation when a file it is made of is saved: the viewer's live-edit logic.
 
 Headless and testable on its own (``rhex_mj.view`` only draws it). A ``Source`` is what the
-user asked to see: a mission (by name or ``.toml`` path, built by ``rhex_mj.mission``) or a bare
-robot XML (a ``Simulation`` with the ground mission's gait). A ``Reloader`` polls the
+user asked to see: a mission (by name or ``.toml`` path, with any ``--set`` overrides, built by
+``rhex_mj.missions.registry``) or a bare robot XML (a ``Simulation`` with the ground mission's
+gait). A ``Reloader`` polls the
 modification stamps of every file the model is made of (the XML, its ``<include>``s and meshes,
 the mission's TOML and any file it names, the component catalog) and, on a change, builds a
 fresh ``Simulation`` from the keyframe. A broken edit reports the compiler's one line (file,
-line, what) and keeps the last good simulation running; the next save tries again.
+line, what; for a mission world, the included file that holds the broken element, not the
+world's top file at "line 0") and keeps the last good simulation running; the next save tries
+again.
 
 Forces are installed per ``Simulation.advance`` call (``forces.installed``), so the new model's
 ``ForceModel`` is the only callback that runs once the new simulation is stepped; the old one is
@@ -16,17 +19,23 @@ dropped with its model.
 from __future__ import annotations
 
 import os
+import re
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import mujoco
 
-from rhex_mj.errors import RhexError
-from rhex_mj.physics.forces import ForceModel
+from rhex_mj.errors import ModelError, RhexError
+from rhex_mj.hardware.design import selected_design, thrusters_of
+from rhex_mj.missions.ground import gait_from
+from rhex_mj.missions.registry import MISSIONS, build_mission, load_mission
+from rhex_mj.missions.spec import Override
 from rhex_mj.paths import CATALOG_DIR, MISSIONS_DIR
+from rhex_mj.physics.forces import ForceModel
+from rhex_mj.physics.model import load_model
 from rhex_mj.physics.sim import Simulation
 
 _DATA_SUFFIXES = (".xml", ".toml", ".stl", ".obj", ".msh", ".png", ".mjb")
@@ -91,13 +100,11 @@ class Source:
 
     mission: str | None = None
     xml: Path | None = None
-    overrides: dict = field(default_factory=dict)
+    overrides: tuple[Override, ...] = ()  # --set, applied at every build
 
     @classmethod
     def parse(cls, text: str) -> "Source":
         """A command-line argument: ``ground``, ``missions/pond.toml`` or ``assets/rhex.xml``."""
-        from rhex_mj.missions.registry import MISSIONS
-
         if text.endswith(".xml"):
             path = Path(text)
             if not path.is_file():
@@ -122,19 +129,16 @@ class Source:
     def build(self, log_hz: float = 100.0) -> Simulation:
         """A fresh simulation at its start (keyframe), controllers started."""
         if self.mission is not None:
-            from rhex_mj.missions.registry import build_mission
-
             return build_mission(self.mission, self.overrides, log_hz=log_hz)
         return build_xml(self.xml, log_hz=log_hz)
 
     def files(self) -> list[Path]:
         """Every file a change to which changes the simulation (deduplicated, in order)."""
-        from rhex_mj.missions.config import MissionConfig
-
         if self.mission is not None:
-            config = MissionConfig.load(self.mission)
-            found = [config.path.resolve()]
-            for path in _named_files(config.data, config.path.parent):
+            _, spec = load_mission(self.mission, self.overrides)
+            found = [Path(spec.path).resolve()]
+            named = [*map(Path, spec.files()), *_named_files(dict(spec.table), Path(spec.path).parent)]
+            for path in dict.fromkeys(p.resolve() for p in named):
                 found += xml_files(path) if path.suffix == ".xml" else [path]
             found += sorted(CATALOG_DIR.glob("*.toml"))
         else:
@@ -146,25 +150,51 @@ def build_xml(path: Path, log_hz: float = 100.0) -> Simulation:
     """A robot XML on its own: the ground mission's gait walking it, and the selected thruster
     at the ``thruster`` site if the model has one (off until the user switches it on): the
     design table's pick from the catalog (its thrust only; the XML's masses stay as written)."""
-    from rhex_mj.missions.config import MissionConfig
-    from rhex_mj.missions.ground import gait_from
-    from rhex_mj.physics.model import load_model
-
-    from rhex_mj.hardware.design import selected_design, thrusters_of
-
     model = load_model(path)
     thrusters = [t for t in thrusters_of(selected_design())
                  if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, t.site) >= 0]
-    gait = gait_from(MissionConfig.load("ground"))
+    gait = gait_from(load_mission("ground")[1])
     sim = Simulation(model, ForceModel(model, thrusters), controllers=[gait], log_hz=log_hz)
     gait.start(sim)
     return sim
 
 
-def describe(exc: BaseException) -> str:
-    """One line for any build failure; our own errors already are one line."""
+_UNPLACED = re.compile(r"^(?:.*?: )?(?:Error: )?(?P<what>.*?)\s*Element name '(?P<name>[^']+)',"
+                       r" id \d+, line 0\s*$")
+"""MuJoCo's compiler on an edited spec knows the element but not its file or line: ``Error:
+material 'x' not found in geom 4 Element name 'shell', id 4, line 0``."""
+
+
+def locate_element(message: str, files: Iterable[Path]) -> str:
+    """Name the file and line that define the element a compile error is about.
+
+    A compile error of a mission world (its spec edited by the design, then compiled) comes
+    back as ``missions/wall.xml: ... line 0`` whatever file holds the element; the element's
+    name is unique in the model, so the first of the model's XML files that has
+    ``name="that"`` is where it is. The message as it was when none has it."""
+    match = _UNPLACED.match(" ".join(message.split()))
+    if not match:
+        return message
+    name_attr = re.compile(r"""\bname\s*=\s*["']%s["']""" % re.escape(match.group("name")))
+    for path in files:
+        if Path(path).suffix != ".xml":
+            continue
+        try:
+            lines = Path(path).read_text().splitlines()
+        except (OSError, UnicodeDecodeError):
+            continue
+        for number, line in enumerate(lines, 1):
+            if name_attr.search(line):
+                return (f"{_short(Path(path))} line {number}: {match.group('what').rstrip(' .')}"
+                        f" (element {match.group('name')!r})")
+    return message
+
+
+def describe(exc: BaseException, files: Iterable[Path] = ()) -> str:
+    """One line for any build failure (our own errors already are one line), with the file and
+    line of the element a compile error is about when ``files`` (the model's) have it."""
     if isinstance(exc, RhexError):
-        return str(exc)
+        return locate_element(str(exc), files)
     text = " ".join(str(exc).split())
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
@@ -194,7 +224,10 @@ class Reloader:
         self._changed_at = clock()
         # The first build has nothing to fall back on: its error goes to the caller.
         self._scan_files()
-        self.sim: Simulation = source.build(log_hz=log_hz)
+        try:
+            self.sim: Simulation = source.build(log_hz=log_hz)
+        except ModelError as exc:
+            raise ModelError(describe(exc, self._watch)) from None
         self.generation = 1
         self._scan_files()
 
@@ -233,7 +266,7 @@ class Reloader:
         try:
             sim = self.source.build(log_hz=self.log_hz)
         except Exception as exc:  # noqa: BLE001 - any failure must leave the viewer running
-            self.error = describe(exc)
+            self.error = describe(exc, self._watch)
             self._scan_files()  # don't retry until the next save
             self.on_message(f"{reason}: {self.error} -- keeping the last good model")
             return False
