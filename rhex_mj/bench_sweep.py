@@ -27,18 +27,18 @@ import time
 from collections.abc import Sequence
 
 from rhex_mj.errors import ArgumentParser, positive_float, positive_int, run_cli
+from rhex_mj.missions.registry import MISSIONS
 from rhex_mj.output import write_json
+from rhex_mj.studies.sweep import run_local
 
 
 def _tasks(mission: str, runs: int, seconds: float | None) -> list[dict]:
     return [{"run_id": f"bench{i:04d}", "mission": mission, "overrides": {}, "seconds": seconds,
-             "seed": None, "disturbance": None} for i in range(runs)]
+             "seed": None, "disturbance": None, "source": None} for i in range(runs)]
 
 
 def pool_throughput(mission: str, runs: int, workers: int, seconds: float | None) -> dict:
     """Wall time of ``runs`` identical runs on a fresh pool of ``workers`` processes."""
-    from rhex_mj.studies.sweep import run_local
-
     t0 = time.perf_counter()
     rows, first_at = [], {}
     for row in run_local(_tasks(mission, runs, seconds), workers):
@@ -73,8 +73,6 @@ def pool_throughput(mission: str, runs: int, workers: int, seconds: float | None
 def sweep_benchmark(mission: str | None = None, runs: int = 16, workers: Sequence[int] = (1, 2),
                     seconds: float | None = None) -> dict:
     """Runs per second against workers, and the per-run overhead (see the module's docstring)."""
-    from rhex_mj.missions.registry import MISSIONS
-
     mission = mission or ("wall" if "wall" in MISSIONS else "ground")
     load = os.getloadavg()[0]
     results = [pool_throughput(mission, runs, w, seconds) for w in workers]

@@ -17,10 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rhex_mj.studies import sweep as sw
-from rhex_mj.studies import figures as sp
 from rhex_mj.errors import RhexError
 from rhex_mj.missions.registry import run_mission
+from rhex_mj.physics.disturbances import Disturbance
+from rhex_mj.studies import statistics as sp
+from rhex_mj.studies import sweep as sw
+from rhex_mj.studies.sweep import worker
 
 GRID = """
 [sweep]
@@ -110,7 +112,8 @@ def test_cli_bad_input_exit_2_and_nothing_written(tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
     r = cli(good, "--out", blocker)
-    assert r.returncode == 2 and r.stderr.startswith("error: cannot write the results to")
+    assert r.returncode == 2 and r.stderr.startswith("error: cannot write the results folder")
+    assert "it is a file, not a folder" in r.stderr
     r = cli(good, "--out", tmp_path / "o", "--scheduler", "nowhere")
     assert r.returncode == 2 and "tcp://HOST:PORT" in r.stderr and not (tmp_path / "o").exists()
 
@@ -284,7 +287,7 @@ def test_monte_carlo_disturbances_are_seeded_and_act(tmp_path):
         again = sw.run_one(tasks[0])
     finally:
         set_model_cache(False)
-        sw._WORKER_READY = False
+        worker._WORKER_READY = False
     assert sw.comparable([rows[0]]) == sw.comparable([again])  # undo left the cached model clean
     for row, dist in zip(rows, d):
         shift = row["distance_m"] - base["distance_m"]
@@ -362,11 +365,13 @@ def test_example_sweeps_load_and_expand(tmp_path):
     for f in files:
         spec = sw.load_sweep(f)
         assert sw.expand(spec), f.name
-        assert sw.unknown_keys(spec) == [], f.name
-    typo = sw.load_sweep(write(tmp_path, '[sweep]\nmissions = ["pond"]\n[variables]\n'
-                                         '"gait.perod_s" = [0.2]\n"design.option" = [6]\n'))
-    notes = sw.unknown_keys(typo)  # design.option is shown in pond.toml, commented out
-    assert len(notes) == 1 and notes[0].startswith("gait.perod_s is not in pond.toml")
+    # a variable must name a key of its missions (the mission spec's): a typo is refused at
+    # load, with the nearest key; design.option is a key of the pond (commented out in its file)
+    with pytest.raises(RhexError, match=r"'gait.perod_s' is not a key of the pond mission pond"
+                                        r" \(did you mean gait.period_s\?\)"):
+        sw.load_sweep(write(tmp_path, '[sweep]\nmissions = ["pond"]\n[variables]\n'
+                                      '"gait.perod_s" = [0.2]\n"design.option" = [6]\n'))
+    sw.load_sweep(write(tmp_path, '[sweep]\nmissions = ["pond"]\n[variables]\n"design.option" = [6]\n'))
 
 
 def test_a_run_past_its_timeout_is_a_failed_row(tmp_path):
@@ -449,8 +454,6 @@ def test_mass_disturbance_keeps_the_model_consistent():
     """Scaling the torso's mass recomputes MuJoCo's derived constants (subtree masses), keeps
     the state, and undoes cleanly; the thrust scale goes through ForceModel's public setter."""
     from rhex_mj.missions.registry import build_mission
-    from rhex_mj.studies.sweep import Disturbance
-
     sim = build_mission("wall")
     m, torso = sim.model, sim.index.torso
     total, qpos = float(m.body_subtreemass[torso]), sim.data.qpos.copy()
