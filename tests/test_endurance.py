@@ -7,6 +7,7 @@ import math
 import pytest
 
 from rhex_mj.hardware import endurance as en
+from rhex_mj.hardware.catalog import default_catalog
 from rhex_mj.hardware.design import Design, selected_design
 
 
@@ -19,8 +20,7 @@ def by_hand(capacity_mah, torque_nm, kv_rpm):
 def test_selected_setup_by_the_formula_and_the_thesis():
     d = selected_design()
     assert en.full_throttle_endurance_s(d) == pytest.approx(by_hand(2900, 0.69, 1200))
-    assert en.full_throttle_endurance_s(d) == pytest.approx(96.3, abs=0.1)  # SPEC §6
-    assert en.thesis_endurance_s(d) == 67.0
+    assert en.thesis_endurance_s(d) == 67.0  # thesis Table 3.14
     assert en.power_endurance_s(d) == pytest.approx(2.9 / (2890 / 18.5) * 3600 * 0.8)
 
 
@@ -32,11 +32,21 @@ def test_other_table_314_cells(option, battery, torque, kv, capacity, thesis):
     assert en.thesis_endurance_s(d) == thesis
 
 
-def test_the_thesis_figures_are_about_1_44_times_short():
-    """SPEC §6: no single factor reproduces all four; the ratios cluster near 1.44."""
-    ratios = [f["ratio"] for f in en.thesis_factor()]
-    assert len(ratios) == 4
-    assert all(1.40 < r < 1.48 for r in ratios)
+def test_the_thesis_factor_is_the_formula_over_table_314():
+    """Each ratio is eq. 50-52 by hand (the catalog's ratings) over the Table 3.14 figure; the
+    four are not one factor (the thesis's figures hide no single constant)."""
+    cat = default_catalog()
+    factors = en.thesis_factor()
+    table = {(o, n): fig for n, b in cat.batteries.items()
+             for o, fig in (b.thesis_endurance_s or {}).items() if isinstance(fig, (int, float))}
+    assert {(f["option"], f["battery"]) for f in factors} == set(table)
+    ratios = []
+    for f in factors:
+        unit, pack = cat.unit(f["option"]), cat.battery(f["battery"])
+        ours = by_hand(pack.capacity_mah, unit.torque_nm, unit.kv_rpm_per_v)  # 2 packs / 2 motors
+        assert f["ours_s"] == pytest.approx(ours)
+        assert f["ratio"] == pytest.approx(ours / table[(f["option"], f["battery"])])
+        ratios.append(f["ratio"])
     assert max(ratios) - min(ratios) > 0.01  # not one factor
 
 

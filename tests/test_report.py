@@ -4,6 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+import mujoco
+
+from rhex_mj.hardware.catalog import default_catalog
+from rhex_mj.paths import ROBOT_XML
+from rhex_mj.physics.model import load_model, robot_mass
 from rhex_mj.studies import report
 from rhex_mj.studies.report import Context, Row
 
@@ -24,10 +29,14 @@ def test_selection_and_endurance_rows():
     ctx = Context()
     rows = {r.quantity: r for r in report.selection_rows(ctx) + report.endurance_rows(ctx)}
     assert rows["propulsion option"].difference == "same"
-    assert rows["total cost"].ours == pytest.approx(454)
-    assert rows["thrust capacity"].ours == pytest.approx(5.88)
-    assert rows["total weight (component sum: body + fans + packs)"].ours == pytest.approx(4.604)
-    assert rows["total weight (with the six legs)"].ours == pytest.approx(4.75952)
+    assert rows["total cost"].ours == pytest.approx(454)  # thesis Table 3.15: 340 + 2 x 57
+    assert rows["thrust capacity"].ours == pytest.approx(5.88)  # thesis Table 3.15
+    # the weights: the robot file's body (and legs) plus the catalog's two fans and two packs
+    cat, bare = default_catalog(), load_model(ROBOT_XML)
+    body = float(bare.body_mass[mujoco.mj_name2id(bare, mujoco.mjtObj.mjOBJ_BODY, "torso")])
+    parts = 2 * cat.unit(6).mass_g / 1000 + 2 * cat.battery(1).mass_g / 1000
+    assert rows["total weight (component sum: body + fans + packs)"].ours == pytest.approx(body + parts)
+    assert rows["total weight (with the six legs)"].ours == pytest.approx(robot_mass(bare) + parts)
     assert rows["option 6, battery 1: full-throttle life"].thesis == 67
     assert rows["option 6, battery 2"].difference == "same"  # both "not suitable"
 
