@@ -1,14 +1,79 @@
-"""``python -m rhex_mj``: the list of commands."""
+"""``python -m rhex_mj``: the list of commands, every runnable module of the package.
 
-COMMANDS = """rhex-mj commands (each takes --help):
-  python -m rhex_mj.mission {ground,pond,wall}   run a mission headless (--video, --plot, --json, --log)
-  python -m rhex_mj.flight OPTION                the thesis's free-air flight test of a propulsion option
-  python -m rhex_mj.design table|export          propulsion x battery table, the selection; export a design as XML
-  python -m rhex_mj.report                       renders/REPORT.md: our figures beside the thesis's
-  python -m rhex_mj.sweep SWEEP.toml             parametric sweeps over designs and missions
-  python -m rhex_mj.view [MISSION|XML]           live viewer that reloads the XML when you save it
-  python -m rhex_mj.bench                        speed against MuJoCo's own stepping
-  python -m rhex_mj.meshes                       regenerate the C-leg mesh"""
+The list is found, not typed: every top-level module with a ``main()`` run under
+``if __name__ == "__main__"`` is a command (read from the source with ``ast``, nothing is
+imported, so this prints at once). ``USAGE`` adds the arguments and a description for the
+commands it knows; a command it does not know is listed with its docstring's first line.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from pathlib import Path
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+USAGE = {
+    "mission": ("{ground,pond,wall}", "run a mission headless (--set, --video, --plot, --json, --log)"),
+    "flight": ("OPTION", "the thesis's free-air flight test of a propulsion option"),
+    "design": ("table|export", "propulsion x battery table, the selection; export a design as XML"),
+    "report": ("", "renders/REPORT.md: our figures beside the thesis's"),
+    "sweep": ("SWEEP.toml", "parametric sweeps over designs and missions"),
+    "sweep_plots": ("DIR", "redraw a sweep's summary and plots from its table"),
+    "view": ("[MISSION|XML]", "live viewer that reloads the XML when you save it"),
+    "render": ("[MISSION ...]", "regenerate the clips and the picture in renders/"),
+    "bench": ("", "speed against MuJoCo's own stepping"),
+    "bench_render": ("[MISSION]", "time filming a mission against rendering and encoding alone"),
+    "bench_sweep": ("", "how sweeps scale with workers"),
+    "meshes": ("", "regenerate the C-leg mesh"),
+}
+"""Arguments and a few words for the commands this list knows (in this order)."""
+
+
+def _is_command(tree: ast.Module) -> bool:
+    """A ``def main`` at the top and an ``if __name__ == "__main__":`` block."""
+    has_main = any(isinstance(n, ast.FunctionDef) and n.name == "main" for n in tree.body)
+    guarded = any(isinstance(n, ast.If) and "__main__" in ast.unparse(n.test)
+                  and "__name__" in ast.unparse(n.test) for n in tree.body)
+    return has_main and guarded
+
+
+def commands() -> dict[str, str]:
+    """Command name -> its one-line description, for every runnable top-level module."""
+    found = {}
+    for path in sorted(PACKAGE_DIR.glob("*.py")):
+        name = path.stem
+        if name.startswith("_"):
+            continue
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        if not _is_command(tree):
+            continue
+        if name in USAGE:
+            found[name] = USAGE[name][1]
+        else:
+            doc = (ast.get_docstring(tree) or name).strip().splitlines()[0]
+            found[name] = doc.rstrip(".")
+    ordered = {n: found[n] for n in USAGE if n in found}
+    ordered.update({n: d for n, d in found.items() if n not in ordered})
+    return ordered
+
+
+def listing() -> str:
+    """The text ``python -m rhex_mj`` prints."""
+    rows = []
+    for name, what in commands().items():
+        args = USAGE.get(name, ("", ""))[0]
+        rows.append((f"python -m rhex_mj.{name} {args}".rstrip(), what))
+    width = max(len(r[0]) for r in rows) + 3
+    return "\n".join(["rhex-mj commands (each takes --help):"]
+                     + [f"  {cmd:{width}s}{what}" for cmd, what in rows])
+
+
+def main() -> int:
+    print(listing())
+    return 0
+
 
 if __name__ == "__main__":
-    print(COMMANDS)
+    sys.exit(main())

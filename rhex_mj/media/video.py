@@ -41,6 +41,15 @@ ENCODER_STOPPED_BY_SIGNAL = {255, -int(signal.SIGINT), -int(signal.SIGTERM), -in
 negative code is death by that signal): the user stopped the run, ffmpeg did not fail."""
 
 
+def _disk_full(path: Path) -> bool:
+    """Whether the file system ``path`` is on has no room left for a user."""
+    try:
+        st = os.statvfs(path.parent)
+    except OSError:
+        return False
+    return st.f_bavail == 0
+
+
 @dataclass(frozen=True)
 class _Shot:
     """What a frame needs from the simulation at its time: the pose and the caption."""
@@ -204,14 +213,24 @@ class VideoRecorder:
 
     def _encoder_error(self, exc: BaseException) -> BaseException:
         """What to raise when ffmpeg went away: Ctrl-C reaches ffmpeg too (same process group),
-        and it exits before Python notices; anything else is ffmpeg's own complaint."""
+        and it exits before Python notices; anything else is ffmpeg's own complaint (its last
+        line, or that the disk is full: a broken pipe says only that ffmpeg is gone)."""
         proc = getattr(self._writer, "_proc", None)
         code = proc.wait() if proc is not None else None
         if code in ENCODER_STOPPED_BY_SIGNAL:  # the signal that stopped ffmpeg stops us next
             return KeyboardInterrupt()
-        lines = str(exc).strip().splitlines()
-        return RhexError(f"the video encoder stopped writing {self.path}: "
-                         f"{lines[-1] if lines else type(exc).__name__}")
+        text = str(exc)
+        stderr = getattr(proc, "stderr", None)
+        if isinstance(exc, OSError) and stderr is not None:
+            try:
+                text = stderr.read().decode("utf-8", errors="replace") or text
+            except (OSError, ValueError):
+                pass
+        lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
+        reason = lines[-1] if lines else type(exc).__name__
+        if any("No space left on device" in line for line in lines) or _disk_full(self.path):
+            reason = "No space left on device"
+        return RhexError(f"the video encoder stopped writing {self.path}: {reason}")
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is not None:

@@ -1,0 +1,240 @@
+"""Output files: a place that cannot take them is refused before the run, one line and exit 2;
+a full disk or a signal leaves no half-written file and no temporary one; files get the umask's
+mode; SIGTERM and SIGHUP during a video end like Ctrl-C."""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from rhex_mj import mission as mission_command
+from rhex_mj import output
+from rhex_mj.errors import Interrupted, RhexError, run_cli
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _no_run(*args, **kwargs):
+    raise AssertionError("the mission ran although an output place was wrong")
+
+
+def _cli(capsys, *argv):
+    code = run_cli(mission_command.main, list(argv))
+    return code, capsys.readouterr().err.strip()
+
+
+@pytest.fixture
+def no_run(monkeypatch):
+    """The mission command with a run that fails the test: a refusal must come before it."""
+    monkeypatch.setattr(mission_command, "run_mission", _no_run)
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--json", "{tmp}"], "cannot write --json {tmp}: it is a folder"),
+    (["--log", "{tmp}"], "cannot write --log {tmp}: it is a folder"),
+    (["--json", "/proc/x.json"], "cannot write --json /proc/x.json: cannot make files in /proc"),
+    (["--plot", "{tmp}/a_file"], "cannot write --plot {tmp}/a_file: it is a file, not a folder"),
+    (["--plot", "/proc/plots"], "cannot write --plot /proc/plots: cannot make files in /proc"),
+    (["--json", "{tmp}/a_file/s.json"], "{tmp}/a_file is a file, not a folder"),
+    (["--json", "{tmp}/s.json", "--log", "{tmp}/s.json"], "--json and --log both name"),
+    (["--json", "{tmp}/x", "--plot", "{tmp}/x"], "--json and --plot both name"),
+    (["--video", "{tmp}/v.mp4", "--log", "{tmp}/./v.mp4"], "--log and --video both name"),
+    (["--video", "{tmp}"], "cannot write --video {tmp}: it is a folder"),
+    (["--json", "/dev/null"], "is not a regular file"),
+])
+def test_a_wrong_output_place_is_refused_before_the_run(capsys, tmp_path, no_run, argv, words):
+    (tmp_path / "a_file").write_text("a file\n")
+    argv = [a.format(tmp=tmp_path) for a in argv]
+    code, err = _cli(capsys, "wall", "--quiet", *argv)
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert words.format(tmp=tmp_path) in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]  # nothing made, no probe left
+
+
+def test_a_good_place_passes_the_checks_and_makes_nothing(tmp_path):
+    output.check_output_file(tmp_path / "new" / "deeper" / "s.json")
+    output.check_output_folder(tmp_path / "plots" / "wall")
+    output.check_distinct({"--json": tmp_path / "a.json", "--log": tmp_path / "a.csv", "--plot": None})
+    assert list(tmp_path.iterdir()) == []
+
+
+def _full_disk(monkeypatch):
+    """The disk fills while a file is written: the data is taken, the flush to disk fails
+    with ENOSPC (where a buffered writer on a full file system finds out at the latest)."""
+    def fsync(fd):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(output.os, "fsync", fsync)
+
+
+def test_a_full_disk_for_json_is_one_line_and_leaves_nothing(capsys, tmp_path, monkeypatch):
+    _full_disk(monkeypatch)
+    target = tmp_path / "s.json"
+    code, err = _cli(capsys, "ground", "--seconds", "0.1", "--quiet", "--json", str(target))
+    assert code == 2 and err == f"error: cannot write --json {target}: No space left on device"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_full_disk_keeps_the_earlier_file(tmp_path, monkeypatch):
+    target = tmp_path / "s.json"
+    output.write_json(target, {"before": 1})
+    _full_disk(monkeypatch)
+    with pytest.raises(RhexError, match="No space left on device"):
+        output.write_json(target, {"after": 2})
+    assert json.loads(target.read_text()) == {"before": 1}
+    assert [p.name for p in tmp_path.iterdir()] == ["s.json"]
+
+
+def test_a_full_disk_for_plots_is_one_line_and_leaves_no_png(capsys, tmp_path, monkeypatch):
+    """matplotlib writes part of the PNG, then the disk is full."""
+    from matplotlib.figure import Figure
+
+    def savefig(self, fname, **kwargs):
+        Path(fname).write_bytes(b"\x89PNG half")
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    folder = tmp_path / "plots"
+    code, err = _cli(capsys, "ground", "--seconds", "0.1", "--quiet", "--plot", str(folder))
+    assert code == 2 and len(err.splitlines()) == 1
+    assert err == f"error: cannot write plot {folder / 'x.png'}: No space left on device"
+    assert list(folder.iterdir()) == []
+
+
+def test_appending_a_row_on_a_full_disk_leaves_no_torn_line(tmp_path, monkeypatch):
+    table = tmp_path / "runs.csv"
+    output.append_text(table, "id,x\n1,2\n")
+    real_write = os.write
+
+    def half_then_full(fd, data):
+        if len(data) > 4:
+            return real_write(fd, bytes(data[:4]))  # part of the row reaches the file...
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))  # ...then the disk is full
+
+    monkeypatch.setattr(output.os, "write", half_then_full)
+    with pytest.raises(RhexError, match=f"cannot write table {table}: No space left on device"):
+        output.append_text(table, "2,345678\n")
+    monkeypatch.undo()
+    assert table.read_text() == "id,x\n1,2\n"
+    output.append_text(table, "2,3\n")
+    assert table.read_text() == "id,x\n1,2\n2,3\n"
+
+
+def _tiny_tmpfs(tmp_path):
+    """A 64 KiB tmpfs, filled up; None where mounting is not allowed (not root, a container)."""
+    mount = tmp_path / "tiny"
+    mount.mkdir()
+    if os.geteuid() != 0:
+        return None
+    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)],
+                          capture_output=True)
+    if proc.returncode != 0:
+        return None
+    with open(mount / "filler", "wb") as fh:
+        try:
+            fh.write(b"\0" * (1 << 20))
+        except OSError:
+            pass
+    return mount
+
+
+@pytest.mark.parametrize("option, name", [("--json", "s.json"), ("--log", "s.csv"),
+                                          ("--video", "v.mp4")])
+def test_a_really_full_disk(tmp_path, option, name):
+    mount = _tiny_tmpfs(tmp_path)
+    if mount is None:
+        pytest.skip("cannot mount a small tmpfs here (needs root outside a locked container)")
+    try:
+        proc = subprocess.run([sys.executable, "-m", "rhex_mj.mission", "ground", "--seconds",
+                               "0.3", "--quiet", option, str(mount / name)],
+                              capture_output=True, text=True, timeout=120, cwd=tmp_path)
+        assert proc.returncode == 2, proc.stderr
+        assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+        assert "No space left on device" in proc.stderr and name in proc.stderr
+        assert sorted(p.name for p in mount.iterdir()) == ["filler"]
+    finally:
+        subprocess.run(["umount", str(mount)], capture_output=True)
+
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_files_get_the_umasks_mode(tmp_path, umask, mode):
+    old = os.umask(umask)
+    try:
+        written = [output.write_json(tmp_path / "a.json", {"a": 1}),
+                   output.atomic_write_text(tmp_path / "REPORT.md", "# r\n"),
+                   output.append_text(tmp_path / "t.csv", "a\n"),
+                   output.atomic_save(tmp_path / "b.bin", lambda p: p.write_bytes(b"x"))]
+    finally:
+        os.umask(old)
+    for path in written:
+        assert path.stat().st_mode & 0o777 == mode, path
+
+
+def test_run_cli_turns_sigterm_and_sighup_into_a_clean_stop(tmp_path, capsys):
+    """The signal arrives while a file is half written: the temporary file goes, the status
+    says which signal (128 + its number)."""
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        def main(argv):
+            def write(tmp):
+                tmp.write_text("half")
+                os.kill(os.getpid(), sig)
+                time.sleep(5)  # the handler raises before this ends
+                tmp.write_text("whole")
+            output.atomic_save(tmp_path / "out.txt", write)
+            return 0
+
+        start = time.monotonic()
+        assert run_cli(main, []) == 128 + sig
+        assert time.monotonic() - start < 4
+        assert list(tmp_path.iterdir()) == []
+        assert capsys.readouterr().err.strip() == f"stopped by {signal.Signals(sig).name}"
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL  # put back afterwards
+
+
+def test_an_ignored_sighup_stays_ignored():
+    previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)  # as under nohup
+    seen = []
+    try:
+        assert run_cli(lambda argv: seen.append(signal.getsignal(signal.SIGHUP)) or 0) == 0
+        assert seen == [signal.SIG_IGN]
+    finally:
+        signal.signal(signal.SIGHUP, previous)
+
+
+def test_interrupted_is_a_keyboard_interrupt():
+    assert isinstance(Interrupted(signal.SIGTERM), KeyboardInterrupt)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
+def test_a_signal_mid_video_leaves_no_file(tmp_path, sig):
+    """A real ``mission --video`` process, stopped while it films: no video, no hidden
+    ``.v.*.part.mp4``, the status of the signal."""
+    video = tmp_path / "v.mp4"
+    proc = subprocess.Popen([sys.executable, "-m", "rhex_mj.mission", "ground", "--seconds", "30",
+                             "--quiet", "--video", str(video), "--width", "160", "--height", "120"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                            start_new_session=True)  # its own group: SIGINT is not ignored there
+    try:
+        deadline = time.monotonic() + 60
+        while not list(tmp_path.glob(".v.*.part.mp4")) and time.monotonic() < deadline:
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.05)
+        time.sleep(1.0)  # filming for a while: frames in ffmpeg, the file growing
+        assert proc.poll() is None
+        os.kill(proc.pid, sig)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 128 + sig, err
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
