@@ -19,7 +19,7 @@ from rhex_mj.errors import ArgumentParser, RhexError, positive_int, run_cli
 from rhex_mj.hardware.catalog import add_catalog_arguments, catalog_from_arguments
 from rhex_mj.hardware.design import (CRITERIA, Design, design_rows, export_xml, jsonable_row,
                                      markdown_table, select, selection_line, text_table)
-from rhex_mj.output import write_json
+from rhex_mj.output import check_output_file, write_json
 from rhex_mj.paths import ROBOT_XML
 
 
@@ -48,6 +48,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     catalog = catalog_from_arguments(args)
 
     if args.command == "export":
+        check_output_file(args.output, "-o")
         design = Design.of(args.option, args.battery, batteries=args.batteries,
                            payload_kg=args.payload_kg, catalog=catalog)
         try:
@@ -57,6 +58,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"wrote {path} (meshes in {path.parent / 'meshes'})")
         return 0
 
+    if args.json:
+        check_output_file(args.json, "--json")
     rows = design_rows(catalog)
     selected = select(rows)
     if args.json:

@@ -21,7 +21,7 @@ from rhex_mj.hardware.catalog import add_catalog_arguments, catalog_from_argumen
 from rhex_mj.media.plots import flight_figures
 from rhex_mj.missions.flight_test import DESIGN_KEYS, design_for, run_flight
 from rhex_mj.missions.spec import parse_set
-from rhex_mj.output import write_json
+from rhex_mj.output import check_distinct, check_output_file, check_output_folder, write_json
 
 
 def parser() -> ArgumentParser:
@@ -78,6 +78,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.rear_throttle > 1.0:
         p.error("--rear-throttle must be between 0 and 1")
 
+    for name, path in (("--json", args.json), ("--log", args.log)):  # before the run, not after
+        if path:
+            check_output_file(path, name)
+    if args.plot:
+        check_output_folder(args.plot, "--plot")
+    check_distinct({"--json": args.json, "--log": args.log, "--plot": args.plot})
     catalog = catalog_from_arguments(args)
     overrides = [parse_set(text) for text in args.settings]
     design = design_for(args.option, overrides, args.battery, catalog)

@@ -131,6 +131,9 @@ def test_export_refused_writes_nothing(tmp_path):
     with pytest.raises(RhexError, match="no battery 5"):
         design_cli.main(["export", "6", "5", "-o", str(tmp_path / "d" / "robot.xml")])
     assert not (tmp_path / "d").exists()
+    with pytest.raises(RhexError, match="it is a folder"):
+        design_cli.main(["export", "6", "1", "-o", str(tmp_path)])
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_table_selects_option_6_battery_1_by_its_criteria(tmp_path):

@@ -248,3 +248,18 @@ def test_set_flies_the_whole_setup_with_the_mission_files_names(tmp_path, settin
     data = json.loads(out.read_text())
     assert data["mass_kg"] == pytest.approx(setup_mass_kg(6, battery, packs, payload))
     assert data["weight_n"] == pytest.approx(data["mass_kg"] * GRAVITY_MPS2)
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--json", "{tmp}"], "it is a folder"),
+    (["--log", "{tmp}"], "it is a folder"),
+    (["--json", "{tmp}/same", "--log", "{tmp}/same"], "both name"),
+    (["--plot", "{tmp}/file.txt"], "it is a file, not a folder"),
+])
+def test_cli_outputs_checked_before_the_run(tmp_path, capsys, argv, needle):
+    """A bad output path is one line, exit 2, before the test flies (no traceback after it)."""
+    (tmp_path / "file.txt").write_text("x")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    assert run_cli(flight_cli.main, ["6", "--seconds", "30", *argv]) == 2
+    captured = capsys.readouterr()
+    assert needle in captured.err and captured.err.count("\n") == 1 and captured.out == ""

@@ -17,9 +17,7 @@ by declared criteria (see ``CRITERIA``), as thesis §3.5 does by hand. The comma
 from __future__ import annotations
 
 import math
-import os
 import shutil
-import tempfile
 from collections.abc import Sequence
 from dataclasses import asdict
 from functools import lru_cache
@@ -32,7 +30,7 @@ from rhex_mj.hardware import endurance, layouts
 from rhex_mj.hardware.catalog import Catalog, default_catalog
 from rhex_mj.hardware.fit import battery_placements, fit_reasons
 from rhex_mj.hardware.parts import Design, Parts, resolve, thrusters_of
-from rhex_mj.output import atomic_write_text
+from rhex_mj.output import atomic_save, atomic_write_text
 from rhex_mj.paths import ROBOT_XML
 from rhex_mj.physics.forces import KGF_N, Thruster
 from rhex_mj.physics.model import compile_spec, load_model, load_spec
@@ -131,22 +129,6 @@ MESH_FOLDER = "meshes"
 """An export's meshes are copied into this folder beside the exported XML."""
 
 
-def _copy_file_atomic(src: Path, dst: Path) -> None:
-    """Copy ``src`` to ``dst`` through a temporary file renamed into place (mode from the umask)."""
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", suffix=".tmp", dir=dst.parent)
-    os.close(fd)
-    try:
-        shutil.copyfile(src, tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, dst)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def export_xml(design: Design, out: str | Path, xml: str | Path = ROBOT_XML,
                catalog: Catalog | None = None) -> Path:
     """Write the design as an MJCF file that loads from any folder, moved or copied anywhere.
@@ -176,8 +158,8 @@ def export_xml(design: Design, out: str | Path, xml: str | Path = ROBOT_XML,
     for src, rel in meshes:
         dst = mesh_out / rel
         if dst.resolve() != src.resolve():
-            _copy_file_atomic(src, dst)
-    return atomic_write_text(out, header + text)
+            atomic_save(dst, lambda tmp, src=src: shutil.copyfile(src, tmp), "mesh")
+    return atomic_write_text(out, header + text, "the exported XML")
 
 
 # -- masses -------------------------------------------------------------------------------------
