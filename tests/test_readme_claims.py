@@ -1,0 +1,260 @@
+"""The README's claims, run: every configuration it says succeeds or fails, and the figures it
+states for them, read from README.md itself and checked against a run.
+
+Each test finds its claim in the README with a pattern; if the text is reworded the pattern no
+longer matches and the test fails saying which claim it lost (update the pattern here, not the
+number). A figure is checked to the rounding the README states it with (9.9 s: within 0.05 s).
+Where the README says something the code does not do, the failure says what happens instead.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rhex_mj.hardware.design import cost_eur
+from rhex_mj.missions.ground import free_leg_lap_s
+from rhex_mj.missions.hybrid import design_from
+from rhex_mj.missions.registry import build_mission, run_mission
+from rhex_mj.missions.spec import MissionSpec
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+PROSE = re.sub(r"\s+", " ", README)
+"""The README with every run of white space one space: sentences read whatever the line breaks."""
+
+
+def claim(pattern: str, text: str = PROSE) -> re.Match:
+    """The README's sentence matching ``pattern`` (fails if the README no longer says it)."""
+    m = re.search(pattern, text)
+    assert m, f"README.md no longer makes the claim {pattern!r}: update tests/test_readme_claims.py"
+    return m
+
+
+def number(text: str) -> float:
+    return float(text.replace("\u2212", "-").replace("+", ""))
+
+
+def as_stated(value: float, stated: str) -> bool:
+    """``value`` rounds to ``stated`` (a README figure such as "9.9", "+0.5", "12")."""
+    stated = stated.replace("\u2212", "-").replace("+", "")
+    decimals = len(stated.split(".")[1]) if "." in stated else 0
+    return abs(value - float(stated)) <= 0.5 * 10 ** -decimals + 1e-9
+
+
+def overrides_in(text: str) -> dict:
+    """``key=value`` pairs of a README command (``--set k=v`` or a bare list); a key without a
+    section takes the previous key's (``pilot.a=1 b=2`` -> pilot.b)."""
+    out, section = {}, None
+    for key, value in re.findall(r"([A-Za-z_][\w.]*)=(\S+)", text):
+        if "." in key:
+            section = key.split(".")[0]
+        elif section is not None:
+            key = f"{section}.{key}"
+        out[key] = float(value) if re.fullmatch(r"-?[\d.]+", value) else value.strip("'\"")
+    return out
+
+
+@pytest.fixture(scope="module")
+def pond():
+    return run_mission("pond")
+
+
+@pytest.fixture(scope="module")
+def wall():
+    return run_mission("wall")
+
+
+# -- the walk ---------------------------------------------------------------------------------
+
+def test_the_ground_walk_prints_what_the_readme_shows():
+    block = claim(r"\$ python -m rhex_mj\.mission ground\n(ground: \w+)\n((?:  \w+ +\S+[^\n]*\n)+)", README)
+    summary, _, _ = run_mission("ground")
+    assert block.group(1) == f"ground: {'success' if summary['success'] else 'FAILED'}"
+    for key, value in (re.match(r"  (\w+) +(\S+)", line).groups() for line in block.group(2).splitlines()):
+        assert as_stated(summary[key], value), f"{key} is {summary[key]:.4g}, README says {value}"
+
+
+def test_the_free_leg_laps_are_the_readmes():
+    m = claim(r"spun from rest by ([\d.]+) and ([\d.]+) N·m laps in √\(4πI/τ\) \(([\d.]+) s and ([\d.]+) s here\)")
+    for torque, lap in ((m.group(1), m.group(3)), (m.group(2), m.group(4))):
+        assert as_stated(free_leg_lap_s(float(torque))[0], lap)
+
+
+# -- the hybrid missions ----------------------------------------------------------------------
+
+def test_the_missions_commands_do_what_their_comments_say(pond, wall):
+    m = claim(r"mission pond --plot +# ([\d.]+) m pond: walk, stop at the edge, fly over, land, walk on")
+    summary, _, sim = pond
+    assert summary["success"], summary["failure_reason"]
+    assert as_stated(summary["pond_width_m"], m.group(1))
+    phases = list(sim.mission.pilot.phase_times)
+    assert phases[:3] == ["walk", "stand", "take-off"] and summary["final_phase"] == "walk"
+    m = claim(r"mission wall --video +# ([\d.]+) m wall: take off standing, pitch forward, land on the top")
+    summary, log, sim = wall
+    assert summary["success"], summary["failure_reason"]
+    assert as_stated(summary["wall_height_m"], m.group(1))
+    assert list(sim.mission.pilot.phase_times)[:2] == ["stand", "take-off"]
+    assert log["pitch_deg"].min() < -3 and summary["final_z_m"] > summary["wall_height_m"]
+
+
+def test_option_1_is_refused_with_the_readmes_reason():
+    claim(r"mission wall --option 1 +# too little thrust: refused, with the reason")
+    quoted = claim(r'\("(not enough thrust: [^"…]*?) …"').group(1)
+    summary, _, _ = run_mission("wall", {"design.option": 1})
+    assert summary["success"] is False and summary["takeoff_time_s"] is None
+    assert summary["failure_reason"].startswith(quoted), summary["failure_reason"]
+
+
+def test_the_battery_refusal_the_readme_quotes():
+    """The README quotes "needs about 102 % of the charge" without naming the configuration:
+    it is a 150 m wall's (the README should say so)."""
+    m = claim(r'"not enough battery: … (needs about \d+ % of the charge) …"')
+    summary, _, _ = run_mission("wall", {"world.wall_height_m": 150.0})
+    assert summary["failure_reason"].startswith("not enough battery: the flight over the 150 m wall")
+    assert m.group(1) in summary["failure_reason"]
+
+
+def test_the_success_criteria_are_the_mission_files():
+    m = claim(r"upright \(\|pitch\| < (\d+)°\) at touchdown, sinking no\s+faster than ([\d.]+) m/s")
+    for name in ("pond", "wall"):
+        ok = MissionSpec.load(name).success
+        assert ok.max_abs_pitch_deg == float(m.group(1))
+        assert ok.max_touchdown_speed_mps == float(m.group(2))
+
+
+TABLE_ROWS = {
+    "airborne": ("airborne_s",),
+    "peak body height": ("max_height_m",),
+    "distance flown": ("flight_distance_m",),
+    "minimum clearance": ("min_clearance_m",),
+    "touchdown": ("touchdown_speed_mps", "touchdown_pitch_deg"),
+    "battery used": ("battery_used_fraction",),
+}
+"""The README's pond/wall table: row -> the summary fields its figures are (in order)."""
+
+
+def test_the_pond_and_wall_table(pond, wall):
+    table = claim(r"\| selected setup \(option (\d+), battery (\d+), ([\d.]+) kg\) \| pond \| wall \| thesis \|\n"
+                  r"\|[-|]+\|\n((?:\|[^\n]*\|\n)+)", README)
+    for summary, _, _ in (pond, wall):
+        assert summary["design_option"] == int(table.group(1))
+        assert summary["design_battery"] == int(table.group(2))
+        assert as_stated(summary["mass_kg"], table.group(3))
+    wrong = []
+    for row in table.group(4).splitlines():
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        fields = TABLE_ROWS.get(cells[0])
+        assert fields is not None, f"a README table row this test does not know: {cells[0]!r}"
+        for (summary, _, _), cell in zip((pond, wall), cells[1:3]):
+            figures = re.findall(r"[+\u2212-]?\d+(?:\.\d+)?", cell)
+            for key, stated in zip(fields, figures):
+                value = summary[key] * (100 if key == "battery_used_fraction" else 1)
+                if not as_stated(value, stated):
+                    wrong.append(f"{cells[0]} ({summary['mission']}): {key} is {value:.3f}, README says {stated}")
+        if cells[0] == "airborne":  # "(11.7 → 21.6 s)": lift-off and touchdown times
+            times = re.findall(r"([\d.]+) → ([\d.]+) s", cells[1])
+            for (off, on) in times:
+                if not as_stated(pond[0]["takeoff_time_s"], off) or not as_stated(pond[0]["landing_time_s"], on):
+                    wrong.append(f"pond lift-off/touchdown are {pond[0]['takeoff_time_s']:.2f} -> "
+                                 f"{pond[0]['landing_time_s']:.2f} s, README says {off} -> {on} s")
+    assert not wrong, "\n".join(wrong)
+
+
+def test_the_thesis_style_pond_succeeds_as_the_readme_says():
+    m = claim(r"`([^`]*cruise_height_m=[^`]*)`\s+flies\s+the thesis's pond \(([\d.]+) m peak, ([\d.]+) m in the air\)"
+              r" and still\s+succeeds")
+    summary, _, _ = run_mission("pond", overrides_in(m.group(1)))
+    assert summary["success"], summary["failure_reason"]
+    assert as_stated(summary["max_height_m"], m.group(2))
+    assert as_stated(summary["flight_distance_m"], m.group(3))
+
+
+def test_the_walking_take_off_does_what_the_readme_says():
+    """README: ``pilot.takeoff = "walk"`` "restores the thesis's way, and lands turned". It does
+    not land: the yaw spin it lifts off with turns it, the legs can no longer hold its pitch,
+    it tumbles and hits the far bank."""
+    said = claim(r'\(`pilot\.takeoff = "walk"` ([^)]*)\)').group(1)
+    summary, log, _ = run_mission("pond", {"pilot.takeoff": "walk"})
+    if summary["crashed"]:
+        assert re.search(r"crash|tumble", said), (
+            f"README says `pilot.takeoff = \"walk\"` {said!r}; it does not land: "
+            f"{summary['failure_reason']}")
+    else:
+        assert "lands turned" in said and summary["success"]
+        assert np.abs(log["yaw_deg"]).max() > 30
+
+
+def test_the_json_fields_the_readme_lists(pond, wall):
+    m = claim(r"`--json` adds `([^`]*)`\s+and the obstacle's geometry \(`([^`]*)` or `([^`]*)`\)")
+    fields = [f.strip() for f in m.group(1).split(",")]
+    for summary, geometry in ((pond[0], m.group(2)), (wall[0], m.group(3))):
+        for key in fields + [g.strip() for g in geometry.split(",")]:
+            assert key in summary, key
+
+
+# -- what the sweeps found --------------------------------------------------------------------
+
+def test_one_or_three_packs_are_refused():
+    claim(r"one or three packs cannot be\s+balanced on the thrust line and are refused")
+    for packs in (1, 3):
+        summary, _, _ = run_mission("wall", {"design.batteries": packs})
+        assert summary["failure_reason"].startswith("cannot balance"), summary["failure_reason"]
+
+
+@pytest.mark.slow
+def test_the_wall_heights_the_readme_claims():
+    """"The wall is cleared from 4 to 16 m (only the battery limits it)": every height of the
+    sweep's range is flown, and the tallest wall the pre-flight battery check lets go is too."""
+    m = claim(r"The wall is cleared from (\d+) to\s+(\d+) m \(only the battery limits it\)")
+    low, high = int(m.group(1)), int(m.group(2))
+    for height in range(low, high + 1, 3):
+        summary, _, _ = run_mission("wall", {"world.wall_height_m": float(height)})
+        assert summary["success"], f"{height} m: {summary['failure_reason']}"
+    height = high
+    while build_mission("wall", {"world.wall_height_m": height + 10.0}).mission.pilot.refusal is None:
+        height += 10.0
+    refused = build_mission("wall", {"world.wall_height_m": height + 10.0}).mission.pilot.refusal
+    assert refused.startswith("not enough battery")
+    summary, _, _ = run_mission("wall", {"world.wall_height_m": height})
+    assert summary["success"], f"{height} m: {summary['failure_reason']}"
+
+
+@pytest.mark.slow
+def test_the_pond_widths_the_readme_claims():
+    m = claim(r"the pond up to (\d+) m of water")
+    spec = MissionSpec.load("pond")
+    x1 = spec.world.pond_x0_m + float(m.group(1))
+    summary, _, _ = run_mission("pond", {"world.pond_x1_m": x1})
+    assert summary["success"], summary["failure_reason"]
+
+
+WORDS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5}
+
+
+@pytest.mark.slow
+def test_the_thesis_choice_the_sweep_found():
+    m = claim(r"of options 1–7 × batteries 1–3 \(two packs\), (\w+) setups fit the body and complete \*\*both\*\* "
+              r"missions; the cheapest is option (\d) with battery (\d) \((\d+) €\), the\s+lightest is the thesis's "
+              r"option (\d) with battery (\d) \((\d+) €, ([\d.]+) kg against ([\d.]+) kg\)")
+    good = {}
+    for option in range(1, 8):
+        for battery in range(1, 4):
+            runs = [run_mission(name, {"design.option": option, "design.battery": battery})[0]
+                    for name in ("pond", "wall")]
+            if all(r["success"] and r["design_fits"] for r in runs):
+                good[(option, battery)] = runs[0]["mass_kg"]
+    assert len(good) == WORDS[m.group(1)], sorted(good)
+    costs = {k: cost_eur(_design(*k))["thesis_rule_eur"] for k in good}
+    cheapest = min(costs, key=costs.get)
+    lightest = min(good, key=good.get)
+    assert cheapest == (int(m.group(2)), int(m.group(3))) and as_stated(costs[cheapest], m.group(4))
+    assert lightest == (int(m.group(5)), int(m.group(6))) and as_stated(costs[lightest], m.group(7))
+    assert as_stated(good[lightest], m.group(8)) and as_stated(good[cheapest], m.group(9))
+
+
+def _design(option: int, battery: int):
+    return design_from(MissionSpec.load("wall", {"design.option": option, "design.battery": battery}))
