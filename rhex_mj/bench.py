@@ -3,9 +3,10 @@
 For each mission it runs the whole headless mission (our forces in the passive callback,
 controllers, logging, health checks) and then the same compiled model stepped natively by
 ``mujoco.rollout`` (no Python per step, no callback) through the same number of steps with the
-same controls, and reports both speeds and their ratio. Targets (issue 2 and 4): ratio >= 0.7
-for the walk; every mission at >= 50x real time on the 2-core machine. The best of ``--repeat``
-runs is kept: these machines are noisy.
+same controls, and reports both speeds and their ratio. Targets: ratio >= 0.7 for every
+mission; every mission at >= 50x real time on the 2-core machine. The two alternate
+``--repeat`` times; the ratio reported is the median of the pairs' ratios (a noisy neighbour
+slows both of a pair alike), the speeds are the fastest runs'.
 """
 
 from __future__ import annotations
@@ -18,10 +19,12 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from rhex_mj.bench_render import render_benchmark
+from rhex_mj.bench_sweep import sweep_benchmark
 from rhex_mj.errors import ArgumentParser, positive_float, positive_int, run_cli
-from rhex_mj.physics.forces import ForceModel
 from rhex_mj.missions.registry import MISSIONS, build_mission, run_mission
 from rhex_mj.output import write_json
+from rhex_mj.physics.forces import ForceModel
 
 
 INPUTS = mujoco.mjtState.mjSTATE_CTRL.value | mujoco.mjtState.mjSTATE_QFRC_APPLIED.value
@@ -29,7 +32,7 @@ INPUTS = mujoco.mjtState.mjSTATE_CTRL.value | mujoco.mjtState.mjSTATE_QFRC_APPLI
 
 
 class _Recording:
-    """Wraps a controller: after each of its updates, keeps the step and ``ctrl``."""
+    """Wraps a controller: applies each of its commands and keeps the step and ``ctrl``."""
 
     def __init__(self, controller, events: list):
         self.controller, self.events = controller, events
@@ -38,7 +41,9 @@ class _Recording:
         return self.controller.next_event(step)
 
     def update(self, sim, step):
-        self.controller.update(sim, step)
+        command = self.controller.update(sim, step)
+        if command is not None:
+            sim.apply(command)
         self.events.append((step, sim.data.ctrl.copy()))
 
 
@@ -55,9 +60,9 @@ class _TapedForces(ForceModel):
             self.tape[step] = d.qfrc_passive - before
 
 
-def recorded_controls(name: str, seconds: float):
+def recorded_controls(name: str, nstep: int):
     """The mission's model, its initial full state, its per-step inputs and its log (one untimed
-    run). The inputs are ``ctrl`` and, as ``qfrc_applied``, the generalized force our callback
+    run of ``nstep`` steps). The inputs are ``ctrl`` and, as ``qfrc_applied``, the generalized force our callback
     added at each step (thrust, torque, drag, resistance), so a native replay flies the mission
     too. Open loop it repeats the run closely but not exactly (the controllers also re-anchor
     the hip set-angles): ``bench_mission`` reports how far it strayed."""
@@ -67,10 +72,11 @@ def recorded_controls(name: str, seconds: float):
     first_ctrl = sim.data.ctrl.copy()
     events: list[tuple[int, np.ndarray]] = []
     sim.controllers = [_Recording(c, events) for c in sim.controllers]
-    nstep = round(seconds / sim.dt)
     sim.forces.__class__ = _TapedForces
     sim.forces.tape = np.zeros((nstep, sim.model.nv))
-    log = sim.run(seconds)
+    sim.advance(nstep)
+    sim.sample()
+    log = sim.log()
     ctrl = np.empty((nstep, sim.model.nu))
     ctrl[:] = first_ctrl
     for step, values in events:
@@ -81,15 +87,14 @@ def recorded_controls(name: str, seconds: float):
 
 def bench_mission(name: str, seconds: float | None = None, repeat: int = 3) -> dict:
     """Our loop against native stepping for one mission: steps/s both ways and the ratio.
-    ``seconds`` defaults to the mission file's own length (the ground walk: 30 s).
+    ``seconds`` caps the mission (default: as long as the mission runs by itself: the ground
+    walk its 30 s, a flight until its job is done).
 
     The two alternate, ``repeat`` times each, so a noisy neighbour slows both alike; the ratio
-    reported is the median of the pairs' ratios, the speeds are the best runs'."""
-    if seconds is None:
-        from rhex_mj.missions.registry import load_mission
-
-        seconds = load_mission(name)[1].number("mission.seconds", positive=True)
-    model, state, inputs, log = recorded_controls(name, seconds)
+    reported is the median of the pairs' ratios, the speeds are the fastest runs'."""
+    summary, _, _ = run_mission(name, seconds=seconds)  # untimed: how many steps it runs
+    model, state, inputs, log = recorded_controls(name, summary["steps"])
+    seconds = summary["steps"] * float(model.opt.timestep)
     data = mujoco.MjData(model)
     ours, native, ratios = [], [], []
     summary = states = None
@@ -142,8 +147,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--missions", nargs="+", default=[m for m in ("ground", "wall", "pond") if m in MISSIONS],
                    choices=sorted(MISSIONS), help="missions to time (default: all)")
     p.add_argument("--seconds", type=positive_float, default=None,
-                   help="simulated seconds per mission (default: each mission file's own)")
-    p.add_argument("--repeat", type=positive_int, default=3, help="runs per measurement; the best is kept")
+                   help="cap on simulated seconds per mission (default: as long as each runs by itself)")
+    p.add_argument("--repeat", type=positive_int, default=3, help="pairs of runs (ours, native) per mission; the ratio is the median of the pairs'")
     p.add_argument("--render", action="store_true", help="also time `mission wall --video` against renderer+encoder alone")
     p.add_argument("--sweep", action="store_true", help="also time sweeps: runs per second against workers")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
@@ -155,13 +160,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         results["missions"].append(row)
         print(format_row(row), flush=True)
     if args.render:
-        from rhex_mj.media.video import render_benchmark
-
         results["render"] = render_benchmark()
         print("render:", results["render"])
     if args.sweep:
-        from rhex_mj.studies.sweep import sweep_benchmark
-
         results["sweep"] = sweep_benchmark()
         print("sweep:", results["sweep"])
     if args.json:

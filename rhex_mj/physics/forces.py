@@ -174,64 +174,78 @@ class ForceModel:
         return np.clip(self.throttle, 0.0, 1.0) * np.asarray(self._max)
 
     def bind(self, d: mujoco.MjData) -> None:
-        """Attach to the data stepped with this model (views cached for a tight callback)."""
+        """Attach to the data stepped with this model (views cached for a tight callback).
+
+        The callback reads and writes through flat memoryviews: indexing one gives a Python
+        float, and float arithmetic is several times cheaper than numpy scalars' (the same IEEE
+        operations, so the same numbers). What it needs is packed in one tuple, unpacked in one
+        go at each call."""
         self._data = d
-        self._qvel = d.qvel
-        self._qfrc = d.qfrc_passive
+        self._qfrc_array = d.qfrc_passive  # for mj_applyFT
         self._site_xpos = d.site_xpos
-        self._site_xmat = d.site_xmat
+        thrusters = tuple((i, 9 * sid, self._reaction[i], self._at_origin[i])
+                          for i, sid in enumerate(self._site_ids))
+        xmat = memoryview(d.site_xmat).cast("B").cast("d") if self._site_ids else None
+        self._hot = (memoryview(d.qvel), memoryview(d.qfrc_passive), xmat, self._dof_x,
+                     self._dof_z, self._dof_pitch, self._dof_yaw, self._k_drag,
+                     self._res_quadratic, self._res_linear, thrusters)
+        self._bind_throttle()
+
+    def _bind_throttle(self) -> None:
+        self._throttle_array = self.throttle
+        self._throttle = memoryview(self.throttle)
 
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        # Runs every step: plain scalar code on cached views and ints, no numpy temporaries.
+        # Runs every step: plain scalar code on cached memoryviews and ints, no numpy scalars.
         if m is not self.model:  # another model stepped in this process: not ours to touch
             if self._previous is not None:
                 self._previous(m, d)
             return
         if d is not self._data:
             self.bind(d)
-        qvel, qfrc = self._qvel, self._qfrc
-        dz = self._dof_z
+        qvel, qfrc, xmat, dx, dz, dpitch, dyaw, k_drag, r_quad, r_lin, thrusters = self._hot
         vz = qvel[dz]
-        drag = -self._k_drag * vz * abs(vz)
+        drag = -k_drag * vz * abs(vz)
         qfrc[dz] += drag
         self.drag_n = drag
-        contact = d.ncon > 0
-        if contact and not self.ground_contact and self.on_contact_begin is not None:
-            self.on_contact_begin(m, d)
-        self.ground_contact = contact
-        if contact:
-            dx = self._dof_x
+        if d.ncon > 0:
+            if not self.ground_contact and self.on_contact_begin is not None:
+                self.on_contact_begin(m, d)
+            self.ground_contact = True
             vx = qvel[dx]
-            r = self._res_quadratic * vx * abs(vx) + self._res_linear * vx
+            r = r_quad * vx * abs(vx) + r_lin * vx
             qfrc[dx] -= r
             self.resistance_n = r
         else:
+            self.ground_contact = False
             self.resistance_n = 0.0
-        if not self._n_thrusters:
+        if not thrusters:
             self.thrust_n = 0.0
             return
+        if self.throttle is not self._throttle_array:  # the array was replaced: view the new one
+            self._bind_throttle()
+        throttle, full = self._throttle, self._max
         total = 0.0
-        throttle = self.throttle
-        for i in range(self._n_thrusters):
+        for i, j, reaction, at_origin in thrusters:
             u = throttle[i]
             if u <= 0.0:
                 continue
-            thrust = (u if u < 1.0 else 1.0) * self._max[i]
+            thrust = (u if u < 1.0 else 1.0) * full[i]
             total += thrust
-            sid = self._site_ids[i]
-            axis = self._site_xmat[sid]  # row-major 3x3: the site's z axis is column 2
-            k = self._reaction[i] * thrust
-            ax, ay, az = axis[2], axis[5], axis[8]
-            if self._at_origin[i]:
-                qfrc[self._dof_x] += thrust * ax
+            k = reaction * thrust
+            # the site's rotation, row-major 3x3 from xmat[j]: its z axis is column 2
+            ax, ay, az = xmat[j + 2], xmat[j + 5], xmat[j + 8]
+            if at_origin:
+                qfrc[dx] += thrust * ax
                 qfrc[dz] += thrust * az
-                qfrc[self._dof_pitch] -= k * ay  # the torque's part about the pitch axis, -y
-                qfrc[self._dof_yaw] += k
+                qfrc[dpitch] -= k * ay  # the torque's part about the pitch axis, -y
+                qfrc[dyaw] += k
                 continue
             f, tq = self._force, self._torque
             f[0], f[1], f[2] = thrust * ax, thrust * ay, thrust * az
             tq[0], tq[1], tq[2] = k * ax, k * ay, k * az
-            mujoco.mj_applyFT(m, d, f, tq, self._site_xpos[sid], self._site_body[i], qfrc)
+            mujoco.mj_applyFT(m, d, f, tq, self._site_xpos[j // 9], self._site_body[i],
+                              self._qfrc_array)
         self.thrust_n = total
 
 
