@@ -28,7 +28,6 @@ from collections.abc import Iterable, Sequence
 import mujoco
 import numpy as np
 
-from rhex_mj.control.gait import command_hip
 from rhex_mj.control.pilot import Airframe
 from rhex_mj.errors import RhexError
 from rhex_mj.hardware.catalog import Catalog
@@ -37,7 +36,7 @@ from rhex_mj.missions.spec import DesignSection, Override
 from rhex_mj.paths import ROBOT_XML
 from rhex_mj.physics.forces import GRAVITY_MPS2, AirAndGround, ForceModel
 from rhex_mj.physics.model import LEGS, RobotIndex, compile_spec, robot_mass
-from rhex_mj.physics.sim import Log, Simulation
+from rhex_mj.physics.sim import Command, Log, Simulation
 
 TRIM_KEY = "flight_trim"
 EXTRA_COLUMNS = ("ax", "az", "pitch_rate_dps", "yaw_rate_dps", "pitch_acc_dps2", "yaw_acc_dps2")
@@ -109,7 +108,8 @@ def yaw45_time_s(inertia: float, torque_nm: float) -> float | None:
 
 
 class HoldThrottle:
-    """At t = 0: set every throttle and hold each leg at the trim angle (set-speed 0); then idle."""
+    """At t = 0: ask for every throttle and hold each leg at the trim angle (set-speed 0); then
+    idle. Like every controller it returns its ``Command``; the simulation applies it."""
 
     def __init__(self, throttles: Sequence[float], hip_angle: float):
         self.throttles = np.asarray(throttles, dtype=float)
@@ -119,11 +119,10 @@ class HoldThrottle:
     def next_event(self, step: int) -> int | None:
         return None if self._done else step
 
-    def update(self, sim, step: int) -> None:
-        sim.forces.throttle[:] = self.throttles
-        for leg in range(len(LEGS)):
-            command_hip(sim, leg, self.hip_angle, 0.0)
+    def update(self, sim, step: int) -> Command:
         self._done = True
+        return Command(throttle=self.throttles,
+                       hips={leg: (self.hip_angle, 0.0) for leg in range(len(LEGS))})
 
 
 def build_flight(option: int, rear_throttle: float = 1.0, catalog: Catalog | None = None,
