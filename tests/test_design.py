@@ -268,3 +268,12 @@ def test_the_table_says_what_design_fit_says():
         fits, reasons = design_fit(row["design"])
         if not fits:
             assert not row["suitable"] and row["reason"].startswith("; ".join(reasons))
+
+
+def test_design_with_fills_what_is_not_given_from_the_selection():
+    chosen = dz.select(dz.design_rows())["design"]
+    assert dz.design_with() == chosen
+    assert dz.design_with(batteries=4) == dz.Design.of(chosen.option, chosen.battery, batteries=4)
+    assert dz.design_with(7, payload_kg=0.5) == dz.Design.of(7, chosen.battery,
+                                                               batteries=chosen.batteries,
+                                                               payload_kg=0.5)

@@ -38,7 +38,7 @@ from rhex_mj.physics.model import compile_spec, load_model, load_spec
 __all__ = ["Design", "Parts", "resolve", "thrusters_of", "battery_placements", "build_spec",
            "build_model", "export_xml", "component_mass_kg", "design_masses_kg", "cost_eur",
            "MIN_THRUST_TO_WEIGHT", "MIN_ENDURANCE_S", "CRITERIA", "design_rows", "design_row",
-           "select", "selected_design", "jsonable_row", "markdown_table", "text_table",
+           "select", "selected_design", "design_with", "jsonable_row", "markdown_table", "text_table",
            "selection_line"]
 
 PAYLOAD_RADIUS_M = 0.02  # a payload is drawn and weighed as a small solid sphere at the centre
@@ -52,6 +52,18 @@ def selected_design() -> Design:
     ``CRITERIA``. Cached: the catalog files are read once per process.
     """
     return select(design_rows())["design"]
+
+
+def design_with(option: int | None = None, battery: int | None = None,
+                batteries: int | None = None, payload_kg: float = 0.0,
+                catalog: Catalog | None = None) -> Design:
+    """A design by catalog numbers, the design table's selection filling each one not given:
+    the rule of a mission file's ``[design]`` section and of ``flight --set design.*``."""
+    chosen = selected_design()
+    return Design.of(chosen.option if option is None else option,
+                     chosen.battery if battery is None else battery,
+                     batteries=chosen.batteries if batteries is None else batteries,
+                     payload_kg=payload_kg, catalog=catalog)
 
 
 # -- the design on the robot ----------------------------------------------------------------

@@ -31,7 +31,7 @@ import numpy as np
 from rhex_mj.control.pilot import Airframe
 from rhex_mj.errors import RhexError
 from rhex_mj.hardware.catalog import Catalog
-from rhex_mj.hardware.design import Design, build_spec, resolve, selected_design
+from rhex_mj.hardware.design import Design, build_spec, design_with, resolve
 from rhex_mj.missions.spec import DesignSection, Override
 from rhex_mj.paths import ROBOT_XML
 from rhex_mj.physics.forces import GRAVITY_MPS2, AirAndGround, ForceModel
@@ -267,7 +267,5 @@ def design_for(option: int, overrides: Iterable[Override] = (), battery: int | N
         values.setdefault("battery", battery)
     if not values:
         return None
-    chosen = selected_design()
-    return Design.of(option, int(values.get("battery", chosen.battery)),
-                     batteries=int(values.get("batteries", chosen.batteries)),
-                     payload_kg=float(values.get("payload_kg", 0.0)), catalog=catalog)
+    return design_with(option, values.get("battery"), values.get("batteries"),
+                       values.get("payload_kg", 0.0), catalog=catalog)
