@@ -289,11 +289,12 @@ def test_a_walking_take_off_at_the_pond_is_called_a_crash(monkeypatch):
     summary, log, sim, watch = _run_watched(monkeypatch, "pond", {"pilot.takeoff": "walk"})
     reason = summary["failure_reason"]
     assert summary["success"] is False and summary["crashed"] is True
-    t, _, speed = _first_after(watch.onsets, summary["takeoff_time_s"])
+    t, sink, speed = _first_after(watch.onsets, summary["takeoff_time_s"])
     before = (log["t"] >= summary["takeoff_time_s"]) & (log["t"] <= t)
     assert np.abs(log["pitch_deg"][before]).max() > 90  # it tumbled before it hit
     assert reason.startswith("crashed: it tumbled in the air (|pitch| past 90 deg")
-    assert f"hit the far bank at {speed:.1f} m/s" in reason
+    assert f"hit the far bank at {speed:.1f} m/s ({sink:.1f} m/s down)" in reason
+    assert "(7.9 m/s down)" in reason  # issue 9: it hits the far bank sinking at 7.9 m/s
     assert summary["touchdown_impact_speed_mps"] == pytest.approx(speed, rel=1e-9)
 
 
@@ -420,3 +421,43 @@ def test_no_mission_module_asks_an_obstacle_its_kind():
         for method in ("of", "surface", "apply", "route", "watch", "landing_failure",
                        "job_failure", "summary"):
             assert callable(getattr(cls, method)), (cls.__name__, method)
+
+
+def test_every_pilot_key_reaches_the_pilot():
+    """Each [pilot] and [battery] key the pilot uses, moved by an override, arrives in its typed
+    ``Gains`` field (none of them is read anywhere else, none left unread)."""
+    import dataclasses
+
+    from rhex_mj.control.pilot import Gains
+    from rhex_mj.missions.hybrid import GAINS_FROM_BATTERY, gains_from, pilot_keys_unread
+
+    for name in ("pond", "wall"):
+        spec = MissionSpec.load(name)
+        assert pilot_keys_unread(spec) == []
+        for f in dataclasses.fields(Gains):
+            section = "battery" if f.name in GAINS_FROM_BATTERY else "pilot"
+            key = f"{section}.{GAINS_FROM_BATTERY.get(f.name, f.name)}"
+            now = spec.flat()[key]
+            if isinstance(now, bool):
+                tries = [not now]
+            elif isinstance(now, int):
+                tries = [now + 1]
+            else:
+                tries = [now * 0.95, now * 1.05, 0.5 * (now + 1.0)]
+            for value in tries:
+                try:
+                    moved = spec.with_overrides({key: value})
+                except RhexError:
+                    continue
+                assert getattr(gains_from(moved), f.name) == moved.flat()[key] != now, key
+                break
+            else:
+                pytest.fail(f"no valid value to move {key} to")
+
+
+def test_the_judge_reads_its_limits_from_the_spec(wall):
+    summary, _, _ = wall
+    limit = round(summary["touchdown_speed_mps"] - 0.05, 2)
+    strict, _, _ = run_mission("wall", {"success.max_touchdown_speed_mps": limit})
+    assert strict["failure_reason"].startswith(f"hard landing: {summary['touchdown_speed_mps']:.1f} m/s")
+    assert f"(limit {limit:g} m/s)" in strict["failure_reason"]

@@ -132,16 +132,17 @@ def landing_of(sim, log_t, log_x, log_z) -> Landing | None:
 def crash_reason(sim, landing: Landing, t, pitch, flip_deg: float) -> str:
     c, pilot = landing.contact, sim.mission.pilot
     before = (t >= pilot.liftoff_t) & (t <= c.t_s)
-    what, speed = _hit_what(c), c.speed_mps
+    what = _hit_what(c)
+    speed = f"{c.speed_mps:.1f} m/s ({c.sink_speed_mps:.1f} m/s down)"
     where = f"t = {c.t_s:.2f} s, x = {landing.x_m:.2f} m, z = {landing.z_m:.2f} m"
     if before.any() and np.abs(pitch[before]).max() > flip_deg:
         i = np.flatnonzero(before & (np.abs(pitch) > flip_deg))
         worst = i[np.argmax(np.abs(pitch[i]))]
         return (f"crashed: it tumbled in the air (|pitch| past {flip_deg:g} deg from t = "
                 f"{t[i[0]]:.2f} s, {pitch[worst]:+.0f} deg at worst) and hit {what} at "
-                f"{speed:.1f} m/s ({where})")
-    return (f"crashed: hit {what} at {speed:.1f} m/s while flying ({phase_at(pilot, c.t_s)}) "
-            f"before the descent ({where})")
+                f"{speed}: {where}")
+    return (f"crashed: hit {what} at {speed} while flying ({phase_at(pilot, c.t_s)}), "
+            f"before the descent: {where}")
 
 
 def verdict(ms, sim, log) -> tuple[str | None, Landing | None]:
