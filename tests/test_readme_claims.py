@@ -133,6 +133,7 @@ TABLE_ROWS = {
     "minimum clearance": ("min_clearance_m",),
     "touchdown": ("touchdown_speed_mps", "touchdown_pitch_deg"),
     "battery used": ("battery_used_fraction",),
+    "mission length": ("sim_time_s",),
 }
 """The README's pond/wall table: row -> the summary fields its figures are (in order)."""
 
@@ -174,18 +175,25 @@ def test_the_thesis_style_pond_succeeds_as_the_readme_says():
 
 
 def test_the_walking_take_off_does_what_the_readme_says():
-    """README: ``pilot.takeoff = "walk"`` "restores the thesis's way, and lands turned". It does
-    not land: the yaw spin it lifts off with turns it, the legs can no longer hold its pitch,
-    it tumbles and hits the far bank."""
-    said = claim(r'\(`pilot\.takeoff = "walk"` ([^)]*)\)').group(1)
+    """Every "(`pilot.takeoff = "walk"` ...)" in the README must be true of the run. Today's
+    README says it "restores the thesis's way, and lands turned": it does not land. The yaw spin
+    it lifts off with turns the legs' torque out of the pitch plane, it tumbles (|pitch| past
+    90 deg) and hits the far bank."""
+    said = [m.group(1) for m in re.finditer(r'\(`pilot\.takeoff = "walk"` ([^)]*)\)', PROSE)]
+    assert said, "README.md no longer says what pilot.takeoff = \"walk\" does"
     summary, log, _ = run_mission("pond", {"pilot.takeoff": "walk"})
+    for words in said:
+        if summary["crashed"]:
+            assert not re.search(r"\blands?\b|succeed", words), (
+                f"README says `pilot.takeoff = \"walk\"` {words!r}; it does not land: "
+                f"{summary['failure_reason']}")
+        else:
+            assert not re.search(r"crash|tumble", words), f"README says {words!r}; it lands"
     if summary["crashed"]:
-        assert re.search(r"crash|tumble", said), (
-            f"README says `pilot.takeoff = \"walk\"` {said!r}; it does not land: "
-            f"{summary['failure_reason']}")
+        assert any(re.search(r"crash|tumble", words) for words in said), (
+            f"README does not say that the walking take-off crashes: {summary['failure_reason']}")
     else:
-        assert "lands turned" in said and summary["success"]
-        assert np.abs(log["yaw_deg"]).max() > 30
+        assert summary["success"] and np.abs(log["yaw_deg"]).max() > 30
 
 
 def test_the_json_fields_the_readme_lists(pond, wall):
