@@ -32,8 +32,7 @@ import imageio_ffmpeg
 from rhex_mj.errors import ArgumentParser, RhexError, positive_float, positive_int, run_cli
 from rhex_mj.media.frames import FAST, QUALITY, FrameRenderer, VideoSettings, caption_of
 from rhex_mj.media.video import VideoRecorder
-from rhex_mj.missions.config import MissionConfig
-from rhex_mj.missions.registry import build_mission, run_mission
+from rhex_mj.missions.registry import build_mission, mission_time_cap_s, run_mission
 from rhex_mj.output import check_output_file, write_json
 
 FRAME_COST_FRAMES = 60
@@ -61,7 +60,7 @@ def _frame_costs(sim, n: int = FRAME_COST_FRAMES) -> dict:
 def baseline(mission: str, seconds: float | None = None) -> dict:
     """Record the states a video would show, then time rendering and encoding them alone."""
     if seconds is None:
-        seconds = MissionConfig.load(mission).number("mission.seconds", positive=True)
+        seconds = mission_time_cap_s(mission)
     settings = VideoSettings()
     states = []
 

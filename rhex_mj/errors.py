@@ -16,6 +16,8 @@ import sys
 import threading
 from collections.abc import Callable, Sequence
 
+import mujoco
+
 
 class RhexError(Exception):
     """A problem the user can fix, said in one line."""
@@ -88,13 +90,30 @@ def signals_held():
             signal.signal(sig, handler)
 
 
+@contextlib.contextmanager
+def mujoco_warnings_kept(into: list[str] | None = None):
+    """While inside, MuJoCo's warnings go into ``into`` (or nowhere) instead of MuJoCo's default:
+    a ``WARNING`` line on stdout and a ``MUJOCO_LOG.TXT`` appended in the working folder, a file
+    left in whatever folder the user ran a command from. Nothing is lost: ``Simulation`` reads
+    every warning from ``MjData.warning`` and stops with a ``DivergenceError`` saying when and
+    what, so the one line the user sees is that one."""
+    kept = into if into is not None else []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(kept.append)
+    try:
+        yield kept
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
 def run_cli(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | None = None) -> int:
     """Run a command's ``main``; print a ``RhexError`` as one line and return 2.
 
     Ctrl-C, SIGTERM and SIGHUP end it the same way: the files being written are removed on the
-    way out, one line says so, and the status is 128 + the signal's number (130, 143, 129)."""
+    way out, one line says so, and the status is 128 + the signal's number (130, 143, 129).
+    MuJoCo's warnings write no ``MUJOCO_LOG.TXT`` (``mujoco_warnings_kept``)."""
     try:
-        with stop_signals_interrupt():
+        with stop_signals_interrupt(), mujoco_warnings_kept():
             return main(argv)
     except RhexError as exc:
         print(f"error: {exc}", file=sys.stderr)

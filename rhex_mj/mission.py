@@ -21,8 +21,8 @@ from rhex_mj.media.video import VideoRecorder, video_codec
 from rhex_mj.missions.registry import (MISSIONS, format_summary, load_mission,
                                        mission_time_cap_s, run_mission)
 from rhex_mj.missions.spec import Override, parse_set
-from rhex_mj.output import check_distinct, check_output_file, check_output_folder, write_json
-from rhex_mj.paths import RENDERS_DIR
+from rhex_mj.output import (USER_OUT_DIR, check_distinct, check_output_file, check_output_folder,
+                            write_json)
 
 
 def build_parser() -> ArgumentParser:
@@ -38,7 +38,7 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     p.add_argument("--video", nargs="?", const="", metavar="PATH",
                    help="film the run offscreen (EGL) through the tracking camera 'side' into "
-                        "PATH (.mp4 H.264 or .gif; default renders/<mission>.mp4); fast settings, "
+                        "PATH (.mp4 H.264 or .gif; default out/<mission>.mp4); fast settings, "
                         "no multisampling, shadows or reflections: ~13 ms a 640x480 frame here, "
                         "~105 ms with them")
     p.add_argument("--width", type=positive_int, default=640, help="video width, px (default 640)")
@@ -50,7 +50,7 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--plot", nargs="?", const="", metavar="DIR",
                    help="write the thesis's mission figures (4.1-4.9: x and z against time, the x-z "
                         "path over the obstacle, pitch, thrust) as PNGs into DIR (default "
-                        "renders/plots/<mission>)")
+                        "out/plots/<mission>)")
     p.add_argument("--option", type=positive_int, metavar="N",
                    help="propulsion option of the catalog (overrides the mission file's design.option)")
     p.add_argument("--battery", type=positive_int, metavar="N",
@@ -80,10 +80,10 @@ class Outputs:
         self.plot = None
         if args.plot is not None:
             self.plot = check_output_folder(Path(args.plot) if args.plot
-                                            else RENDERS_DIR / "plots" / kind, "--plot")
+                                            else USER_OUT_DIR / "plots" / kind, "--plot")
         self.video = None
         if args.video is not None:
-            self.video = Path(args.video) if args.video else RENDERS_DIR / f"{kind}.mp4"
+            self.video = Path(args.video) if args.video else USER_OUT_DIR / f"{kind}.mp4"
             check_output_file(self.video, "--video")
             video_codec(self.video)
         check_distinct({"--json": self.json, "--log": self.log, "--plot": self.plot,

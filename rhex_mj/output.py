@@ -30,6 +30,12 @@ from typing import Any
 
 from rhex_mj.errors import RhexError
 
+USER_OUT_DIR = Path("out")
+"""Where a command puts a file the user asked for without naming a place (``mission --video``,
+``--plot``): ``out/`` under the working folder, which the checkout's ``.gitignore`` ignores, so
+following the README leaves the checkout clean. The committed pictures in ``renders/`` are
+remade on purpose by ``python -m rhex_mj.render``."""
+
 
 def _reason(exc: OSError) -> str:
     return exc.strerror or str(exc) or type(exc).__name__

@@ -1,7 +1,8 @@
 """Regenerate the committed renders: ``python -m rhex_mj.render [MISSION ...] [--out DIR]``.
 
-A clip of each mission (``renders/NAME.mp4``, the wall also as a small GIF for the README) and
-``renders/rhex.png``, the README's picture. This command runs the missions and hands their
+A clip of each mission (``renders/NAME.mp4``, the wall also as a small GIF for the README),
+the mission sheets the README shows (``renders/plots/NAME/mission.png`` for the missions that
+fly, from the same run as the clip) and ``renders/rhex.png``, the README's picture. This command runs the missions and hands their
 frames to ``rhex_mj.media`` (which only takes frames); a video of one run of your own is
 ``python -m rhex_mj.mission NAME --video``.
 """
@@ -16,9 +17,9 @@ from typing import Any
 
 from rhex_mj.errors import ArgumentParser, RhexError, run_cli
 from rhex_mj.media.frames import CHASE, STILL, VideoSettings, still
+from rhex_mj.media.mission_plots import write_sheet
 from rhex_mj.media.video import VideoRecorder
-from rhex_mj.missions.config import MissionConfig
-from rhex_mj.missions.registry import MISSIONS, build_mission, run_mission
+from rhex_mj.missions.registry import MISSIONS, build_mission, mission_time_cap_s, run_mission
 from rhex_mj.output import check_output_file, check_output_folder
 from rhex_mj.paths import RENDERS_DIR
 
@@ -28,24 +29,20 @@ CLIP_CAMERA = {"pond": CHASE}
 """The pond from the ``side`` camera is sky and mud while the robot flies 3 m up: chase it."""
 GIFS = {"wall": VideoSettings(width=320, height=240, fps=10)}
 """GIFs for the README, which shows a GIF inline but only links an MP4 (~1.7 MB for the wall)."""
+SHEETS = ("pond", "wall")
+"""Missions whose plot sheet (``plots/NAME/mission.png``) the README shows."""
 STILL_AT_S = 2.74
 """The picture: mid-stride on the flat, three tripods' worth of walking in..."""
 STILL_ZOOM = 4.0
 """...in a close side view (the side camera's lens four times longer)."""
 
 
-def mission_seconds(name: str, overrides: Mapping[str, Any] | None = None) -> float:
-    """How long a mission runs by its file (the progress bar's and the frame count's length)."""
-    return MissionConfig.load(name, overrides).number("mission.seconds", positive=True)
-
-
 def record_mission(name: str, path: str | Path, overrides: Mapping[str, Any] | None = None, *,
                    settings: VideoSettings = VideoSettings(), seconds: float | None = None,
                    progress: bool = False):
     """Run a mission while filming it: (summary, log, sim), the video at ``path``."""
-    if seconds is None:
-        seconds = mission_seconds(name, overrides)
-    with VideoRecorder(path, settings, seconds=seconds, progress=progress) as video:
+    cap_s = mission_time_cap_s(name, overrides, seconds=seconds)  # the progress bar's length
+    with VideoRecorder(path, settings, seconds=cap_s, progress=progress) as video:
         return run_mission(name, overrides, seconds=seconds, on_sample=video)
 
 
@@ -62,19 +59,25 @@ def render_plan(out: Path, missions: Sequence[str]) -> list[tuple[str, Path, Vid
 
 def make_renders(out: str | Path = RENDERS_DIR, missions: Sequence[str] | None = None, *,
                  progress: bool = False) -> list[Path]:
-    """Regenerate ``out``: the clips of ``render_plan`` and ``rhex.png``; the paths written."""
+    """Regenerate ``out``: the clips of ``render_plan``, the sheets and ``rhex.png``; the paths
+    written (every place checked before the first mission runs)."""
     out = Path(out)
-    plan = render_plan(out, list(missions or MISSIONS))
+    chosen = list(missions or MISSIONS)
+    plan = render_plan(out, chosen)
     check_output_folder(out, "--out")
-    for _, path, settings in plan:  # every place checked before the first mission runs
+    for _, path, settings in plan:
         check_output_file(path, "video")
         settings.check("gif" if path.suffix == ".gif" else "h264")
     check_output_file(out / "rhex.png", "image")
+    for name in set(SHEETS) & set(chosen):
+        check_output_file(out / "plots" / name / "mission.png", "plot")
     written = []
     for name, path, settings in plan:
-        record_mission(name, path, seconds=CLIP_SECONDS.get(name), settings=settings,
-                       progress=progress)
+        summary, log, sim = record_mission(name, path, seconds=CLIP_SECONDS.get(name),
+                                           settings=settings, progress=progress)
         written.append(path)
+        if name in SHEETS and path.suffix == ".mp4":
+            written.append(write_sheet(summary, log, sim, out / "plots" / name / "mission.png"))
     sim = build_mission("ground")
     sim.advance(round(STILL_AT_S / sim.dt))
     written.append(still(sim, out / "rhex.png", STILL, zoom=STILL_ZOOM))

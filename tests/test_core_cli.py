@@ -120,3 +120,29 @@ def test_real_entry_point_prints_no_traceback():
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and proc.stderr.strip().startswith("error:")
+
+
+def test_a_diverging_command_leaves_no_mujoco_log(tmp_path, monkeypatch):
+    """MuJoCo's own handler appends warnings to MUJOCO_LOG.TXT in the working folder (shown
+    first, so this test can fail); a command under run_cli writes none and still stops with
+    the divergence's one line."""
+    import mujoco
+
+    monkeypatch.chdir(tmp_path)
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(None)  # MuJoCo's default, as in a fresh process
+
+    def diverge(argv):
+        Simulation(load_model(ROBOT_XML), controllers=[_Saboteur(50, "nan")]).run(0.2)
+        return 0
+
+    try:
+        with pytest.raises(DivergenceError):
+            diverge([])
+        assert (tmp_path / "MUJOCO_LOG.TXT").is_file()
+        (tmp_path / "MUJOCO_LOG.TXT").unlink()
+        assert run_cli(diverge, []) == 2
+        assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+        assert mujoco.get_mju_user_warning() is None  # put back
+    finally:
+        mujoco.set_mju_user_warning(previous)

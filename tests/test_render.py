@@ -259,3 +259,62 @@ def test_chase_camera_shows_the_pond_under_a_flying_robot():
     assert seen["chase"]["water"] > 0.05 * W * H
     for camera, pixels in seen.items():  # the robot is in both pictures
         assert pixels.get("shell", 0) > 3, camera
+
+
+def test_renders_command_checks_every_place_before_filming(capsys, tmp_path, monkeypatch):
+    """A --out that is a file, or a clip's place taken by a folder, is refused before any
+    mission runs."""
+    def no_run(*args, **kwargs):
+        raise AssertionError("a mission ran before the places were checked")
+
+    monkeypatch.setattr(render_command, "record_mission", no_run)
+    (tmp_path / "a_file").write_text("x")
+    assert run_cli(render_command.main, ["--out", str(tmp_path / "a_file")]) == 2
+    assert "it is a file, not a folder" in capsys.readouterr().err
+    (tmp_path / "out" / "wall.gif").mkdir(parents=True)
+    assert run_cli(render_command.main, ["wall", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert f"cannot write video {tmp_path / 'out' / 'wall.gif'}: it is a folder" in err
+    assert len(err.splitlines()) == 1
+
+
+def test_renders_plan_is_the_committed_renders():
+    """What the command writes is what the checkout keeps in renders/ (clips, GIF, the README's
+    sheets): a user's own outputs go elsewhere (out/), so nothing else lands there."""
+    import subprocess
+    from pathlib import Path
+
+    root = Path(render_command.__file__).resolve().parents[1]
+    proc = subprocess.run(["git", "ls-files", "renders"], cwd=root, capture_output=True, text=True)
+    if proc.returncode != 0 or not proc.stdout.strip():
+        pytest.skip("not a git checkout")
+    tracked = set(proc.stdout.split())
+    out = Path("renders")
+    plan = {path.as_posix() for _, path, _ in render_command.render_plan(out, list(render_command.MISSIONS))}
+    assert plan == {p for p in tracked if p.endswith((".mp4", ".gif"))}
+    sheets = {(out / "plots" / name / "mission.png").as_posix() for name in render_command.SHEETS}
+    assert sheets == {p for p in tracked if p.startswith("renders/plots/")}
+
+
+def test_a_video_needs_no_mujoco_gl_variable(tmp_path):
+    """Without MUJOCO_GL (and without a display) MuJoCo picks GLFW at import; the renderer
+    makes its own EGL context, and no module sets the variable: the same video as with
+    MUJOCO_GL=egl."""
+    import os
+    import subprocess
+    import sys
+
+    bare = {k: v for k, v in os.environ.items()
+            if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY")}
+    frames = {}
+    for label, env in (("unset", bare), ("egl", dict(bare, MUJOCO_GL="egl"))):
+        video = tmp_path / f"{label}.mp4"
+        proc = subprocess.run([sys.executable, "-m", "rhex_mj.mission", "ground", "--seconds",
+                               "0.5", "--quiet", "--video", str(video), "--width", "64",
+                               "--height", "48"],
+                              env=env, capture_output=True, text=True, timeout=120, cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+        frames[label] = _read(video)[1]
+    assert len(frames["unset"]) >= 14
+    assert frames["unset"].shape == frames["egl"].shape
+    assert np.abs(frames["unset"].astype(int) - frames["egl"].astype(int)).mean() < 1.0

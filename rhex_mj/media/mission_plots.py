@@ -113,6 +113,12 @@ def write_plots(summary: dict, log, sim, folder: str | Path) -> list[Path]:
         fig = new_figure((6.4, 3.6))
         draw(fig.add_subplot(), kind, summary, log, sim.model)
         written.append(save_figure(fig, folder / f"{kind}.png", dpi=110, bbox_inches="tight"))
+    written.append(write_sheet(summary, log, sim, folder / "mission.png"))
+    return written
+
+
+def write_sheet(summary: dict, log, sim, path: str | Path) -> Path:
+    """All five plots and the verdict with its numbers on one sheet (the README's picture)."""
     fig = new_figure((12, 10))
     axes = fig.subplots(3, 2)
     for ax, kind in zip(axes.flat, PLOTS):
@@ -122,8 +128,7 @@ def write_plots(summary: dict, log, sim, folder: str | Path) -> list[Path]:
     axes.flat[-1].text(0.0, 0.9, _facts(summary, verdict), va="top", family="monospace", fontsize=8,
                        wrap=True)
     fig.tight_layout()
-    written.append(save_figure(fig, folder / "mission.png", dpi=110, bbox_inches="tight"))
-    return written
+    return save_figure(fig, Path(path), dpi=110, bbox_inches="tight")
 
 
 def _facts(summary: dict, verdict: str) -> str:
