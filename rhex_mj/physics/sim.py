@@ -133,6 +133,12 @@ class Simulation:
         self._act = memoryview(d.act)
         self._ctrl = memoryview(d.ctrl)
         self._sensor = memoryview(d.sensordata)
+        self._xpos = memoryview(d.xpos).cast("B").cast("d")  # 3 per body
+        self._torso_x = 3 * idx.torso
+        self._warning_numbers = memoryview(d.warning.number)  # every warning's count, read cheaply
+        self._throttle_array = self.forces.throttle
+        self._throttle = memoryview(self._throttle_array)
+        self._commanded = memoryview(self.commanded_throttle)
         self._hip_act = [int(i) for i in idx.hip_act_state]
         self._hip_ctrl = [(int(p), int(v)) for p, v in zip(idx.hip_pos_act, idx.hip_vel_act)]
         self._qx, self._qz = idx.qpos_x, idx.qpos_z
@@ -148,7 +154,10 @@ class Simulation:
             adr.append(int(m.sensor_adr[sid]))
         self._contact_adr = adr
         leg_bodies = {int(b): i for i, b in enumerate(idx.leg_bodies)}
-        self._geom_leg = {int(g): leg_bodies.get(int(m.geom_bodyid[g])) for g in idx.robot_geoms}
+        # a leg's geom -> the leg (index into LEGS)
+        self._geom_leg = {g: leg_bodies[int(m.geom_bodyid[g])] for g in range(m.ngeom)
+                          if int(m.geom_bodyid[g]) in leg_bodies}
+        self._leg_geoms = frozenset(self._geom_leg)
 
     # -- state -----------------------------------------------------------------------------
     def reset(self) -> None:
@@ -173,9 +182,9 @@ class Simulation:
         self._z_off = float(pos[2] - d.qpos[self.index.qpos_z])
         self.step = 0
         self._rows: list[tuple] = []
-        self._warning_stats = [d.warning[i] for i, _ in _WARNINGS]  # views into d, read cheaply
+        self._warning_stats = [d.warning[i] for i, _ in _WARNINGS]  # views into d
         self._warned = [w.number for w in self._warning_stats]
-        self._warned_total = sum(self._warned)
+        self._warned_total = sum(self._warning_numbers)
 
     @property
     def time(self) -> float:
@@ -234,26 +243,44 @@ class Simulation:
         sensor = self._sensor
         return [sensor[a] > 0.0 for a in self._contact_adr]
 
+    def body_in_contact(self) -> bool:
+        """Whether the body or anything it carries (not a leg) touches the world: a contact in
+        MuJoCo's list that no leg takes part in (the body has no contact sensor)."""
+        d, legs = self.data, self._leg_geoms
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.geom1 not in legs and c.geom2 not in legs:
+                return True
+        return False
+
     def in_contact(self) -> bool:
-        """Whether any part of the robot touches the world: a leg (its ``contact_*`` sensor) or
-        the body (MuJoCo's contact list: the body has no sensor, and robot geoms only ever
-        touch the world)."""
-        adr = self._contact_adr
-        if adr is not None:
-            sensor = self._sensor
-            for a in adr:
-                if sensor[a] > 0.0:
-                    return True
-        return self.data.ncon > 0
+        """Whether any part of the robot touches the world (as of the last physics step): a leg
+        (``legs_in_contact``) or the body (``body_in_contact``). With no contact in MuJoCo's list
+        at all (the whole flight) neither can be, and the answer is no at once."""
+        if self.data.ncon == 0:
+            return False
+        return any(self.legs_in_contact()) or self.body_in_contact()
 
     # -- what controllers ask for ------------------------------------------------------------
     def apply(self, command: Command) -> None:
         """Carry out a controller's ``Command``: the thrusters' throttle (unless overridden) and
         the hip servos' set-angles and set-speeds. The one place that writes them in a run."""
-        if command.throttle is not None:
-            self.commanded_throttle[:] = command.throttle
-            if self.throttle_override is None:
-                self.forces.throttle[:] = command.throttle
+        u = command.throttle
+        if u is not None:
+            if self.forces.throttle is not self._throttle_array:  # replaced: view the new one
+                self._throttle_array = self.forces.throttle
+                self._throttle = memoryview(self._throttle_array)
+            if isinstance(u, float):  # one number for every thruster: element writes, no numpy
+                commanded, throttle = self._commanded, self._throttle
+                for i in range(len(commanded)):
+                    commanded[i] = u
+                if self.throttle_override is None:
+                    for i in range(len(throttle)):
+                        throttle[i] = u
+            else:
+                self.commanded_throttle[:] = u
+                if self.throttle_override is None:
+                    self.forces.throttle[:] = u
         if command.hips:
             act, ctrl = self._act, self._ctrl
             hip_act, hip_ctrl = self._hip_act, self._hip_ctrl
@@ -271,11 +298,10 @@ class Simulation:
 
     # -- logging and health ----------------------------------------------------------------
     def sample(self) -> None:
-        d, idx, f = self.data, self.index, self.forces
-        pos = d.xpos[idx.torso]
-        qpos, qvel = d.qpos, d.qvel
-        row = (self.time, pos[0], pos[2], math.degrees(qpos[idx.qpos_pitch]),
-               math.degrees(qpos[idx.qpos_yaw]), qvel[idx.dof_x], qvel[idx.dof_z],
+        """Append one log row (``columns``) of the state now."""
+        f, qpos, qvel, xpos, j = self.forces, self._qpos, self._qvel, self._xpos, self._torso_x
+        row = (self.step * self.dt, xpos[j], xpos[j + 2], math.degrees(qpos[self._qpitch]),
+               math.degrees(qpos[self._qyaw]), qvel[self._vx], qvel[self._vz],
                f.thrust_n, f.drag_n, 1.0 if f.ground_contact else 0.0)
         if self.extra_columns:
             row += tuple(fn() for _, fn in self.extra_columns)
@@ -285,7 +311,7 @@ class Simulation:
         """Raise ``DivergenceError`` on any new MuJoCo warning (MuJoCo itself flags NaN or huge
         values in the state, controls and accelerations) and, if ``full``, on NaN/Inf in the state."""
         d = self.data
-        if sum(w.number for w in self._warning_stats) != self._warned_total:
+        if sum(self._warning_numbers) != self._warned_total:
             for k, (i, name) in enumerate(_WARNINGS):
                 if self._warning_stats[k].number > self._warned[k]:
                     what = _WARNING_WORDS.get(name, name)
@@ -303,29 +329,32 @@ class Simulation:
     def advance(self, n_steps: int, on_sample: Callable[["Simulation"], None] | None = None) -> None:
         """Step ``n_steps``, running controllers at their events and sampling the log."""
         m, d = self.model, self.data
-        end = self.step + n_steps
+        step = self.step
+        end = step + n_steps
+        every = self.log_every
         with installed(self.forces):
-            while self.step < end:
-                if self.step % self.log_every == 0:
+            while step < end:
+                if step % every == 0:
                     self.check_health(full=False)
                     self.sample()
                     if on_sample is not None:
                         on_sample(self)
-                for c in self.controllers:
-                    nxt = c.next_event(self.step)
-                    if nxt is not None and nxt <= self.step:
-                        command = c.update(self, self.step)
+                controllers = self.controllers
+                for c in controllers:
+                    nxt = c.next_event(step)
+                    if nxt is not None and nxt <= step:
+                        command = c.update(self, step)
                         if command is None:
-                            command = _unreturned_command(c, self.step)
+                            command = _unreturned_command(c, step)
                         if command is not None:
                             self.apply(command)
-                target = min(end, (self.step // self.log_every + 1) * self.log_every)
-                for c in self.controllers:
-                    nxt = c.next_event(self.step)
+                target = min(end, (step // every + 1) * every)
+                for c in controllers:
+                    nxt = c.next_event(step)
                     if nxt is not None and nxt < target:
-                        target = max(nxt, self.step + 1)
-                mujoco.mj_step(m, d, nstep=target - self.step)
-                self.step = target
+                        target = max(nxt, step + 1)
+                mujoco.mj_step(m, d, target - step)
+                self.step = step = target
         self.check_health()
 
     def run(self, seconds: float, progress: bool = False,

@@ -56,6 +56,7 @@ from rhex_mj.control.pilot.plan import FlightPlan, Gains
 from rhex_mj.errors import RhexError
 from rhex_mj.hardware.charge import Battery
 from rhex_mj.physics.forces import GRAVITY_MPS2
+from rhex_mj.physics.model import LEGS
 from rhex_mj.physics.sim import Command
 
 MIN_TILT_COS = 0.5
@@ -85,7 +86,7 @@ class Pilot:
         self.failure: str | None = None
         self.throttle = 0.0  # what the pilot last asked of every thruster, 0..1
         self.pitch_target = 0.0  # rad
-        self.touchdown: dict | None = None  # first contact after flying: t, x, z, vz, vx, pitch
+        self.touchdown: dict | None = None  # first contact seen descending: t, x, z, vz, vx, pitch, legs
         self.liftoff_t: float | None = None
         self.collision: dict | None = None  # first contact while climbing or cruising
         self.phase_times: dict[str, float] = {}
@@ -357,7 +358,8 @@ class Pilot:
         if sim.in_contact():
             vx, vz = sim.body_velocity()
             self.touchdown = {"t": sim.time, "x": x, "z": z, "vz": vz, "vx": vx,
-                              "pitch_deg": math.degrees(sim.pitch)}
+                              "pitch_deg": math.degrees(sim.pitch),
+                              "legs": tuple(leg for leg, on in zip(LEGS, sim.legs_in_contact()) if on)}
             self._set_phase(sim, Phase.LAND)
             # on the ground no more than the weight: the braking thrust would push it over
             self._land_throttle = min(self.throttle, self._hover)
