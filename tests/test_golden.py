@@ -48,6 +48,8 @@ CHANGED_ON_PURPOSE: dict[str, str] = {
     "crashed": "issue 9 §1: new, the first contact after lift-off came before the descent",
     "design_fits": "issue 9 §6: new, the design table's fit rules applied to the flown design",
     "design_fit_reasons": "issue 9 §6: new, why the design does not fit (empty if it does)",
+    "design_fit_reason": "issue 10: a sweep row's fit reasons in the words of the one rule set (hardware.fit)",
+    "touchdown_margin_mps": "issue 9 §1: the sweeps' derived 1.5 - touchdown_speed_mps (the speed now read at contact)",
 }
 """Field -> why it may differ from the recording (the issue that changed it)."""
 

@@ -11,10 +11,12 @@ refused in microseconds; ``iter_tasks`` then makes the runs one at a time (the g
 never as a list), so memory does not grow with the sweep beyond the ids a resume must know.
 
 Why a limit at all (``DEFAULT_MAX_RUNS``, ``--max-runs`` raises it): 100 000 runs is already
-about a day of CPU (the ground mission takes about 1 s a run; the flights 2-4 s) and a results
-table of a few hundred MB (a row is about 2 kB of JSON); a sweep past it is far more often a
-typo (a step of 0.001 for 0.1, a ``samples`` with three zeros too many) than a plan, and it
-would otherwise sit silent for hours while its table grows.
+about a day of CPU (the ground mission takes about 1 s a run, the flights several), a results
+table of about 170 MB (a flight's row is 1.7 kB of JSON) and 5 s just to make the runs' ids
+before the first one starts; a sweep past it is far more often a typo (a step of 0.001 for 0.1,
+a ``samples`` with three zeros too many) than a plan, and it would otherwise sit silent for
+hours while its table grows. Refusing ten million runs takes about 2 ms (0.4 s for the whole
+command, the interpreter's start included).
 """
 
 from __future__ import annotations
