@@ -1,4 +1,10 @@
-"""Mission parameter files (``missions/*.toml``): load, override by dotted name, read with checks.
+"""The old reader of mission files, kept only until its last users move to ``missions.spec``.
+
+Every mission module reads the typed ``MissionSpec`` now (``spec.as_spec`` still accepts one of
+these objects); what imports this module is listed in the round's report. Delete it when
+nothing does.
+
+Mission parameter files (``missions/*.toml``): load, override by dotted name, read with checks.
 
 A mission file has sections (``[world]``, ``[start]``, ``[design]``, ``[gait]``, ``[pilot]``,
 ``[success]`` ...). Sweeps and command-line options change values by dotted name
