@@ -56,14 +56,17 @@ class Contact:
     measured_in_step: bool = True  # False: read at the pilot's next control tick
 
 
+def _contact(r) -> Contact:
+    return Contact(float(r.t_s), float(r.sink_speed_mps), float(r.speed_mps), float(r.pitch_deg),
+                   tuple(r.others), getattr(r, "x_m", None), getattr(r, "z_m", None))
+
+
 def contacts(sim) -> list[Contact]:
     """Every contact onset of the run, in order: the simulation's per-step records, or, where
     the simulation keeps none, the two the pilot noted at its control ticks."""
     records = getattr(sim, "touchdowns", None)
     if records is not None:
-        return [Contact(float(r.t_s), float(r.sink_speed_mps), float(r.speed_mps),
-                        float(r.pitch_deg), tuple(r.others), getattr(r, "x_m", None),
-                        getattr(r, "z_m", None)) for r in records]
+        return [_contact(r) for r in records]
     pilot = sim.mission.pilot
     found = []
     for rec in (pilot.collision, pilot.touchdown):
@@ -76,8 +79,12 @@ def contacts(sim) -> list[Contact]:
 
 
 def first_contact_after(sim, t0: float | None) -> Contact | None:
+    """The first contact onset after ``t0`` (lift-off), or None."""
     if t0 is None:
         return None
+    records = getattr(sim, "touchdowns", None)
+    if records is not None:  # the walk before lift-off has many: look at no more than needed
+        return next((_contact(r) for r in records if r.t_s > t0), None)
     return next((c for c in contacts(sim) if c.t_s > t0), None)
 
 
@@ -247,7 +254,7 @@ class Progress:
     flipped_at: float | None = None
     end_s: float | None = None
     why: str = field(default="")
-    _touchdown_x: float | None = None
+    _touchdown_at: tuple[float, float] | None = None  # the body's (x, z) at the landing contact
 
     def update(self, sim) -> float | None:
         ms, pilot = self.ms, self.ms.pilot
@@ -269,12 +276,14 @@ class Progress:
             certain = _earliest(certain, self.flipped_at)
         c = first_contact_after(sim, pilot.liftoff_t)
         if c is not None:
+            x_td, z_td = self._touchdown_where(sim, c)
             descend = descent_start(pilot)
             if descend is None or c.t_s < descend:
                 certain = _earliest(certain, c.t_s)  # crashed
             elif (abs(c.pitch_deg) >= ok.max_abs_pitch_deg
-                  or c.sink_speed_mps > ok.max_touchdown_speed_mps):
-                certain = _earliest(certain, c.t_s)  # a hard or tilted landing
+                  or c.sink_speed_mps > ok.max_touchdown_speed_mps
+                  or ms.obstacle.landing_failure(x_td, z_td - ms.airframe.reach_m, ok) is not None):
+                certain = _earliest(certain, c.t_s)  # a hard, tilted or misplaced landing
             elif abs(pitch) >= ok.max_abs_pitch_deg:
                 certain = _earliest(certain, t)  # tipped after landing
         if certain is not None:
@@ -284,13 +293,7 @@ class Progress:
             return self.end_s
         if c is not None and label in GROUND_PHASES and pilot.done_at is not None:
             pos = sim.body_pos()
-            if self._touchdown_x is None:  # once: the body's x at the contact
-                if c.x_m is not None:
-                    self._touchdown_x = c.x_m
-                else:  # from the log so far
-                    log = sim.log()
-                    self._touchdown_x = float(np.interp(c.t_s, log["t"], log["x"]))
-            job = ms.obstacle.job_failure(float(pos[0]), float(pos[2]), self._touchdown_x, label, ok)
+            job = ms.obstacle.job_failure(float(pos[0]), float(pos[2]), x_td, label, ok)
             if job is None:
                 self.met_since = t if self.met_since is None else self.met_since
                 self.end_s = self.met_since + ok.hold_s
@@ -299,6 +302,17 @@ class Progress:
             self.met_since = None
         self.end_s = None
         return None
+
+    def _touchdown_where(self, sim, c: Contact) -> tuple[float, float]:
+        """The body's (x, z) at the landing contact: the record's, else the log's (read once)."""
+        if self._touchdown_at is None:
+            if c.x_m is not None and c.z_m is not None:
+                self._touchdown_at = (c.x_m, c.z_m)
+            else:
+                log = sim.log()
+                self._touchdown_at = (float(np.interp(c.t_s, log["t"], log["x"])),
+                                      float(np.interp(c.t_s, log["t"], log["z"])))
+        return self._touchdown_at
 
 
 def _earliest(a: float | None, b: float) -> float:
