@@ -24,7 +24,7 @@ from rhex_mj.missions.registry import run_mission
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "golden"
 
-TIMING = {"wall_time_s", "realtime_factor", "run_wall_s", "run_cpu_s", "worker"}
+TIMING = {"wall_time_s", "realtime_factor", "run_wall_s", "run_cpu_s", "worker", "run_id"}
 """How long a run took and where: never the same twice."""
 
 CHANGED_ON_PURPOSE: dict[str, str] = {
@@ -101,6 +101,13 @@ def test_default_mission_matches_its_recording(name, tmp_path):
     assert not problems, "\n".join(problems[:20])
 
 
+def run_key(row: dict) -> tuple:
+    """A run by what it is (mission, the sweep's variables, the Monte-Carlo seed), not by its id:
+    the id hashes the mission file too, which the truth issue edited."""
+    return (row["mission"], row.get("seed", ""),
+            *sorted((k, row[k]) for k in row if "." in k and row[k] != ""))
+
+
 SWEEPS = sorted(p.name.removesuffix(".csv.gz") for p in (GOLDEN / "sweeps").glob("*.csv.gz"))
 
 
@@ -114,9 +121,9 @@ def test_example_sweeps_match_their_recordings(tmp_path):
                               capture_output=True, text=True, timeout=600)
         assert proc.returncode == 0, f"{name}: {proc.stderr[-1500:]}"
         with open(out / "table.csv", newline="") as f:
-            now = {r["run_id"]: r for r in csv.DictReader(f)}
-        then = {r["run_id"]: r for r in read_csv_gz(GOLDEN / "sweeps" / f"{name}.csv.gz")}
-        assert set(now) == set(then), f"{name}: run ids differ"
-        for run_id in sorted(then):
-            problems += differences(now[run_id], then[run_id], f"{name} run {run_id}")
+            now = {run_key(r): r for r in csv.DictReader(f)}
+        then = {run_key(r): r for r in read_csv_gz(GOLDEN / "sweeps" / f"{name}.csv.gz")}
+        assert set(now) == set(then), f"{name}: the runs differ: {sorted(set(now) ^ set(then))[:5]}"
+        for key in sorted(then):
+            problems += differences(now[key], then[key], f"{name} run {key}")
     assert not problems, "\n".join(problems[:30])
