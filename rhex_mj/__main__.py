@@ -9,6 +9,7 @@ commands it knows; a command it does not know is listed with its docstring's fir
 from __future__ import annotations
 
 import ast
+import re
 import sys
 from pathlib import Path
 
@@ -39,8 +40,21 @@ def _is_command(tree: ast.Module) -> bool:
     return has_main and guarded
 
 
-def commands() -> dict[str, str]:
-    """Command name -> its one-line description, for every runnable top-level module."""
+def _from_docstring(name: str, tree: ast.Module) -> tuple[str, str]:
+    """(arguments, description) from a module docstring's first paragraph, which starts with
+    the usage in double backquotes (``python -m rhex_mj.NAME ARGS [--options]``: what it does)
+    or is the description itself."""
+    paragraph = " ".join((ast.get_docstring(tree) or "").split("\n\n")[0].split())
+    usage = re.match(r"``python -m rhex_mj\.%s\b(?P<args>.*?)``[:.]?\s*(?P<what>.*)" % name,
+                     paragraph)
+    if not usage:
+        return "", paragraph.rstrip(".") or "(see --help)"
+    args = usage.group("args").split(" -", 1)[0].split(" [-", 1)[0].strip()
+    return args, usage.group("what").rstrip(".") or "(see --help)"
+
+
+def commands() -> dict[str, tuple[str, str]]:
+    """Command name -> (arguments, description), for every runnable top-level module."""
     found = {}
     for path in sorted(PACKAGE_DIR.glob("*.py")):
         name = path.stem
@@ -49,11 +63,7 @@ def commands() -> dict[str, str]:
         tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
         if not _is_command(tree):
             continue
-        if name in USAGE:
-            found[name] = USAGE[name][1]
-        else:
-            doc = (ast.get_docstring(tree) or name).strip().splitlines()[0]
-            found[name] = doc.rstrip(".")
+        found[name] = USAGE[name] if name in USAGE else _from_docstring(name, tree)
     ordered = {n: found[n] for n in USAGE if n in found}
     ordered.update({n: d for n, d in found.items() if n not in ordered})
     return ordered
@@ -62,8 +72,7 @@ def commands() -> dict[str, str]:
 def listing() -> str:
     """The text ``python -m rhex_mj`` prints."""
     rows = []
-    for name, what in commands().items():
-        args = USAGE.get(name, ("", ""))[0]
+    for name, (args, what) in commands().items():
         rows.append((f"python -m rhex_mj.{name} {args}".rstrip(), what))
     width = max(len(r[0]) for r in rows) + 3
     return "\n".join(["rhex-mj commands (each takes --help):"]

@@ -146,3 +146,57 @@ def test_a_diverging_command_leaves_no_mujoco_log(tmp_path, monkeypatch):
         assert mujoco.get_mju_user_warning() is None  # put back
     finally:
         mujoco.set_mju_user_warning(previous)
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["wall", "--set", "pilot.cruise_sped_mps=3"],
+     "--set: unknown key pilot.cruise_sped_mps (did you mean pilot.cruise_speed_mps?)"),
+    (["wall", "--set", "pilot.cruise_speed_mps=-3"], "--set: pilot.cruise_speed_mps must be > 0"),
+    (["wall", "--set", "nonsense"], "expected KEY=VALUE"),
+])
+def test_set_is_checked_before_the_run(capsys, monkeypatch, argv, words):
+    import rhex_mj.mission as command
+
+    def no_run(*args, **kwargs):
+        raise AssertionError("the mission ran with a bad value")
+
+    monkeypatch.setattr(command, "run_mission", no_run)
+    code, err = _cli(capsys, *argv, "--quiet")
+    assert code == 2 and words in err and len(err.splitlines()) == 1, err
+
+
+def test_set_changes_the_run(tmp_path, capsys):
+    """The same short walk with another gait period is another walk: the value reached the
+    simulation; the file's own value gives the default run's log exactly."""
+    runs = {}
+    for period in ("0.25", "0.4"):
+        out = tmp_path / f"{period}.csv"
+        code, err = _cli(capsys, "ground", "--seconds", "1", "--quiet", "--log", str(out),
+                         "--set", f"gait.period_s={period}")
+        assert code == 0, err
+        runs[period] = out.read_text()
+    assert runs["0.25"] != runs["0.4"]
+    default = tmp_path / "default.csv"
+    assert _cli(capsys, "ground", "--seconds", "1", "--quiet", "--log", str(default))[0] == 0
+    assert default.read_text() == runs["0.25"]  # ground.toml's own period_s is 0.25
+
+
+def test_python_m_rhex_mj_lists_every_runnable_module():
+    """Every top-level module with a main() is named, and each name listed runs (--help)."""
+    import re
+    from pathlib import Path
+
+    package = Path(__file__).resolve().parents[1] / "rhex_mj"
+    with_main = sorted(p.stem for p in package.glob("*.py")
+                       if not p.stem.startswith("_") and re.search(r"^def main\(", p.read_text(), re.M))
+    proc = subprocess.run([sys.executable, "-m", "rhex_mj"], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0
+    listed = re.findall(r"^  python -m rhex_mj\.(\w+)", proc.stdout, re.M)
+    assert sorted(listed) == with_main
+    helps = {name: subprocess.Popen([sys.executable, "-m", f"rhex_mj.{name}", "--help"],
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for name in listed}
+    for name, child in helps.items():
+        out, err = child.communicate(timeout=120)
+        assert child.returncode == 0 and "usage" in out.lower(), (name, err[-500:])

@@ -299,3 +299,86 @@ def test_view_command_line(capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(["ground", "--port", "70000"])
     assert exit_info.value.code == 2
+
+
+@pytest.fixture
+def checkout(tmp_path):
+    """A copy of assets/ and missions/ side by side, as in the checkout (missions include
+    ../assets/rhex.xml)."""
+    shutil.copytree(ASSETS_DIR, tmp_path / "assets")
+    shutil.copytree(MISSIONS_DIR, tmp_path / "missions")
+    return tmp_path
+
+
+@pytest.mark.parametrize("mission", ["ground", "wall", "pond"])
+@pytest.mark.parametrize("edit, words", [
+    ('<geom material="no_such_material" ', "material 'no_such_material' not found"),  # compile
+    ('<geom typo="1" ', "unrecognized attribute: 'typo'"),                          # schema
+])
+def test_a_broken_robot_in_a_mission_world_names_the_robots_file_and_line(checkout, mission,
+                                                                           edit, words):
+    """A typo in assets/rhex.xml while a mission world is shown: the reload error names
+    rhex.xml and the typo's line, not the world's file at line 0."""
+    messages: list[str] = []
+    reloader = Reloader(Source(mission=str(checkout / "missions" / f"{mission}.toml")),
+                        on_message=messages.append, settle_s=0.0)
+    robot = checkout / "assets" / "rhex.xml"
+    assert robot.resolve() in reloader.files
+    lines = robot.read_text().splitlines()
+    at = next(i for i, line in enumerate(lines) if 'name="shell_collision"' in line)
+    lines[at] = lines[at].replace("<geom ", edit, 1)
+    save(robot, "\n".join(lines) + "\n")
+    assert not reloader.poll()
+    error = reloader.error
+    assert error.startswith(str(Path(os.path.relpath(robot)))) or error.startswith(str(robot)), error
+    assert f"rhex.xml line {at + 1}:" in error and words in error
+    assert "line 0" not in error and f"{mission}.xml" not in error
+    assert "keeping the last good model" in messages[-1]
+
+
+def test_locating_an_element_leaves_other_messages_alone(tmp_path):
+    from rhex_mj.live.reload import locate_element
+
+    xml = tmp_path / "a.xml"
+    xml.write_text('<mujoco>\n  <worldbody>\n    <geom name="ball" size="1"/>\n')
+    unplaced = "w.xml: Error: mesh 'm' not found in geom 0 Element name 'ball', id 0, line 0"
+    assert locate_element(unplaced, [xml]).endswith("a.xml line 3: mesh 'm' not found in geom 0"
+                                                    " (element 'ball')")
+    assert locate_element("w.xml line 7: something else", [xml]) == "w.xml line 7: something else"
+    assert locate_element(unplaced.replace("'ball'", "'nowhere'"), [xml]) == unplaced.replace(
+        "'ball'", "'nowhere'")
+
+
+def test_set_overrides_survive_a_reload(checkout):
+    """``view --set`` values are part of the source: every rebuild applies them again."""
+    from rhex_mj.missions.spec import parse_set
+
+    source = Source(mission=str(checkout / "missions" / "ground.toml"),
+                    overrides=(parse_set("gait.period_s=0.5"),))
+    reloader = Reloader(source, on_message=lambda _: None, settle_s=0.0)
+    assert reloader.sim.controllers[0].clock.period_s == 0.5
+    toml = checkout / "missions" / "ground.toml"
+    save(toml, toml.read_text() + "\n# saved\n")
+    assert reloader.poll()
+    assert reloader.generation == 2 and reloader.sim.controllers[0].clock.period_s == 0.5
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["ground", "--set", "gait.perod_s=0.3"], "did you mean gait.period_s?"),
+    (["ground", "--set", "gait.period_s=-1"], "--set: gait.period_s must be > 0"),
+    (["ground", "--set", "gait.period_s"], "expected KEY=VALUE"),
+    (["assets/rhex.xml", "--set", "gait.period_s=1"], "--set changes a mission's values"),
+])
+def test_view_set_is_checked_before_any_viewer(capsys, monkeypatch, argv, words):
+    from rhex_mj import view
+    from rhex_mj.errors import run_cli
+
+    def no_viewer(*args, **kwargs):
+        raise AssertionError("a viewer started")
+
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setattr(view, "run_web", no_viewer)
+    monkeypatch.setattr(view, "run_desktop", no_viewer)
+    assert run_cli(view.main, argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and len(err.splitlines()) == 1, err
