@@ -1,0 +1,366 @@
+"""The missions as Gymnasium environments: ``rhex_mj/Ground-v0``, ``rhex_mj/Pond-v0``, ``rhex_mj/Wall-v0``.
+
+Each env is built from the mission's own spec (``missions.registry.load_mission``, the same
+``overrides`` by dotted name that ``--set`` takes, checked the same way: a typo is a
+``RhexError`` with the did-you-mean) and steps the mission's own ``Simulation``. The mission's
+controllers (the gait, the pilot) are taken out: the agent drives the robot instead, one control
+period per ``step`` (``frame_skip`` physics steps: the pilot's ``pilot.control_hz``, 100 Hz in the
+shipped files; the ground mission at the log's 100 Hz). The obstacle's watch (a read-only
+controller that notices the water or the wall's face) stays.
+
+- **action** in [-1, 1]^(6 + n_thrusters): each hip servo's set-speed as a share of its top
+  set-speed (the XML's ``ctrlrange``, 100 rad/s; the servo integrates it into its set-angle), then
+  each thruster's throttle mapped from [-1, 1] to [0, 1] (-1 is off). The ground mission's world
+  carries no thruster: its action is the six hips.
+- **observation**: ``observation.ObservationLayout`` (the XML's sensors, made finite, plus what
+  they lack); ``env.unwrapped.layout.names`` names every entry.
+- **reward, termination, truncation**: ``rewards`` (from the mission's ``[success]`` criteria and
+  charge). Truncation is the mission's own time cap (ground: ``mission.seconds``; pond and wall:
+  derived from the battery), so it follows the overrides; it is not a registered
+  ``max_episode_steps``.
+
+MuJoCo's passive-force callback is global to a process: ``Simulation.advance`` installs this
+env's forces (``physics.forces.installed``) only while it steps, so several envs in one process
+do not act on each other. ``render_mode="rgb_array"`` draws through ``media.frames`` (EGL
+offscreen, no display needed); ``"human"`` opens MuJoCo's passive viewer (needs a display).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import gymnasium
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from rhex_mj.control.pilot import Pilot
+from rhex_mj.envs.observation import Arena, Extra, ObservationLayout, servo_top_speed, wrap_angle
+from rhex_mj.envs.rewards import FlightReferee, GroundReferee
+from rhex_mj.errors import DivergenceError, RhexError
+from rhex_mj.hardware.charge import Charge, current_share
+from rhex_mj.media.frames import FrameRenderer, VideoSettings
+from rhex_mj.missions import ground
+from rhex_mj.missions.registry import load_mission
+from rhex_mj.physics.forces import GRAVITY_MPS2, installed
+from rhex_mj.physics.model import LEGS, robot_mass
+from rhex_mj.physics.sim import Command
+
+MODELS = ("planar",)
+"""The robot models an env can be built on; "3d" joins once the 3D model exists."""
+
+GROUND_CONTROL_HZ = 100.0
+"""The ground env's agent rate: the log's 100 Hz (the gait itself acts at its segment ends)."""
+
+
+class MissionEnv(gymnasium.Env):
+    """One mission as a Gymnasium env (module doc). Subclasses name the mission."""
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}
+    mission_name = ""
+
+    def __init__(self, model: str = "planar", overrides=None, render_mode: str | None = None, *,
+                 frame_skip: int | None = None, reset_noise_scale: float = 0.0,
+                 width: int = 480, height: int = 360, camera: str = "side",
+                 source: str = "overrides", success_bonus: float | None = None,
+                 failure_penalty: float | None = None, charge_cost: float | None = None):
+        env_id = f"rhex_mj/{self.mission_name.capitalize()}-v0"
+        if model == "3d":
+            raise RhexError(f"{env_id}: model='3d' is not available yet (the 3D robot model is "
+                            "not built); use model='planar'")
+        if model not in MODELS:
+            raise RhexError(f"{env_id}: model must be one of {', '.join(map(repr, MODELS))}, got {model!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise RhexError(f"{env_id}: render_mode must be one of "
+                            f"{', '.join(self.metadata['render_modes'])} or None, got {render_mode!r}")
+        if not (reset_noise_scale >= 0 and math.isfinite(reset_noise_scale)):
+            raise RhexError(f"{env_id}: reset_noise_scale must be >= 0, got {reset_noise_scale}")
+        self.env_id, self.model_kind = env_id, model
+        self.render_mode = render_mode
+        self.reset_noise_scale = float(reset_noise_scale)
+        module, self.mission_spec = load_mission(self.mission_name, overrides, source=source)
+        self.sim = module.build(self.mission_spec)
+        sim = self.sim
+        self.model = sim.model
+        self.dt = sim.dt
+        hz = self._control_hz()
+        self.frame_skip = int(frame_skip) if frame_skip is not None else max(1, round(1.0 / (hz * sim.dt)))
+        if self.frame_skip < 1:
+            raise RhexError(f"{env_id}: frame_skip must be >= 1, got {frame_skip}")
+        self.step_s = self.frame_skip * sim.dt
+        self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.step_s)}
+        self.servo_speed = servo_top_speed(sim.model)
+        self.n_thrusters = len(sim.forces.thrusters)
+        self.mass_kg = robot_mass(sim.model, sim.index)
+        self._setup(success_bonus, failure_penalty, charge_cost)
+        self.max_steps = max(1, round(self.time_cap_s / self.step_s))
+        self.layout = ObservationLayout(sim.model, self.arena, sim.forces.max_thrust_n, self.mass_kg,
+                                        self.reach_m, self._extras())
+        self.observation_space = spaces.Box(self.layout.low, self.layout.high, dtype=np.float64)
+        n = len(LEGS) + self.n_thrusters
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
+        self.action_names = tuple([f"hip_{leg}_speed" for leg in LEGS]
+                                  + [f"throttle_{t.name or t.site}" for t in sim.forces.thrusters])
+        self._renderer: FrameRenderer | None = None
+        self._viewer = None
+        self._frame_settings = VideoSettings(width=width, height=height, camera=camera, caption=False)
+        self._steps = 0
+        self._throttle = np.zeros(self.n_thrusters)
+        self._done = False
+
+    # -- what each mission declares ---------------------------------------------------------------
+    def _control_hz(self) -> float:
+        raise NotImplementedError
+
+    def _setup(self, success_bonus, failure_penalty, charge_cost) -> None:
+        raise NotImplementedError
+
+    def _extras(self) -> list[Extra]:
+        """Extras every mission observes: the hip servos' set-angles and contact anywhere."""
+        sim = self.sim
+        out = [Extra(f"hip_{leg}_set_angle", -math.pi, math.pi,
+                     (lambda i=i: float(wrap_angle(sim.hip_set_angles()[i]))))
+               for i, leg in enumerate(LEGS)]
+        out.append(Extra("touching", 0.0, 1.0, lambda: 1.0 if sim.in_contact() else 0.0))
+        return out
+
+    def builtin_controller(self):
+        """A fresh copy of the mission's own controller (the gait, the pilot), configured from
+        the spec as the mission configures it: what ``PilotPolicy`` drives from observations."""
+        raise NotImplementedError
+
+    # -- Gymnasium API ------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        sim = self.sim
+        sim.reset()
+        if self.reset_noise_scale > 0:
+            s, d, idx = self.reset_noise_scale, sim.data, sim.index
+            d.qpos[idx.hip_qpos] += self.np_random.uniform(-s, s, len(LEGS))
+            d.qvel[:] += self.np_random.uniform(-s, s, sim.model.nv)
+            with installed(sim.forces):
+                mujoco.mj_forward(sim.model, d)
+            del sim.touchdowns[:]
+        self._steps = 0
+        self._throttle[:] = 0.0
+        self._done = False
+        self._reset_mission()
+        return self.layout.read(sim.data), self._info(None)
+
+    def _reset_mission(self) -> None:
+        raise NotImplementedError
+
+    def step(self, action):
+        sim = self.sim
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, got {a.shape}")
+        set_angles = sim.hip_set_angles()
+        cmd = Command(hips={leg: (set_angles[leg], float(a[leg]) * self.servo_speed)
+                            for leg in range(len(LEGS))})
+        if self.n_thrusters:
+            u = (a[len(LEGS):] + 1.0) / 2.0
+            if self._charge_exhausted():
+                u[:] = 0.0
+            self._throttle[:] = u
+            cmd.throttle = u
+        sim.apply(cmd)
+        diverged = None
+        try:
+            sim.advance(self.frame_skip)
+        except DivergenceError as exc:
+            diverged = str(exc)
+        self._draw_charge()
+        self._steps += 1
+        truncating = self._steps >= self.max_steps
+        if diverged is not None:
+            outcome = self._diverged(diverged)
+        else:
+            outcome = self.referee.step(sim, self.max_steps - self._steps, truncating)
+        terminated = bool(outcome.terminated)
+        truncated = bool(truncating and not terminated)
+        self._done = terminated or truncated
+        if self.render_mode == "human":
+            self.render()
+        return (self.layout.read(sim.data), float(outcome.reward), terminated, truncated,
+                self._info(outcome))
+
+    def _diverged(self, reason: str):
+        penalty = self.referee.failure_penalty
+        outcome = self.referee.step(self.sim, self.max_steps - self._steps, False)
+        outcome.terminated, outcome.success, outcome.failure_reason = True, False, reason
+        outcome.reward -= penalty if penalty is not None else 0.0
+        return outcome
+
+    def _charge_exhausted(self) -> bool:
+        return False
+
+    def _draw_charge(self) -> None:
+        pass
+
+    def _info(self, outcome) -> dict:
+        sim = self.sim
+        info = {"t_s": sim.time, "x_m": sim.body_x(), "z_m": sim.body_height(),
+                "time_cap_s": self.time_cap_s}
+        if outcome is not None and outcome.success is not None:
+            info["success"] = bool(outcome.success)
+            info["failure_reason"] = outcome.failure_reason or ""
+        return info
+
+    # -- pictures -------------------------------------------------------------------------------------
+    def render(self):
+        if self.render_mode == "rgb_array":
+            if self._renderer is None:
+                self._renderer = FrameRenderer(self.model, self._frame_settings.check())
+            return self._renderer.render_data(self.sim.data)
+        if self.render_mode == "human":
+            if self._viewer is None:
+                if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+                    raise RhexError(f"{self.env_id}: render_mode='human' needs a display (DISPLAY "
+                                    "is not set); use render_mode='rgb_array' for frames offscreen")
+                import mujoco.viewer
+
+                self._viewer = mujoco.viewer.launch_passive(self.model, self.sim.data)
+            self._viewer.sync()
+        return None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+
+class GroundEnv(MissionEnv):
+    """``rhex_mj/Ground-v0``: walk on flat ground (``missions/ground.toml``)."""
+
+    mission_name = "ground"
+
+    def _control_hz(self) -> float:
+        return GROUND_CONTROL_HZ
+
+    def _setup(self, success_bonus, failure_penalty, charge_cost) -> None:
+        sim, spec = self.sim, self.mission_spec
+        sim.controllers = []  # the gait: the agent walks instead
+        self.reach_m = sim.body_height()  # body centre above the floor (z = 0), standing
+        self.time_cap_s = ground.time_cap_s(spec)
+        rim = servo_top_speed(sim.model) * self.reach_m
+        x0, z0 = sim.body_x(), sim.body_height()
+        half = self.time_cap_s * rim  # rolling at the servos' top speed for the whole episode
+        self.arena = Arena(x0 - half, x0 + half, -self.reach_m, z0 + rim * rim / (2 * GRAVITY_MPS2))
+        self.referee = GroundReferee(spec, self.arena, self.mass_kg, self.step_s, failure_penalty)
+
+    def _reset_mission(self) -> None:
+        self.referee.reset(self.sim)
+
+    def builtin_controller(self):
+        return ground.gait_from(self.mission_spec)
+
+
+class FlightEnv(MissionEnv):
+    """A hybrid mission (pond, wall): walk or stand, fly over the obstacle, land, finish."""
+
+    def _control_hz(self) -> float:
+        return self.mission_spec.pilot.control_hz
+
+    def _setup(self, success_bonus, failure_penalty, charge_cost) -> None:
+        sim, spec = self.sim, self.mission_spec
+        ms = self.mission = sim.mission
+        plan, air, ob = ms.pilot.plan, ms.airframe, ms.obstacle
+        self.plan, self.airframe, self.obstacle = plan, air, ob
+        self.reach_m = air.reach_m
+        self.time_cap_s = ms.time_cap_s
+        self.charge = Charge(ms.endurance_s, used=spec.battery.used_fraction)
+        self.arena = ob_arena(ob, spec, plan, air.reach_m)
+        goal_x = plan.descent_x_m + (spec.success.walk_on_m if plan.walk_on else 0.0)
+        goal_z = ob.surface(goal_x) + air.reach_m
+        self.goal = (goal_x, goal_z)
+        self.referee = FlightReferee(spec, ob, self.arena, air.reach_m, ms.pilot.gains.liftoff_height_m,
+                                     goal_x, goal_z, self.charge, success_bonus, failure_penalty,
+                                     charge_cost)
+
+    def _extras(self) -> list[Extra]:
+        sim, plan, ob, a = self.sim, self.plan, self.obstacle, self.arena
+        width, height = a.x_hi - a.x_lo, a.z_hi - a.z_lo
+        near = ob_near_edge(ob)
+        goal_x, goal_z = self.goal
+        return super()._extras() + [
+            Extra("charge_left", 0.0, 1.0, lambda: self.charge.remaining),
+            Extra("to_goal_dx_m", -width, width, lambda: goal_x - sim.body_x()),
+            Extra("to_goal_dz_m", -height, height, lambda: goal_z - sim.body_height()),
+            Extra("to_landing_dx_m", -width, width, lambda: plan.descent_x_m - sim.body_x()),
+            Extra("to_obstacle_dx_m", -width, width, lambda: near - sim.body_x()),
+            Extra("above_ground_m", -height, height,
+                  lambda: sim.body_height() - ob.surface(sim.body_x())),
+        ]
+
+    def _reset_mission(self) -> None:
+        sim, ms = self.sim, self.mission
+        self.watch = ms.obstacle.watch(sim.model, sim.index, self.mission_spec)
+        sim.controllers = [self.watch]  # the pilot: the agent flies instead
+        self.watch.start(sim)
+        self.charge.used, self.charge.exhausted_at_s = self.mission_spec.battery.used_fraction, None
+        self.referee.reset(sim, self.watch)
+
+    def _charge_exhausted(self) -> bool:
+        return self.charge.exhausted
+
+    def _draw_charge(self) -> None:
+        """The pack pays for the step at its throttles: pack current is the sum of each
+        thruster's share (``hardware.charge``), drawn as the one throttle with that share."""
+        if not self.n_thrusters:
+            return
+        share = float(np.mean([current_share(u, self.charge.exponent) for u in self._throttle]))
+        if share > 0:
+            self.charge.draw(share ** (1.0 / self.charge.exponent), self.step_s, self.sim.time)
+
+    def _info(self, outcome) -> dict:
+        info = super()._info(outcome)
+        info["charge_used"] = self.charge.used
+        return info
+
+    def builtin_controller(self):
+        ms, spec = self.mission, self.mission_spec
+        gait = ground.gait_from(spec)
+        return Pilot(ms.pilot.plan, ms.pilot.gains, ms.airframe,
+                     Charge(ms.endurance_s, used=spec.battery.used_fraction), gait.clock,
+                     ramp_s=gait.ramp_s)
+
+
+def ob_near_edge(ob) -> float:
+    """Where the obstacle begins along x: the pond's near edge, the wall's face."""
+    return float(ob.x0 if ob.kind == "pond" else ob.x)
+
+
+def ob_arena(ob, spec, plan, reach_m: float) -> Arena:
+    """The flying missions' arena: the world's ground along x (the pond's banks; the wall from
+    one wall depth behind the start to two beyond the face), from the lowest ground less the
+    robot's reach up to twice the pilot's cruise height above the start."""
+    w = spec.world
+    if ob.kind == "pond":
+        x_lo, x_hi, z_lo = w.near_bank_start_x_m, w.far_bank_end_x_m, w.pond_floor_z_m - reach_m
+    else:
+        x_lo = spec.start.x_m - w.wall_depth_m
+        x_hi, z_lo = w.wall_x_m + 2 * w.wall_depth_m, -reach_m
+    z0 = ob.surface(spec.start.x_m) + reach_m
+    return Arena(x_lo, x_hi, z_lo, plan.cruise_z_m + (plan.cruise_z_m - z0))
+
+
+class PondEnv(FlightEnv):
+    """``rhex_mj/Pond-v0``: over a 5 m pond (``missions/pond.toml``)."""
+
+    mission_name = "pond"
+
+
+class WallEnv(FlightEnv):
+    """``rhex_mj/Wall-v0``: onto a 7 m wall (``missions/wall.toml``)."""
+
+    mission_name = "wall"
+
+
+ENVS = {"rhex_mj/Ground-v0": GroundEnv, "rhex_mj/Pond-v0": PondEnv, "rhex_mj/Wall-v0": WallEnv}
+
+__all__ = ["MissionEnv", "GroundEnv", "FlightEnv", "PondEnv", "WallEnv", "ENVS", "MODELS"]
