@@ -5,7 +5,6 @@ source), the key and a did-you-mean."""
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import tomllib
 from pathlib import Path
 from types import SimpleNamespace
@@ -18,16 +17,6 @@ from rhex_mj.missions.spec import (KINDS, REQUIRED, MissionSpec, Override, decla
 from rhex_mj.paths import MISSIONS_DIR
 
 SWEEPS = sorted((MISSIONS_DIR / "sweeps").glob("*.toml"))
-
-
-def _old(*names: str):
-    """The pre-spec module, wherever the layer move has put it."""
-    for name in names:
-        try:
-            return importlib.import_module(name)
-        except ModuleNotFoundError:
-            continue
-    pytest.skip(f"none of {names} exists any more")
 
 
 def _copy(tmp_path: Path, mission: str, add: dict[str, list[str]] | None = None,
@@ -162,22 +151,6 @@ def test_pilot_and_battery_defaults_are_the_pilots_own(tmp_path, kind):
     assert gait.ramp_s == spec.gait.ramp_s and gait.clock.offset_rad == spec.gait.offset_rad
     assert spec.battery.endurance == "thesis" and spec.battery.used_fraction == 0.0
     assert spec.design.payload_kg == 0.0 and spec.design.option is None
-
-
-def test_thresholds_typed_into_the_pilot_are_the_declared_defaults(tmp_path):
-    """Until the pilot reads them from the spec its module constants must equal the defaults."""
-    pilot = _old("rhex_mj.control.pilot", "rhex_mj.pilot")
-    spec = MissionSpec.load(_minimal(tmp_path, "wall")).pilot
-    pairs = {"LIFT_M": spec.liftoff_height_m, "STAND_UP_S": spec.stand_up_s,
-             "SLOW_BEAT": spec.slow_loop_every, "GROUND_BEAT": spec.ground_loop_every}
-    present = {name: getattr(pilot, name) for name in pairs if hasattr(pilot, name)}
-    if not present:
-        pytest.skip("the pilot no longer has these constants (it reads the spec)")
-    for name, value in present.items():
-        assert value == pairs[name], name
-    if hasattr(pilot, "A_Z_TRIM_MAX"):
-        assert pilot.A_Z_TRIM_MAX == spec.climb_trim_limit_g * pilot.GRAVITY_MPS2
-    assert pilot.FlightPlan.settle_s == spec.settle_s
 
 
 def test_the_keys_the_old_code_required_are_required(tmp_path):
