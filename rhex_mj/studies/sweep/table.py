@@ -25,8 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from rhex_mj.errors import RhexError
-from rhex_mj.output import append_text, atomic_write_text
-from rhex_mj.studies.sweep.worker import jsonable
+from rhex_mj.output import append_text, atomic_write_text, clean_json
 
 TABLE_NAME = "runs.jsonl"
 LOCK_NAME = ".sweep.lock"
@@ -37,8 +36,9 @@ ROW_FIELDS = ("run_id", "mission", "status", "success", "failure_reason", "error
 
 
 def row_line(row: Mapping[str, Any]) -> str:
-    """A row as one line of ``runs.jsonl``."""
-    return json.dumps(jsonable(dict(row)), separators=(",", ":")) + "\n"
+    """A row as one line of ``runs.jsonl`` (NaN as null, numpy numbers as numbers, anything
+    else JSON has no type for as its text)."""
+    return json.dumps(clean_json(dict(row)), separators=(",", ":"), default=str) + "\n"
 
 
 def read_table(path: Path, repair: bool = False) -> list[dict]:

@@ -21,7 +21,6 @@ from rhex_mj.errors import RhexError
 from rhex_mj.hardware import design as design_mod
 from rhex_mj.hardware.fit import design_fit
 from rhex_mj.missions import registry
-from rhex_mj.output import clean_json
 from rhex_mj.physics.disturbances import Disturbance
 from rhex_mj.physics.model import set_model_cache
 
@@ -71,18 +70,6 @@ def _design_row_facts(task: Mapping[str, Any]) -> dict:
         return {"design_fit_reason": f"no design: {exc}", "design_fits": False}
 
 
-def jsonable(value: Any) -> Any:
-    """A summary value as a table cell: JSON's types only (anything else as its text)."""
-    value = clean_json(value)
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [jsonable(v) for v in value]
-    if isinstance(value, (str, int, float, bool)) or value is None:
-        return value
-    return str(value)
-
-
 def base_row(task: Mapping[str, Any]) -> dict:
     """The inputs part of a row: id, mission, seed, every override and disturbance."""
     row = {"run_id": task["run_id"], "mission": task["mission"], "seed": task["seed"]}
@@ -126,7 +113,7 @@ def run_one(task: Mapping[str, Any]) -> dict:
         row = base_row(task)
         for key, value in summary.items():
             if key not in row:
-                row[key] = jsonable(value)
+                row[key] = value
         for key, value in _design_row_facts(task).items():
             row.setdefault(key, value)
         row.update({"status": "ok", "success": bool(summary.get("success", False)), "error": None,
