@@ -44,7 +44,6 @@ CHANGED_ON_PURPOSE: dict[str, str] = {
     "flight_distance_m": "issue 9 §1: touchdown_x_m - the lift-off x",
     "max_abs_pitch_in_flight_deg": "issue 9 §1: the flight ends at the contact's step",
     "touchdown_impact_speed_mps": "issue 9 §1: new, the whole speed at first contact (a crash's impact)",
-    "touchdown_measured_in_step": "issue 9 §1: new, whether the touchdown was read in the physics step",
     "crashed": "issue 9 §1: new, the first contact after lift-off came before the descent",
     "design_fits": "issue 9 §6: new, the design table's fit rules applied to the flown design",
     "design_fit_reasons": "issue 9 §6: new, why the design does not fit (empty if it does)",

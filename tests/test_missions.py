@@ -252,8 +252,6 @@ def _run_watched(monkeypatch, name, overrides=None):
 
     monkeypatch.setattr(hybrid, "build", build_watched)
     summary, log, sim = run_mission(name, overrides)
-    if not hasattr(sim, "touchdowns"):
-        pytest.skip("the simulation keeps no per-step touchdown record yet (physics.touchdown)")
     return summary, log, sim, watch
 
 

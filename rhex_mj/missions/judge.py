@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rhex_mj.control.pilot import PHASES
+from rhex_mj.physics.touchdown import Touchdown
 
 GROUND_PHASES = ("walk", "stand")
 
@@ -41,54 +42,15 @@ def phase_number(phase) -> float:
     return float(PHASES.index(phase_label(phase)))
 
 
-@dataclass(frozen=True)
-class Contact:
-    """What the judge reads of a touchdown record (``Simulation.touchdowns``), or of the
-    pilot's own record where the simulation keeps none."""
-
-    t_s: float
-    sink_speed_mps: float  # > 0: moving down
-    speed_mps: float
-    pitch_deg: float
-    others: tuple[str, ...] = ()  # world geoms touched
-    x_m: float | None = None  # body centre then (None: read from the log)
-    z_m: float | None = None
-    measured_in_step: bool = True  # False: read at the pilot's next control tick
-
-
-def _contact(r) -> Contact:
-    return Contact(float(r.t_s), float(r.sink_speed_mps), float(r.speed_mps), float(r.pitch_deg),
-                   tuple(r.others), getattr(r, "x_m", None), getattr(r, "z_m", None))
-
-
-def contacts(sim) -> list[Contact]:
-    """Every contact onset of the run, in order: the simulation's per-step records, or, where
-    the simulation keeps none, the two the pilot noted at its control ticks."""
-    records = getattr(sim, "touchdowns", None)
-    if records is not None:
-        return [_contact(r) for r in records]
-    pilot = sim.mission.pilot
-    found = []
-    for rec in (pilot.collision, pilot.touchdown):
-        if rec is None:
-            continue
-        vz, vx = rec.get("vz", math.nan), rec.get("vx", math.nan)
-        found.append(Contact(float(rec["t"]), -float(vz), math.hypot(vx, vz),
-                             float(rec.get("pitch_deg", math.nan)), (), measured_in_step=False))
-    return sorted(found, key=lambda c: c.t_s)
-
-
-def first_contact_after(sim, t0: float | None) -> Contact | None:
-    """The first contact onset after ``t0`` (lift-off), or None."""
+def first_contact_after(sim, t0: float | None) -> Touchdown | None:
+    """The first touchdown record (``Simulation.touchdowns``: the physics step in which
+    robot-world contact began) after ``t0`` (lift-off), or None."""
     if t0 is None:
         return None
-    records = getattr(sim, "touchdowns", None)
-    if records is not None:  # the walk before lift-off has many: look at no more than needed
-        return next((_contact(r) for r in records if r.t_s > t0), None)
-    return next((c for c in contacts(sim) if c.t_s > t0), None)
+    return next((r for r in sim.touchdowns if r.t_s > t0), None)
 
 
-def _hit_what(contact: Contact) -> str:
+def _hit_what(contact: Touchdown) -> str:
     names = [n.replace("_", " ") for n in contact.others if n]
     return "the " + " and the ".join(dict.fromkeys(names)) if names else "the ground"
 
@@ -118,22 +80,20 @@ def descent_start(pilot) -> float | None:
 class Landing:
     """The first contact after lift-off and what kind it was."""
 
-    contact: Contact
+    contact: Touchdown
     crash: bool  # before the descent began: it hit something on the way
     x_m: float
     z_m: float
 
 
-def landing_of(sim, log_t, log_x, log_z) -> Landing | None:
+def landing_of(sim) -> Landing | None:
     pilot = sim.mission.pilot
     c = first_contact_after(sim, pilot.liftoff_t)
     if c is None:
         return None
     descend = descent_start(pilot)
     crash = descend is None or c.t_s < descend
-    x = c.x_m if c.x_m is not None else float(np.interp(c.t_s, log_t, log_x))
-    z = c.z_m if c.z_m is not None else float(np.interp(c.t_s, log_t, log_z))
-    return Landing(c, crash, x, z)
+    return Landing(c, crash, c.x_m, c.z_m)
 
 
 def crash_reason(sim, landing: Landing, t, pitch, flip_deg: float) -> str:
@@ -156,7 +116,7 @@ def verdict(ms, sim, log) -> tuple[str | None, Landing | None]:
     """(the failure reason or None, the landing) of a flown mission."""
     pilot, watch, ob, ok = ms.pilot, ms.watch, ms.obstacle, ms.spec.success
     t, x, z, pitch = log["t"], log["x"], log["z"], log["pitch_deg"]
-    landing = landing_of(sim, t, x, z)
+    landing = landing_of(sim)
 
     reason = pilot.refusal or pilot.failure
     if reason is None and watch.breach is not None:
@@ -224,7 +184,6 @@ def summary_of(ms, sim, log) -> dict:
         "touchdown_impact_speed_mps": td.speed_mps if td else None,
         "touchdown_pitch_deg": td.pitch_deg if td else None,
         "touchdown_x_m": landing.x_m if landing else None,
-        "touchdown_measured_in_step": td.measured_in_step if td else None,
         "crashed": bool(landing.crash) if landing else False,
         "max_abs_pitch_deg": float(np.abs(pitch).max()),
         "max_abs_yaw_deg": float(np.abs(log["yaw_deg"]).max()),
@@ -254,7 +213,6 @@ class Progress:
     flipped_at: float | None = None
     end_s: float | None = None
     why: str = field(default="")
-    _touchdown_at: tuple[float, float] | None = None  # the body's (x, z) at the landing contact
 
     def update(self, sim) -> float | None:
         ms, pilot = self.ms, self.ms.pilot
@@ -276,7 +234,7 @@ class Progress:
             certain = _earliest(certain, self.flipped_at)
         c = first_contact_after(sim, pilot.liftoff_t)
         if c is not None:
-            x_td, z_td = self._touchdown_where(sim, c)
+            x_td, z_td = c.x_m, c.z_m
             descend = descent_start(pilot)
             if descend is None or c.t_s < descend:
                 certain = _earliest(certain, c.t_s)  # crashed
@@ -302,17 +260,6 @@ class Progress:
             self.met_since = None
         self.end_s = None
         return None
-
-    def _touchdown_where(self, sim, c: Contact) -> tuple[float, float]:
-        """The body's (x, z) at the landing contact: the record's, else the log's (read once)."""
-        if self._touchdown_at is None:
-            if c.x_m is not None and c.z_m is not None:
-                self._touchdown_at = (c.x_m, c.z_m)
-            else:
-                log = sim.log()
-                self._touchdown_at = (float(np.interp(c.t_s, log["t"], log["x"])),
-                                      float(np.interp(c.t_s, log["t"], log["z"])))
-        return self._touchdown_at
 
 
 def _earliest(a: float | None, b: float) -> float:
