@@ -5,7 +5,8 @@ chunks of ``mj_step(m, d, nstep=n)``: Python runs only where something must happ
 controller's event, a log sample), so a walk costs little more than MuJoCo's own stepping.
 
 A controller is any object with ``next_event(step) -> int | None`` (the next step at which it
-wants to run, or None) and ``update(sim, step) -> Command | None``: it reads the robot through
+wants to run, or None; only its own ``update`` changes it) and ``update(sim, step) -> Command |
+None``: it reads the robot through
 the simulation's named accessors (``body_height()``, ``legs_in_contact()``, ...) and *returns*
 what it wants (a ``Command``: throttle per thruster, hip set-angles and set-speeds), which the
 simulation applies (``apply``) before the next physics step; nothing else writes the throttle.
@@ -16,6 +17,7 @@ contact with the world began (``physics.touchdown``).
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -261,6 +263,11 @@ class Simulation:
             return False
         return any(self.legs_in_contact()) or self.body_in_contact()
 
+    def touchdown_after(self, t_s: float) -> Touchdown | None:
+        """The first of ``touchdowns`` later than ``t_s`` (e.g. the landing after lift-off), or None."""
+        i = bisect.bisect_right(self.touchdowns, t_s, key=_touchdown_time)
+        return self.touchdowns[i] if i < len(self.touchdowns) else None
+
     # -- what controllers ask for ------------------------------------------------------------
     def apply(self, command: Command) -> None:
         """Carry out a controller's ``Command``: the thrusters' throttle (unless overridden) and
@@ -339,8 +346,8 @@ class Simulation:
                     self.sample()
                     if on_sample is not None:
                         on_sample(self)
-                controllers = self.controllers
-                for c in controllers:
+                target = min(end, (step // every + 1) * every)  # the next sample at the latest
+                for c in self.controllers:
                     nxt = c.next_event(step)
                     if nxt is not None and nxt <= step:
                         command = c.update(self, step)
@@ -348,9 +355,7 @@ class Simulation:
                             command = _unreturned_command(c, step)
                         if command is not None:
                             self.apply(command)
-                target = min(end, (step // every + 1) * every)
-                for c in controllers:
-                    nxt = c.next_event(step)
+                        nxt = c.next_event(step)
                     if nxt is not None and nxt < target:
                         target = max(nxt, step + 1)
                 mujoco.mj_step(m, d, target - step)
@@ -376,6 +381,10 @@ class Simulation:
                     bar.update(round(n * self.dt, 3))
         self.sample()
         return self.log()
+
+
+def _touchdown_time(record: Touchdown) -> float:
+    return record.t_s
 
 
 def _unreturned_command(controller, step: int) -> Command | None:

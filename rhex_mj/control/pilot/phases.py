@@ -26,12 +26,12 @@ class Phase(IntEnum):
 
     @property
     def label(self) -> str:
-        return _LABELS[self]
+        return PHASES[self]
 
     @property
     def on_ground(self) -> bool:
         """Before the flight or after it: the gait or a glide moves the legs, the pilot watches."""
-        return self in (Phase.STAND, Phase.WALK, Phase.REFUSED, Phase.FAILED)
+        return ON_GROUND[self]
 
     @property
     def ended(self) -> bool:
@@ -39,12 +39,11 @@ class Phase(IntEnum):
         return self in (Phase.REFUSED, Phase.FAILED)
 
 
-_LABELS = {Phase.STAND: "stand", Phase.WALK: "walk", Phase.TAKEOFF: "take-off", Phase.CLIMB: "climb",
-           Phase.CRUISE: "cruise", Phase.DESCEND: "descend", Phase.LAND: "land",
-           Phase.REFUSED: "refused", Phase.FAILED: "failed"}
-
-PHASES = tuple(p.label for p in Phase)
+PHASES = ("stand", "walk", "take-off", "climb", "cruise", "descend", "land", "refused", "failed")
 """The labels in value order: ``PHASES[phase]`` names a phase read back from a log."""
+
+ON_GROUND = tuple(p in (Phase.STAND, Phase.WALK, Phase.REFUSED, Phase.FAILED) for p in Phase)
+"""``ON_GROUND[phase]``: ``Phase.on_ground`` as a table (an index is cheaper than a property)."""
 
 TAKEOFFS = ("walk", "halt", "stand")
 """How a flight starts. walk: the fans come on while walking; halt: walk, stop at the take-off

@@ -51,7 +51,7 @@ from rhex_mj.control.gait import TWO_PI, BuehlerClock, Gait, nearest_turn
 from rhex_mj.control.pilot import preflight
 from rhex_mj.control.pilot.airframe import Airframe, angular_momentum_y, robot_bodies
 from rhex_mj.control.pilot.legs import FLYWHEEL, FRONT, PAIRS, TAB, WHEEL, Glide, Pairs
-from rhex_mj.control.pilot.phases import TAKEOFFS, Phase
+from rhex_mj.control.pilot.phases import ON_GROUND, TAKEOFFS, Phase
 from rhex_mj.control.pilot.plan import FlightPlan, Gains
 from rhex_mj.errors import RhexError
 from rhex_mj.hardware.charge import Battery
@@ -204,7 +204,7 @@ class Pilot:
         if step >= self._next:
             self._control(sim, out)
             # on the ground the pilot only watches (the gait drives the legs): a slower beat
-            slow = self.phase.on_ground and not isinstance(self._legs, Pairs)
+            slow = ON_GROUND[self.phase] and not isinstance(self._legs, Pairs)
             self._next = step + (self._every * self.gains.ground_loop_every if slow else self._every)
         self._out = Command()
         if out.throttle is None and not out.hips:
@@ -557,7 +557,7 @@ class Pilot:
         self._fly_legs(sim, out, legs)
 
 
-_PHASE_METHODS = {
+_METHOD_OF = {
     Phase.STAND: Pilot._stand,
     Phase.WALK: Pilot._walk_phase,
     Phase.REFUSED: Pilot._refused,
@@ -568,3 +568,4 @@ _PHASE_METHODS = {
     Phase.LAND: Pilot._land,
 }
 """Each phase's method for one control event (failed: nothing more to do)."""
+_PHASE_METHODS = tuple(_METHOD_OF.get(p) for p in Phase)  # by value: an index, not a hash
