@@ -71,9 +71,13 @@ class MissionEnv(gymnasium.Env):
                             "not built); use model='planar'")
         if model not in MODELS:
             raise RhexError(f"{env_id}: model must be one of {', '.join(map(repr, MODELS))}, got {model!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise RhexError(f"{env_id}: render_mode must be one of "
-                            f"{', '.join(self.metadata['render_modes'])} or None, got {render_mode!r}")
+        modes = render_modes()
+        if render_mode == "human" and "human" not in modes:
+            raise RhexError(f"{env_id}: render_mode='human' needs a display (DISPLAY is not set); "
+                            "use render_mode='rgb_array' for frames offscreen")
+        if render_mode is not None and render_mode not in modes:
+            raise RhexError(f"{env_id}: render_mode must be one of {', '.join(map(repr, modes))} "
+                            f"or None, got {render_mode!r}")
         if not (reset_noise_scale >= 0 and math.isfinite(reset_noise_scale)):
             raise RhexError(f"{env_id}: reset_noise_scale must be >= 0, got {reset_noise_scale}")
         self.env_id, self.model_kind = env_id, model
@@ -89,7 +93,8 @@ class MissionEnv(gymnasium.Env):
         if self.frame_skip < 1:
             raise RhexError(f"{env_id}: frame_skip must be >= 1, got {frame_skip}")
         self.step_s = self.frame_skip * sim.dt
-        self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.step_s)}
+        self.metadata = {**type(self).metadata, "render_modes": modes,
+                         "render_fps": round(1.0 / self.step_s)}
         self.servo_speed = servo_top_speed(sim.model)
         self.n_thrusters = len(sim.forces.thrusters)
         self.mass_kg = robot_mass(sim.model, sim.index)
@@ -216,9 +221,6 @@ class MissionEnv(gymnasium.Env):
             return self._renderer.render_data(self.sim.data)
         if self.render_mode == "human":
             if self._viewer is None:
-                if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-                    raise RhexError(f"{self.env_id}: render_mode='human' needs a display (DISPLAY "
-                                    "is not set); use render_mode='rgb_array' for frames offscreen")
                 import mujoco.viewer
 
                 self._viewer = mujoco.viewer.launch_passive(self.model, self.sim.data)
@@ -232,6 +234,13 @@ class MissionEnv(gymnasium.Env):
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
+
+
+def render_modes() -> list[str]:
+    """The render modes this process can give: "rgb_array" always (EGL offscreen), "human" (MuJoCo's
+    passive viewer) where there is a display."""
+    has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return ["rgb_array", "human"] if has_display else ["rgb_array"]
 
 
 class GroundEnv(MissionEnv):
