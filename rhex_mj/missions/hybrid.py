@@ -165,7 +165,7 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     gait = gait_from(spec)
     pilot = Pilot(plan, gains_from(spec), air, battery, gait.clock, ramp_s=gait.ramp_s)
     columns = [
-        ("phase", lambda: judge_mod.phase_number(pilot.phase)),
+        ("phase", lambda: float(pilot.phase)),  # Phase is an IntEnum: the index into PHASES
         ("throttle", lambda: pilot.throttle),
         ("battery_used", lambda: battery.used),
         ("pitch_target_deg", lambda: math.degrees(pilot.pitch_target)),

@@ -25,22 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rhex_mj.control.pilot import PHASES
+from rhex_mj.control.pilot import Phase
 from rhex_mj.physics.touchdown import Touchdown
-
-GROUND_PHASES = ("walk", "stand")
-
-
-def phase_label(phase) -> str:
-    """A pilot phase as its word (an enum's ``label``, or an index into ``PHASES``)."""
-    label = getattr(phase, "label", None)
-    return label if label is not None else PHASES[int(phase)]
-
-
-def phase_number(phase) -> float:
-    """A pilot phase as the log's number (its index into ``PHASES``)."""
-    return float(PHASES.index(phase_label(phase)))
-
 
 def first_contact_after(sim, t0: float | None) -> Touchdown | None:
     """The first touchdown record (``Simulation.touchdowns``: the physics step in which
@@ -57,23 +43,15 @@ def _hit_what(contact: Touchdown) -> str:
 
 def phase_at(pilot, t: float) -> str:
     """The pilot's phase at time ``t`` (from the times it entered each phase first)."""
-    entered = sorted(((s, phase_label_of_key(k)) for k, s in pilot.phase_times.items()), key=lambda p: p[0])
-    now = entered[0][1] if entered else "stand"
-    for start, label in entered:
+    now = Phase.STAND.label
+    for label, start in sorted(pilot.phase_times.items(), key=lambda item: item[1]):
         if start <= t:
             now = label
     return now
 
 
-def phase_label_of_key(key) -> str:
-    return key if isinstance(key, str) else phase_label(key)
-
-
 def descent_start(pilot) -> float | None:
-    for key, t in pilot.phase_times.items():
-        if phase_label_of_key(key) == "descend":
-            return t
-    return None
+    return pilot.phase_times.get(Phase.DESCEND.label)
 
 
 @dataclass
@@ -127,7 +105,7 @@ def verdict(ms, sim, log) -> tuple[str | None, Landing | None]:
     if reason is None and flip.size:
         reason = f"flipped over: pitch reached {pitch[flip[0]]:+.0f} deg at t = {t[flip[0]]:.2f} s"
     if reason is None and landing is None:
-        reason = (f"never landed: still {phase_label(pilot.phase)} when the mission's time cap of "
+        reason = (f"never landed: still {pilot.phase.label} when the mission's time cap of "
                   f"{ms.time_cap_s:g} s ran out ({ms.time_cap_source}; z = {z[-1]:.1f} m)")
     if reason is None:
         c = landing.contact
@@ -143,7 +121,7 @@ def verdict(ms, sim, log) -> tuple[str | None, Landing | None]:
         i = np.flatnonzero(after & (np.abs(pitch) >= ok.max_abs_pitch_deg))[0]
         reason = f"tipped after landing: pitch {pitch[i]:+.0f} deg at t = {t[i]:.2f} s"
     if reason is None:
-        reason = ob.job_failure(float(x[-1]), float(z[-1]), landing.x_m, phase_label(pilot.phase), ok)
+        reason = ob.job_failure(float(x[-1]), float(z[-1]), landing.x_m, pilot.phase.label, ok)
     if reason is None and pilot.battery.exhausted:
         reason = "the battery ran out"
     return reason, landing
@@ -193,7 +171,7 @@ def summary_of(ms, sim, log) -> dict:
         "battery_used_fraction": pilot.battery.used - ms.spec.battery.used_fraction,
         "endurance_s": ms.endurance_s,
         "endurance_source": ms.endurance_source,
-        "final_phase": phase_label(pilot.phase),
+        "final_phase": pilot.phase.label,
         **ob.summary(),
     }
 
@@ -221,11 +199,11 @@ class Progress:
         pitch = math.degrees(sim.pitch)
         if self.flipped_at is None and abs(pitch) > ok.flip_pitch_deg:
             self.flipped_at = t
-        label = phase_label(pilot.phase)
+        phase = pilot.phase
         certain = None
-        if label == "refused" and pilot.done_at is not None:
+        if phase == Phase.REFUSED and pilot.done_at is not None:
             certain = pilot.done_at
-        elif label == "failed" and pilot.done_at is not None:
+        elif phase == Phase.FAILED and pilot.done_at is not None:
             if sim.forces.ground_contact:  # down (a robot without thrust falls till it lands)
                 certain = pilot.done_at
         if ms.watch.breach is not None:
@@ -249,9 +227,9 @@ class Progress:
             self.end_s = certain + after
             self.why = "failure"
             return self.end_s
-        if c is not None and label in GROUND_PHASES and pilot.done_at is not None:
+        if c is not None and phase in (Phase.WALK, Phase.STAND) and pilot.done_at is not None:
             pos = sim.body_pos()
-            job = ms.obstacle.job_failure(float(pos[0]), float(pos[2]), x_td, label, ok)
+            job = ms.obstacle.job_failure(float(pos[0]), float(pos[2]), x_td, phase.label, ok)
             if job is None:
                 self.met_since = t if self.met_since is None else self.met_since
                 self.end_s = self.met_since + ok.hold_s
