@@ -8,13 +8,14 @@ Running this again reproduces the committed file byte for byte.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
+from rhex_mj.errors import ArgumentParser, run_cli
+from rhex_mj.output import atomic_save, check_output_file
 from rhex_mj.paths import ASSETS_DIR
 
 ARC_RADIUS_M = 0.0506  # puts the thin arc's centroid 0.060 m from the hip (SPEC §2)
@@ -59,23 +60,20 @@ def c_leg_mesh(radius: float = ARC_RADIUS_M, width: float = BAR_WIDTH_M,
 
 
 def write_c_leg(path: Path) -> Path:
-    """Write the mesh as binary STL to ``path`` (through a temporary file, then a rename)."""
+    """Write the mesh as binary STL to ``path``, whole or not at all (``output.atomic_save``)."""
     data = c_leg_mesh().export(file_type="stl")
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
-    return path
+    return atomic_save(path, lambda tmp: tmp.write_bytes(data), "mesh")
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m rhex_mj.meshes", description=__doc__.splitlines()[0])
+    parser = ArgumentParser(prog="python -m rhex_mj.meshes", description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", type=Path, default=ASSETS_DIR / "meshes" / "c_leg.stl",
                         help="where to write the STL (default: the committed asset)")
     args = parser.parse_args(argv)
-    out = write_c_leg(args.output)
+    out = write_c_leg(check_output_file(args.output, "--output"))
     print(f"wrote {out}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_cli(main))
