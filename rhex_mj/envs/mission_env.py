@@ -124,11 +124,11 @@ class MissionEnv(gymnasium.Env):
     def _extras(self) -> list[Extra]:
         """Extras every mission observes: the hip servos' set-angles and contact anywhere."""
         sim = self.sim
-        out = [Extra(f"hip_{leg}_set_angle", -math.pi, math.pi,
-                     (lambda i=i: float(wrap_angle(sim.hip_set_angles()[i]))))
-               for i, leg in enumerate(LEGS)]
-        out.append(Extra("touching", 0.0, 1.0, lambda: 1.0 if sim.in_contact() else 0.0))
-        return out
+        act, adr = sim.data.act, sim.index.hip_act_state
+        n = len(LEGS)
+        return [Extra(tuple(f"hip_{leg}_set_angle" for leg in LEGS), (-math.pi,) * n,
+                      (math.pi,) * n, lambda: wrap_angle(act[adr])),
+                Extra.one("touching", 0.0, 1.0, lambda: 1.0 if sim.in_contact() else 0.0)]
 
     def builtin_controller(self):
         """A fresh copy of the mission's own controller (the gait, the pilot), configured from
@@ -296,15 +296,16 @@ class FlightEnv(MissionEnv):
         width, height = a.x_hi - a.x_lo, a.z_hi - a.z_lo
         near = ob_near_edge(ob)
         goal_x, goal_z = self.goal
-        return super()._extras() + [
-            Extra("charge_left", 0.0, 1.0, lambda: self.charge.remaining),
-            Extra("to_goal_dx_m", -width, width, lambda: goal_x - sim.body_x()),
-            Extra("to_goal_dz_m", -height, height, lambda: goal_z - sim.body_height()),
-            Extra("to_landing_dx_m", -width, width, lambda: plan.descent_x_m - sim.body_x()),
-            Extra("to_obstacle_dx_m", -width, width, lambda: near - sim.body_x()),
-            Extra("above_ground_m", -height, height,
-                  lambda: sim.body_height() - ob.surface(sim.body_x())),
-        ]
+        def where() -> tuple[float, ...]:
+            x, z = sim.body_x(), sim.body_height()
+            return (self.charge.remaining, goal_x - x, goal_z - z, plan.descent_x_m - x, near - x,
+                    z - ob.surface(x))
+
+        return super()._extras() + [Extra(
+            ("charge_left", "to_goal_dx_m", "to_goal_dz_m", "to_landing_dx_m", "to_obstacle_dx_m",
+             "above_ground_m"),
+            (0.0, -width, -height, -width, -width, -height),
+            (1.0, width, height, width, width, height), where)]
 
     def _reset_mission(self) -> None:
         sim, ms = self.sim, self.mission
@@ -322,7 +323,7 @@ class FlightEnv(MissionEnv):
         thruster's share (``hardware.charge``), drawn as the one throttle with that share."""
         if not self.n_thrusters:
             return
-        share = float(np.mean([current_share(u, self.charge.exponent) for u in self._throttle]))
+        share = sum(current_share(u, self.charge.exponent) for u in self._throttle) / self.n_thrusters
         if share > 0:
             self.charge.draw(share ** (1.0 / self.charge.exponent), self.step_s, self.sim.time)
 

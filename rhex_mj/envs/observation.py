@@ -63,12 +63,17 @@ class Arena:
 
 @dataclass(frozen=True)
 class Extra:
-    """One observed quantity that no sensor gives: its name, bounds and how to read it."""
+    """Observed quantities that no sensor gives: their names, bounds and how to read them
+    (``read()`` returns one number per name)."""
 
-    name: str
-    low: float
-    high: float
-    read: Callable[[], float]
+    names: tuple[str, ...]
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    read: Callable[[], Sequence[float] | np.ndarray]
+
+    @classmethod
+    def one(cls, name: str, low: float, high: float, read: Callable[[], float]) -> "Extra":
+        return cls((name,), (low,), (high,), lambda: (read(),))
 
 
 def wrap_angle(a):
@@ -132,10 +137,13 @@ class ObservationLayout:
         self._wrap = np.array(wrap, dtype=int)
         self._found = np.array(found, dtype=int)
         self.extras = tuple(extras)
+        self._extra_slices = []
         for e in self.extras:
-            names.append(e.name)
-            low.append(e.low)
-            high.append(e.high)
+            start = len(names)
+            names.extend(e.names)
+            low.extend(e.low)
+            high.extend(e.high)
+            self._extra_slices.append(slice(start, len(names)))
         self.names = tuple(names)
         self.low = np.array(low, dtype=np.float64)
         self.high = np.array(high, dtype=np.float64)
@@ -153,9 +161,10 @@ class ObservationLayout:
             sensors[self._wrap] = wrap_angle(sensors[self._wrap])
         if self._found.size:
             sensors[self._found] = sensors[self._found] > 0
-        for i, e in enumerate(self.extras, start=self.n_sensor):
-            obs[i] = e.read()
-        np.nan_to_num(obs, copy=False, nan=0.0)
+        for where, e in zip(self._extra_slices, self.extras):
+            obs[where] = e.read()
+        if not np.isfinite(obs).all():  # a diverged state: in bounds all the same
+            np.nan_to_num(obs, copy=False, nan=0.0)
         np.clip(obs, self.low, self.high, out=obs)
         return obs
 
@@ -219,4 +228,4 @@ class RobotState:
             hip_set_angles=np.array([obs[i[f"hip_{leg}_set_angle"]] for leg in LEGS]),
             legs_touching=tuple(bool(obs[i[f"contact_{leg}"]] > 0.5) for leg in LEGS),
             touching=bool(obs[i["touching"]] > 0.5),
-            extras={e.name: float(obs[k]) for k, e in enumerate(layout.extras, start=n)})
+            extras={name: float(obs[k]) for k, name in enumerate(layout.names[n:], start=n)})
