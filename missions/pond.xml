@@ -1,4 +1,4 @@
-<!-- Mission 1 (thesis §4.2, SPEC §8): walk toward a 5 m pond, fly over it, land on the far bank.
+<!-- Mission 1 (thesis §4.2): walk toward a 5 m pond, fly over it, land on the far bank.
      The robot walks on the near bank's top (z = 0); the pond is a pit between the banks with
      water drawn in it, not colliding: anything of the robot below the water surface is a
      failure the mission judge sees, not a splash the physics makes.

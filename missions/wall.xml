@@ -1,4 +1,4 @@
-<!-- Mission 2 (thesis §4.3, SPEC §8): stand before a 7 m vertical wall, take off straight up,
+<!-- Mission 2 (thesis §4.3): stand before a 7 m vertical wall, take off straight up,
      pitch forward over the top and land on it. The wall is one box: its face is the side at
      x = wall_x_m, its flat top (wall_depth_m deep) is where the robot lands.
      The numbers here are those of wall.toml (the file the code reads; a test checks they agree,

@@ -1,4 +1,4 @@
-"""The ground mission: contact walking with the Buehler clock (SPEC §4), and its output files."""
+"""The ground mission: contact walking with the Buehler clock (thesis §3.2), and its output files."""
 
 import csv
 import json

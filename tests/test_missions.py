@@ -1,4 +1,4 @@
-"""The hybrid missions, pond and wall (thesis chapter 4, SPEC §8), judged as a user would."""
+"""The hybrid missions, pond and wall (thesis chapter 4), judged as a user would."""
 
 import json
 import tomllib
