@@ -1,4 +1,5 @@
-"""The hybrid controller's pieces (rhex_mj.pilot) against first principles, without a mission run."""
+"""The hybrid controller's pieces (rhex_mj.control.pilot) against first principles, mostly
+without a mission run."""
 
 import math
 
@@ -6,12 +7,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex_mj.hardware.charge import Battery
-from rhex_mj.hardware.design import Design, build_model
-from rhex_mj.physics.forces import ForceModel
 from rhex_mj.control.gait import BuehlerClock, command_hip
+from rhex_mj.control.pilot import (PAIRS, PHASES, TAB, WHEEL, Airframe, FlightPlan, Gains, Pairs, Phase,
+                                   Pilot, angular_momentum_y, preflight, robot_bodies)
+from rhex_mj.hardware.charge import Charge
+from rhex_mj.hardware.design import Design, build_model
+from rhex_mj.missions.registry import build_mission, run_mission
+from rhex_mj.physics.forces import ForceModel
 from rhex_mj.physics.model import RobotIndex
-from rhex_mj.control.pilot import PAIRS, TAB, WHEEL, Airframe, FlightPlan, Gains, Pairs, Pilot
 
 
 @pytest.fixture(scope="module")
@@ -132,7 +135,7 @@ def _pilot(air, **gains):
     plan = FlightPlan(takeoff="stand", takeoff_x_m=0.0, safe_z_m=7.8, cruise_z_m=8.1,
                       descent_x_m=3.0, landing_speed_mps=0.0, surface=lambda x: 7.0 if x > 1 else 0.0,
                       description="the flight over the 7 m wall")
-    return Pilot(plan, Gains(**gains), air, Battery(67.0), BuehlerClock())
+    return Pilot(plan, Gains(**gains), air, Charge(67.0), BuehlerClock())
 
 
 def test_pd_gains_come_from_the_inertia(robot):
@@ -150,7 +153,7 @@ def test_preflight_refuses_with_a_reason(robot):
     reason = _pilot(weak).refusal
     assert "not enough thrust" in reason and "0.34" in reason
     tired = _pilot(air)
-    tired.battery = Battery(67.0, used=0.9)
+    tired.battery = Charge(67.0, used=0.9)
     reason = tired.preflight()
     assert reason.startswith("not enough battery") and "7 m wall" in reason
     # the estimate is of the right size: a 7 m wall flight is ~10-20 s of near-hover thrust
@@ -159,11 +162,7 @@ def test_preflight_refuses_with_a_reason(robot):
 
 
 def test_momentum_sum_matches_mujoco_and_survives_edited_masses():
-    from rhex_mj.missions.config import MissionConfig
-    from rhex_mj.missions.hybrid import build
-    from rhex_mj.control.pilot import angular_momentum_y, robot_bodies
-
-    sim = build(MissionConfig.load("wall"))
+    sim = build_mission("wall")
     sim.advance(2500)  # climbing, the wheel legs busy
     m, d, torso = sim.model, sim.data, sim.index.torso
     bodies = robot_bodies(m, torso)
@@ -191,49 +190,82 @@ def test_momentum_sum_matches_mujoco_and_survives_edited_masses():
 def test_pilot_flies_a_robot_heavier_and_weaker_than_it_was_told():
     """The climb-rate integral learns the hover thrust: 8 % more body mass and 7 % less thrust
     than the pilot's model, and the wall is still flown and landed softly."""
-    from rhex_mj.missions.config import MissionConfig
-    from rhex_mj.missions.hybrid import build, judge
-
-    config = MissionConfig.load("wall")
-    sim = build(config)
+    sim = build_mission("wall")
+    pilot = sim.mission.pilot
     torso = sim.index.torso
     sim.model.body_mass[torso] *= 1.08
     sim.model.body_inertia[torso] *= 1.08
-    sim.forces._max = [t * 0.93 for t in sim.forces._max]  # every thruster 7 % weaker
+    sim.forces.set_thrust_scale(0.93)  # every thruster 7 % weaker
     sim.run(16.0)
-    summary = judge(config, sim, sim.log())
-    assert summary["success"], summary["failure_reason"]
-    assert summary["touchdown_speed_mps"] < 0.8
+    assert pilot.phase == Phase.STAND and pilot.failure is None and pilot.collision is None
+    landing = sim.touchdown_after(pilot.liftoff_t)
+    assert landing is not None and "wall" in landing.others  # on the top
+    assert landing.sink_speed_mps < 0.8
+    # the integral made up the difference: hover needs 1.08 m g / (0.93 T), not m g / T
+    assert pilot._a_z_trim > 0
 
 
 def test_next_phase_skips_ahead_for_the_viewer():
     """The viewer's 'next phase' key: take off now, then cruise at this height, then descend."""
-    from rhex_mj.missions.registry import build_mission
-    from rhex_mj.control.pilot import CLIMB, CRUISE, DESCEND, PHASES
-
     sim = build_mission("wall")
     pilot = sim.mission.pilot
     sim.advance(200)
     assert pilot.next_phase(sim) == "stand"  # asks; the take-off follows once the legs trim
     sim.advance(900)
     assert pilot.phase_times["take-off"] < 1.0  # the planned take-off is at about 1.7 s
-    while pilot.phase != CLIMB:
+    while pilot.phase != Phase.CLIMB:
         sim.advance(100)
     sim.advance(500)
     z_then = sim.body_pos()[2]
-    assert pilot.next_phase(sim) == PHASES[CRUISE]
+    assert pilot.next_phase(sim) == "cruise" and pilot.phase is Phase.CRUISE
     sim.advance(2000)
     assert abs(sim.body_pos()[2] - z_then) < 1.0  # holds about this height, well below the top
-    assert pilot.next_phase(sim) == PHASES[DESCEND]
+    assert pilot.next_phase(sim) == "descend"
 
 
 def test_a_design_the_legs_cannot_balance_is_refused():
     """One pack in one bay puts the CoM ~4 mm ahead of the fans: no leg trim reaches it, and
     flying would flip the robot at lift-off (a sweep found this), so the pilot says so."""
-    from rhex_mj.missions.registry import run_mission
-
     summary, _, _ = run_mission("wall", {"design.batteries": 1})
     assert not summary["success"]
     assert summary["failure_reason"].startswith("cannot balance")
     assert "4.0 mm ahead of the thrust line" in summary["failure_reason"]
     assert summary["airborne_s"] in (0, 0.0, None)
+
+
+def test_phases_keep_their_numbers_in_the_log_and_their_names_in_the_summary():
+    """The log's phase column holds each phase's old index, the summary its old name."""
+    assert PHASES == ("stand", "walk", "take-off", "climb", "cruise", "descend", "land", "refused",
+                      "failed")
+    assert [int(p) for p in Phase] == list(range(9))
+    assert [p.label for p in Phase] == list(PHASES) and Phase.TAKEOFF.label == "take-off"
+    summary, log, sim = run_mission("wall")
+    pilot = sim.mission.pilot
+    assert summary["final_phase"] == pilot.phase.label == "stand"
+    seen = [int(v) for v in dict.fromkeys(log["phase"])]  # each phase where it first appears
+    assert seen == [0, 2, 3, 4, 5, 6]  # stand, take-off, climb, cruise, descend, land (, stand)
+    assert list(pilot.phase_times) == [PHASES[i] for i in seen]
+
+
+def test_every_attribute_is_set_in_init(robot):
+    """Nothing appears later: what start() and the flight set was declared up front."""
+    _, _, air = robot
+    pilot = _pilot(air)
+    before = set(vars(pilot))
+    sim = build_mission("wall")
+    flying = sim.mission.pilot
+    sim.advance(round(6.0 / sim.dt))
+    assert flying.phase >= Phase.CLIMB
+    assert set(vars(flying)) == before
+
+
+def test_preflight_estimate_integrates_the_descent_as_flown(robot):
+    """The descent's time is the integral of dh / rate(h) with the pilot's own sink law: for a
+    pure touchdown-rate descent (gain so low the floor rate always wins) it is height / rate."""
+    _, _, air = robot
+    gains = Gains(descent_gain_per_s=1e-9, touchdown_rate_mps=0.25)
+    plan = FlightPlan(takeoff="stand", takeoff_x_m=0.0, safe_z_m=1.0, cruise_z_m=2.0 + air.reach_m,
+                      descent_x_m=0.0, landing_speed_mps=0.0, surface=lambda x: 0.0)
+    (_, _), (_, _), (t_sink, u), _ = preflight.flight_segments(air, gains, plan)
+    assert t_sink == pytest.approx(2.0 / 0.25, abs=0.011)  # in 10 ms slices
+    assert u == pytest.approx(air.weight_n / air.max_thrust_n)

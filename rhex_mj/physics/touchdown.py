@@ -37,8 +37,8 @@ class Touchdown:
     sink_speed_mps: float  # -v_z: > 0 moving down
     speed_mps: float  # |(v_x, v_z)|
     pitch_deg: float  # nose up positive
-    geoms: tuple[str, ...]  # robot geoms touching (unnamed ones as "geom <id>")
-    others: tuple[str, ...]  # world geoms touched
+    geoms: tuple[str, ...]  # robot geoms touching (an unnamed geom by its body's name: "leg_fl")
+    others: tuple[str, ...]  # world geoms touched (likewise; the world's own body is "world")
 
 
 class TouchdownRecorder:
@@ -52,8 +52,7 @@ class TouchdownRecorder:
         self._index = index
         self._dt = float(model.opt.timestep)
         self._robot = {int(g) for g in index.robot_geoms}
-        self._names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom {g}"
-                       for g in range(model.ngeom)]
+        self._names = [geom_name(model, g) for g in range(model.ngeom)]
 
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         if d is not self.data:
@@ -76,3 +75,10 @@ class TouchdownRecorder:
             sink_speed_mps=-vz, speed_mps=math.hypot(vx, vz),
             pitch_deg=math.degrees(float(d.qpos[idx.qpos_pitch])),
             geoms=tuple(robot), others=tuple(world)))
+
+
+def geom_name(model: mujoco.MjModel, geom: int) -> str:
+    """A geom's name, or, unnamed (the robot's toes and shells are), its body's name."""
+    return (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom)
+            or mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.geom_bodyid[geom]))
+            or f"geom {geom}")

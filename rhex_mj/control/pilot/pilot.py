@@ -54,7 +54,7 @@ from rhex_mj.control.pilot.legs import FLYWHEEL, FRONT, PAIRS, TAB, WHEEL, Glide
 from rhex_mj.control.pilot.phases import ON_GROUND, TAKEOFFS, Phase
 from rhex_mj.control.pilot.plan import FlightPlan, Gains
 from rhex_mj.errors import RhexError
-from rhex_mj.hardware.charge import Battery
+from rhex_mj.hardware.charge import Charge
 from rhex_mj.physics.forces import GRAVITY_MPS2
 from rhex_mj.physics.model import LEGS
 from rhex_mj.physics.sim import Command
@@ -72,7 +72,7 @@ class Pilot:
     ``liftoff_t``, ``phase_times`` (first time in each phase, by label), ``done_at``, and the
     flight's figures ``max_leg_speed``, ``flywheel_speed``, ``momentum``, ``trim_residual_m``."""
 
-    def __init__(self, plan: FlightPlan, gains: Gains, airframe: Airframe, battery: Battery,
+    def __init__(self, plan: FlightPlan, gains: Gains, airframe: Airframe, battery: Charge,
                  clock: BuehlerClock, ramp_s: float = 0.3):
         if plan.takeoff not in TAKEOFFS:
             raise RhexError(f"pilot.takeoff must be one of {', '.join(TAKEOFFS)}, got {plan.takeoff!r}")

@@ -15,11 +15,11 @@ import math
 
 from rhex_mj.control.pilot.airframe import Airframe
 from rhex_mj.control.pilot.plan import FlightPlan, Gains
-from rhex_mj.hardware.charge import Battery, current_share
+from rhex_mj.hardware.charge import Charge, current_share
 from rhex_mj.physics.forces import GRAVITY_MPS2
 
 
-def refusal(air: Airframe, gains: Gains, plan: FlightPlan, battery: Battery) -> str | None:
+def refusal(air: Airframe, gains: Gains, plan: FlightPlan, battery: Charge) -> str | None:
     """Why the robot must not take off (in words), or None: thrust, balance and battery."""
     g = gains
     if air.thrust_to_weight < g.min_thrust_to_weight:
@@ -75,7 +75,7 @@ def flight_seconds(air: Airframe, gains: Gains, plan: FlightPlan) -> float:
     return sum(t for t, _ in flight_segments(air, gains, plan))
 
 
-def flight_share(air: Airframe, gains: Gains, plan: FlightPlan, battery: Battery) -> float:
+def flight_share(air: Airframe, gains: Gains, plan: FlightPlan, battery: Charge) -> float:
     """Share of the usable charge the planned flight draws (with ``estimate_margin_factor``)."""
     return gains.estimate_margin_factor * sum(battery.share_for(min(u, 1.0), t)
                                               for t, u in flight_segments(air, gains, plan))
