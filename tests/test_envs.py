@@ -118,9 +118,10 @@ def _rollout(env, actions, seed):
 
 
 def test_two_envs_in_one_process_do_not_cross_talk():
-    """Pond and wall (each with its own thrusters and force callback), stepped alternately,
-    give bit for bit what each gives stepped alone; the callback is restored after each step."""
-    envs = [gymnasium.make("rhex_mj/Pond-v0").unwrapped, gymnasium.make("rhex_mj/Wall-v0").unwrapped]
+    """Two ponds (one world, two models) and a wall, each with its own thrusters and force
+    callback, stepped in turn, give bit for bit what each gives stepped alone; the callback is
+    restored after each step."""
+    envs = [gymnasium.make(f"rhex_mj/{m}-v0").unwrapped for m in ("Pond", "Pond", "Wall")]
     rng = np.random.default_rng(1)
     n = 120
     actions = [np.clip(rng.normal(0.0, 0.4, (n, e.action_space.shape[0])), -1, 1).astype(np.float32)
@@ -128,7 +129,8 @@ def test_two_envs_in_one_process_do_not_cross_talk():
     for a in actions:
         a[:, 6:] = 0.9  # 95 % throttle: the thrust matters
     alone = [_rollout(e, a, seed=3) for e, a in zip(envs, actions)]
-    assert alone[1][-1, 2] > alone[1][0, 2] + 0.05  # the wall robot rose: forces were on
+    assert alone[2][-1, 2] > alone[2][0, 2] + 0.05  # the wall robot rose: forces were on
+    assert not np.array_equal(alone[0], alone[1])  # the two ponds flew differently
     together = [[e.reset(seed=3)[0]] for e in envs]
     for k in range(n):
         for e, a, out in zip(envs, actions, together):

@@ -9,7 +9,8 @@ mission's own gait and pilot driven from observations, ``speed`` the steps-per-s
 from rhex_mj.envs.mission_env import ENVS, GroundEnv, MissionEnv, PondEnv, WallEnv
 from rhex_mj.envs.observation import Arena, ObservationLayout, RobotState
 from rhex_mj.envs.pilot_policy import ObservedRobot, PilotPolicy, run_episode
-from rhex_mj.envs.speed import env_steps_per_second
+from rhex_mj.envs.speed import env_steps_per_second, format_speed
 
 __all__ = ["ENVS", "GroundEnv", "MissionEnv", "PondEnv", "WallEnv", "Arena", "ObservationLayout",
-           "RobotState", "ObservedRobot", "PilotPolicy", "run_episode", "env_steps_per_second"]
+           "RobotState", "ObservedRobot", "PilotPolicy", "run_episode", "env_steps_per_second",
+           "format_speed"]
