@@ -306,6 +306,18 @@ def test_wilson_interval_and_report(tmp_path):
     k = sum(r["success"] for r in result.rows)
     lo, hi = sp.wilson_interval(k, 4)
     assert f"{k}/4" in md and f"{lo:.0%} - {hi:.0%}" in md
+    # the sweep_plots command redraws the same page from the folder
+    (tmp_path / "out" / "summary.md").unlink()
+    r = subprocess.run([sys.executable, "-m", "rhex_mj.sweep_plots", str(tmp_path / "out"), "--map",
+                        "mc.gust_mps", "mc.mass_scale"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    def without_timing(text):
+        return [line for line in text.splitlines() if not line.startswith("This invocation ran")]
+
+    assert without_timing((tmp_path / "out" / "summary.md").read_text()) == without_timing(md)
+    r = subprocess.run([sys.executable, "-m", "rhex_mj.sweep_plots", str(tmp_path / "out"), "--map",
+                        "mc.gust_mps", "gait.nope"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "--map gait.nope: not an input of this sweep" in r.stderr
 
 
 # -- analysis helpers ---------------------------------------------------------------------------
