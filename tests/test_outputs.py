@@ -238,3 +238,20 @@ def test_a_signal_mid_video_leaves_no_file(tmp_path, sig):
     assert proc.returncode == 128 + sig, err
     assert "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_outputs_without_a_place_go_to_the_ignored_out_folder(tmp_path, monkeypatch, capsys):
+    """``--video`` and ``--plot`` with no path write under out/, which the checkout's
+    .gitignore ignores (the README's commands leave the checkout clean)."""
+    monkeypatch.chdir(tmp_path)
+    code, err = _cli(capsys, "ground", "--seconds", "0.2", "--quiet", "--video", "--plot",
+                     "--width", "64", "--height", "48")
+    assert code == 0, err
+    made = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*") if p.is_file())
+    assert made == ["out/ground.mp4"] + [f"out/plots/ground/{k}.png" for k in
+                                         sorted(("x", "z", "path", "pitch", "thrust", "mission"))]
+    if not (ROOT / ".git").exists():
+        return
+    for path in ("out/ground.mp4", "out/plots/ground/x.png"):
+        proc = subprocess.run(["git", "check-ignore", "--no-index", "-q", path], cwd=ROOT)
+        assert proc.returncode == 0, f"{path} is not ignored by .gitignore"
