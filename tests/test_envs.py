@@ -236,3 +236,15 @@ def test_train_ppo_without_stable_baselines3_says_how_to_install():
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and 'pip install -e ".[rl]"' in lines[0]
     assert "Traceback" not in proc.stderr
+
+
+def test_a_diverged_simulation_ends_the_episode_in_bounds():
+    env = gymnasium.make("rhex_mj/Pond-v0")
+    base = env.unwrapped
+    env.reset(seed=0)
+    base.sim.data.qvel[:] = 1e30  # MuJoCo flags the velocity as huge in the next step
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    assert terminated and not truncated and not info["success"]
+    assert info["failure_reason"].startswith("simulation diverged at t = ")
+    assert reward == -base.referee.start_distance
+    assert env.observation_space.contains(obs)

@@ -37,7 +37,7 @@ from gymnasium import spaces
 
 from rhex_mj.control.pilot import Pilot
 from rhex_mj.envs.observation import Arena, Extra, ObservationLayout, servo_top_speed, wrap_angle
-from rhex_mj.envs.rewards import FlightReferee, GroundReferee
+from rhex_mj.envs.rewards import FlightReferee, GroundReferee, Outcome
 from rhex_mj.errors import DivergenceError, RhexError
 from rhex_mj.hardware.charge import Charge, current_share
 from rhex_mj.media.frames import FrameRenderer, VideoSettings
@@ -112,7 +112,6 @@ class MissionEnv(gymnasium.Env):
         self._frame_settings = VideoSettings(width=width, height=height, camera=camera, caption=False)
         self._steps = 0
         self._throttle = np.zeros(self.n_thrusters)
-        self._done = False
 
     # -- what each mission declares ---------------------------------------------------------------
     def _control_hz(self) -> float:
@@ -149,7 +148,6 @@ class MissionEnv(gymnasium.Env):
             del sim.touchdowns[:]
         self._steps = 0
         self._throttle[:] = 0.0
-        self._done = False
         self._reset_mission()
         return self.layout.read(sim.data), self._info(None)
 
@@ -185,18 +183,15 @@ class MissionEnv(gymnasium.Env):
             outcome = self.referee.step(sim, self.max_steps - self._steps, truncating)
         terminated = bool(outcome.terminated)
         truncated = bool(truncating and not terminated)
-        self._done = terminated or truncated
         if self.render_mode == "human":
             self.render()
         return (self.layout.read(sim.data), float(outcome.reward), terminated, truncated,
                 self._info(outcome))
 
-    def _diverged(self, reason: str):
-        penalty = self.referee.failure_penalty
-        outcome = self.referee.step(self.sim, self.max_steps - self._steps, False)
-        outcome.terminated, outcome.success, outcome.failure_reason = True, False, reason
-        outcome.reward -= penalty if penalty is not None else 0.0
-        return outcome
+    def _diverged(self, reason: str) -> Outcome:
+        """A simulation that diverged (NaN, a MuJoCo warning) is a failure: the penalty only
+        (the state it left is no measure of progress)."""
+        return Outcome(-self.referee.penalty(self.max_steps - self._steps), True, False, reason)
 
     def _charge_exhausted(self) -> bool:
         return False

@@ -69,6 +69,13 @@ class GroundReferee:
         d, dof = sim.data, sim.index.hip_dof
         return float(np.abs(d.qfrc_actuator[dof] * d.qvel[dof]).sum())
 
+    def penalty(self, steps_left: int) -> float:
+        """A failure's cost: ``failure_penalty``, else walking at the criterion's speed for the
+        steps left."""
+        if self.failure_penalty is not None:
+            return self.failure_penalty
+        return self.spec.success.min_mean_speed_mps * steps_left
+
     def step(self, sim, steps_left: int, truncating: bool) -> Outcome:
         ok = self.spec.success
         x = sim.body_x()
@@ -84,9 +91,7 @@ class GroundReferee:
         elif not self.arena.contains(x, sim.body_height()):
             why = f"left the arena at t = {sim.time:.2f} s (x = {x:.2f} m, z = {sim.body_height():.2f} m)"
         if why is not None:
-            penalty = (self.failure_penalty if self.failure_penalty is not None
-                       else ok.min_mean_speed_mps * steps_left)
-            return Outcome(reward - penalty, True, False, why)
+            return Outcome(reward - self.penalty(steps_left), True, False, why)
         if truncating:
             speed = mean_speed(sim.log(), ok.speed_window_s)
             if speed < ok.min_mean_speed_mps:
@@ -132,6 +137,10 @@ class FlightReferee:
         d0 = self.start_distance
         return tuple(d0 if w is None else w
                      for w in (self.success_bonus, self.failure_penalty, self.charge_cost))
+
+    def penalty(self, steps_left: int) -> float:
+        """A failure's cost: ``failure_penalty``, else the start's distance to the goal."""
+        return self._weights()[1]
 
     def step(self, sim, steps_left: int, truncating: bool) -> Outcome:
         bonus, penalty, charge_cost = self._weights()
