@@ -20,6 +20,11 @@ from __future__ import annotations
 
 import math
 
+from collections.abc import Callable
+
+from rhex_mj.control.gait import TWO_PI, nearest_turn
+from rhex_mj.control.pilot.airframe import Airframe
+from rhex_mj.control.pilot.plan import Gains
 from rhex_mj.physics.sim import Command
 
 PAIRS = ((0, 1), (2, 3), (4, 5))
@@ -120,3 +125,92 @@ class Pairs:
             left, right = PAIRS[p]
             hips[left] = (l0, (l1 - l0) / dt)
             hips[right] = (r0, (r1 - r0) / dt)
+
+
+MIN_YAW_COS = 0.5
+"""A yawed body's legs pitch it by cos(yaw); the correction (1 / cos) is capped at 2."""
+
+
+class FlightLegs:
+    """The legs from lift-off to touchdown: the flight pattern (``Pairs``) and its three loops.
+
+    - **wheel** (every event): the pitch PD's body torque tau is an angular-momentum step tau dt
+      that the front pair's hip motors give the legs (and the opposite to the body): the pair's
+      speed steps by tau dt / (2 I_leg) (divided by cos(yaw): a yawed body's legs pitch it less);
+    - **flywheels** (every ``slow_loop_every``-th event): follow the wheel's speed slowly,
+      sharing what it takes up;
+    - **tabs** (likewise): the robot's angular momentum H about its CoM is steered to
+      ``h_target`` by tilting the tab pairs off their trim angle, which moves the CoM off the
+      thrust line: thrust through an offset is the only external torque there is.
+
+    Standing take-off: the front pair splits about the trim angle and becomes the wheel, the
+    others are tabs (the split moves the CoM not at all at that angle). Walking take-off: the
+    front and middle pairs spin on at the common speed that holds the robot's angular momentum
+    ``h0`` with the body's pitch rate brought to 0 (they catch it); the rear pair is the tab.
+    Either way the momentum is then steered to 0, so the legs are slow when the robot lands
+    (a leg that touches down spinning kicks the body over)."""
+
+    def __init__(self, t0: float, angles, walking: bool, air: Airframe, gains: Gains, h0: float):
+        self.air, self.gains = air, gains
+        roles = (WHEEL, FLYWHEEL, TAB) if walking else (WHEEL, TAB, TAB)
+        self.pairs = legs = Pairs(t0, angles, roles, gains.blend_s)
+        spinning = [p for p, r in enumerate(roles) if r != TAB]
+        tabs = [p for p, r in enumerate(roles) if r == TAB]
+        speed = h0 / (2 * len(spinning) * air.leg_inertia)
+        for p in spinning:
+            legs.speed[p] = speed
+        self.flywheel_speed = speed  # the spinning pairs' speed just after lift-off, rad/s
+        tab_legs = [leg for p in tabs for leg in PAIRS[p]]
+        trim, self.trim_residual_m = air.trim(tab_legs)
+        # a tab's legs sit together at common angle + half-split (a half-split of pi puts both
+        # half a turn from the common angle): aim the common angle so the legs sit at the trim
+        self.tab_base = {p: nearest_turn(trim - legs.split1[p], legs.common[p]) for p in tabs}
+        self.tab_slope = air.com_slope(tab_legs, trim)  # d(CoM x)/d(tab angle), m/rad
+        self.h_target = 0.0  # the angular momentum the tabs steer to: land with the legs slow
+        self.beat = gains.slow_loop_every  # events since the slow loops last ran (due at once)
+        self.momentum: float | None = None  # H at the last tab loop, N m s
+
+    def event(self, out: Command, t: float, dt: float, tau: float, yaw: float, thrust_n: float,
+              momentum: Callable[[], float]) -> float:
+        """One event: the legs' commands into ``out``; returns the wheel's new speed, rad/s.
+
+        ``tau``: the pitch PD's body torque, N m; ``thrust_n``: the thrust now; ``momentum()``:
+        the robot's angular momentum about its CoM (asked only when the tabs steer)."""
+        g, air, legs = self.gains, self.air, self.pairs
+        legs.advance(t)
+        cap = g.max_leg_speed_rad_s
+        yaw_cos = max(MIN_YAW_COS, math.cos(yaw))
+        w = legs.speed[FRONT] + tau * dt / (2.0 * air.leg_inertia * yaw_cos)
+        legs.speed[FRONT] = w = max(-cap, min(cap, w))
+        self.beat += 1
+        if self.beat < g.slow_loop_every and not legs.blending(t):
+            legs.command(out, t, dt, (FRONT,))
+            return w
+        self.beat = 0
+        span = dt * g.slow_loop_every
+        share = min(1.0, span / g.share_s)
+        tilt = 0.0
+        if self.tab_slope and thrust_n > g.tab_min_thrust_to_weight * air.weight_n:
+            self.momentum = h = momentum()
+            tilt = g.momentum_gain_per_s * (self.h_target - h) / (thrust_n * self.tab_slope)
+            tilt = max(-g.max_tab_rad, min(g.max_tab_rad, tilt))
+        for p, role in enumerate(legs.roles):
+            if role == FLYWHEEL:
+                legs.speed[p] += (w - legs.speed[p]) * share
+            elif role == TAB:
+                legs.steer(p, self.tab_base[p] + tilt, span, g.tab_speed_rad_s)
+        legs.command(out, t, dt)
+        return w
+
+
+def paired_up(now: list[float], tolerance_rad: float) -> list[float]:
+    """Each pair's raised leg (of two half a turn apart) onto its partner's angle.
+
+    Standing both up at once would send them opposite ways, and with the lower toe on the
+    ground that is a yaw couple; the raised leg moves in the air alone instead."""
+    out = list(now)
+    for left, right in PAIRS:
+        if abs(math.remainder(now[left] - now[right], TWO_PI)) > tolerance_rad:
+            down, up = sorted((left, right), key=lambda i: abs(math.remainder(now[i], TWO_PI)))
+            out[up] = nearest_turn(now[down], now[up])
+    return out

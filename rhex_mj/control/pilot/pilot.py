@@ -24,14 +24,11 @@ computed from the model rather than typed in:
 - **trim**: with the legs standing the CoM is ~1 mm ahead of the thrust line; at full thrust that
   pitches the nose down. Before take-off the legs go to the angle that puts the CoM on the thrust
   line (``Airframe.trim``: each leg's CoM straight below its hip for a central thruster).
-- **pairs half a turn apart**: the front pair (the wheel) spins with its legs half a turn apart,
-  so its combined CoM stays on the hip axis: the body feels only the motors' torque.
-- **momentum**: only thrust acting through a CoM offset changes the robot's angular momentum in
-  the air. The middle and rear pairs are *tabs* that steer it to zero, so the wheel legs neither
-  run away to their speed limit (they would have to spin ever faster to hold the pitch against a
-  momentum they cannot shed) nor land spinning (a leg that touches down spinning kicks the body
-  over). A take-off from a walk first catches the gait's leg momentum in the front and middle
-  pairs (spinning on at the speed that stops the body's pitch rate).
+- **pairs half a turn apart**: a spinning pair's combined CoM stays on its hip axis, so the body
+  feels only the motors' torque (``legs.Pairs``).
+- **momentum**: only thrust through a CoM offset changes the robot's angular momentum in the
+  air; tab pairs steer it to zero, so the wheel legs neither run away to their speed limit nor
+  land spinning (``legs.FlightLegs``).
 - **yaw**: the fans' torques cancel and no force in the air has a yaw arm, so a yaw rate the
   robot has at lift-off stays for the whole flight, and a yawed body's legs pitch it by only
   cos(yaw) (the PD divides by it). Standing, the robot lifts off without one; walking, the
@@ -50,7 +47,7 @@ from dataclasses import replace
 from rhex_mj.control.gait import TWO_PI, BuehlerClock, Gait, nearest_turn
 from rhex_mj.control.pilot import preflight
 from rhex_mj.control.pilot.airframe import Airframe, angular_momentum_y, robot_bodies
-from rhex_mj.control.pilot.legs import FLYWHEEL, FRONT, PAIRS, TAB, WHEEL, Glide, Pairs
+from rhex_mj.control.pilot.legs import FlightLegs, Glide, paired_up
 from rhex_mj.control.pilot.phases import ON_GROUND, TAKEOFFS, Phase
 from rhex_mj.control.pilot.plan import FlightPlan, Gains
 from rhex_mj.errors import RhexError
@@ -60,8 +57,8 @@ from rhex_mj.physics.model import LEGS
 from rhex_mj.physics.sim import Command
 
 MIN_TILT_COS = 0.5
-"""The thrust's and the legs' tilt corrections (1 / cos) are capped at 2: beyond 60 deg of pitch
-or yaw they would ask for more than the robot can give."""
+"""The thrust's tilt correction (1 / cos pitch) is capped at 2: beyond 60 deg it would ask for
+more than the robot can give."""
 
 
 class Pilot:
@@ -107,11 +104,7 @@ class Pilot:
         # the legs
         self._walk = Gait(clock, ramp_s=ramp_s)
         self._gait: Gait | None = None  # the gait while it drives the legs
-        self._legs: Glide | Pairs | None = None
-        self._beat = 0  # flight events since the slow loops last ran
-        self._tab_base: dict[int, float] = {}  # each tab pair's common angle at the trim
-        self._tab_slope = 0.0  # d(CoM x)/d(tab angle), m/rad
-        self._h_target = 0.0  # the angular momentum the tabs steer to, N m s
+        self._legs: Glide | FlightLegs | None = None
         self._paired_up = False  # landing: the wheel pair's raised leg has joined its partner
         # phase bookkeeping
         self._phase_t = 0.0  # when the present phase began
@@ -204,7 +197,7 @@ class Pilot:
         if step >= self._next:
             self._control(sim, out)
             # on the ground the pilot only watches (the gait drives the legs): a slower beat
-            slow = ON_GROUND[self.phase] and not isinstance(self._legs, Pairs)
+            slow = ON_GROUND[self.phase] and not isinstance(self._legs, FlightLegs)
             self._next = step + (self._every * self.gains.ground_loop_every if slow else self._every)
         self._out = Command()
         if out.throttle is None and not out.hips:
@@ -242,12 +235,10 @@ class Pilot:
 
     # -- on the ground, before flying and after landing -------------------------------------------
     def _ground_legs(self, sim, out: Command) -> None:
+        """The glide on the ground, if one is on (all a refused mission does)."""
         if isinstance(self._legs, Glide) and self._legs.command(
                 out, sim.time, self.ctrl_dt * self.gains.ground_loop_every):
             self._legs = None
-
-    def _refused(self, sim, out: Command) -> None:
-        self._ground_legs(sim, out)
 
     def _walk_phase(self, sim, out: Command) -> None:
         """Walking: on to the take-off point (then take off, or halt to take off standing);
@@ -388,7 +379,8 @@ class Pilot:
         if ramp <= 0.0 and self._legs is None:  # the weight is on the legs: stand up
             if not self._paired_up:  # first the wheel pair's raised leg joins its partner
                 self._paired_up = True
-                self._glide(sim, self._pair_up(sim), g.stand_up_s / 2)
+                self._glide(sim, paired_up(self._set_angles(sim), g.pair_up_tolerance_rad),
+                            g.stand_up_s / 2)
             else:  # then every leg straight down, each pair's two legs turning together
                 self._glide(sim, self._nearest(sim, [0.0] * 6), g.stand_up_s)
                 self._finish(sim, Phase.WALK if self.plan.walk_on else Phase.STAND)
@@ -430,52 +422,22 @@ class Pilot:
         limit = math.radians(g.max_pitch_deg)
         self.pitch_target = max(-limit, min(limit, -math.atan(a_x / GRAVITY_MPS2)))
         legs = self._legs
-        if isinstance(legs, Pairs):
+        if isinstance(legs, FlightLegs):
             self._fly_legs(sim, out, legs)
         elif isinstance(legs, Glide):
             legs.command(out, sim.time, self.ctrl_dt)
 
-    def _fly_legs(self, sim, out: Command, legs: Pairs) -> None:
-        """One event of the flight pattern.
-
-        PD: the body torque tau = kp e - kd rate is an angular-momentum step tau dt that the
-        front pair's hip motors give the legs (and the opposite to the body): the pair's speed
-        steps by tau dt / (2 I_leg). Flywheel pairs follow the front pair's speed slowly, sharing
-        what it takes up. Tabs: the robot's angular momentum H about its CoM
-        (``angular_momentum_y``) is steered to ``_h_target`` by tilting the tab pairs off the trim
-        angle, which moves the CoM off the thrust line: thrust x offset is the only external
-        torque there is."""
-        g, air, dt = self.gains, self.air, self.ctrl_dt
-        t = sim.time
-        legs.advance(t)
+    def _fly_legs(self, sim, out: Command, legs: FlightLegs) -> None:
+        """One event of the flight pattern: the pitch PD's torque tau = kp e - kd rate, through
+        the legs (``legs.FlightLegs``)."""
         tau = self.kp * (self.pitch_target - sim.pitch) - self.kd * sim.pitch_rate()
-        cap = g.max_leg_speed_rad_s
-        # the legs turn about the body's y axis; yawed by phi, only cos(phi) of their torque pitches
-        yaw_cos = max(MIN_TILT_COS, math.cos(sim.yaw))
-        w = legs.speed[FRONT] + tau * dt / (2.0 * air.leg_inertia * yaw_cos)
-        legs.speed[FRONT] = w = max(-cap, min(cap, w))
+        w = legs.event(out, sim.time, self.ctrl_dt, tau, sim.yaw,
+                       self.throttle * self.air.max_thrust_n,
+                       lambda: angular_momentum_y(sim.model, sim.data, self._bodies, self._torso))
         if abs(w) > self.max_leg_speed:
             self.max_leg_speed = abs(w)
-        self._beat += 1
-        if self._beat < g.slow_loop_every and not legs.blending(t):
-            legs.command(out, t, dt, (FRONT,))
-            return
-        # every slow_loop_every-th event: the flywheel and the tabs (slow loops), all legs commanded
-        self._beat = 0
-        span = dt * g.slow_loop_every
-        share = min(1.0, span / g.share_s)
-        thrust = self.throttle * air.max_thrust_n
-        tilt = 0.0
-        if self._tab_slope and thrust > g.tab_min_thrust_to_weight * air.weight_n:
-            self.momentum = h = angular_momentum_y(sim.model, sim.data, self._bodies, self._torso)
-            tilt = g.momentum_gain_per_s * (self._h_target - h) / (thrust * self._tab_slope)
-            tilt = max(-g.max_tab_rad, min(g.max_tab_rad, tilt))
-        for p, role in enumerate(legs.roles):
-            if role == FLYWHEEL:
-                legs.speed[p] += (w - legs.speed[p]) * share
-            elif role == TAB:
-                legs.steer(p, self._tab_base[p] + tilt, span, g.tab_speed_rad_s)
-        legs.command(out, t, dt)
+        if legs.momentum is not None:
+            self.momentum = legs.momentum
 
     # -- throttle ---------------------------------------------------------------------------------
     def _set_throttle(self, out: Command, u: float) -> None:
@@ -496,19 +458,6 @@ class Pilot:
         """``angles`` shifted by whole turns to be nearest each leg's present set-angle."""
         return [nearest_turn(a, q) for a, q in zip(angles, self._set_angles(sim))]
 
-    def _pair_up(self, sim) -> list[float]:
-        """Each pair's raised leg (of two half a turn apart) onto its partner's angle.
-
-        Standing both up at once would send them opposite ways, and with the lower toe on the
-        ground that is a yaw couple; the raised leg moves in the air alone instead."""
-        now = self._set_angles(sim)
-        out = list(now)
-        for left, right in PAIRS:
-            if abs(math.remainder(now[left] - now[right], TWO_PI)) > self.gains.pair_up_tolerance_rad:
-                down, up = sorted((left, right), key=lambda i: abs(math.remainder(now[i], TWO_PI)))
-                out[up] = nearest_turn(now[down], now[up])
-        return out
-
     def _glide(self, sim, target, seconds: float) -> None:
         self._legs = Glide(sim.time, self._set_angles(sim), target, seconds)
         self._legs.command(self._out, sim.time, self.ctrl_dt)
@@ -523,44 +472,22 @@ class Pilot:
         self._legs.command(self._out, sim.time, self.ctrl_dt)
 
     def _begin_flight_legs(self, sim, out: Command) -> None:
-        """At lift-off: the legs into the flight pattern (see ``legs.Pairs``).
-
-        Standing take-off: the front pair splits about the trim angle and becomes the wheel, the
-        others are tabs (the split moves the CoM not at all at that angle). Walking take-off:
-        the gait stops; the front and middle pairs spin on at the common speed that holds the
-        robot's angular momentum with the body's pitch rate brought to 0 (they catch it); the
-        rear pair is the tab. Either way the momentum is then steered to 0, so the legs are
-        slow when the robot lands."""
-        air = self.air
+        """At lift-off: the gait stops, the legs go into the flight pattern (``legs.FlightLegs``)."""
         walking = self._gait is not None
         if walking:
             self._gait.stop()
             self._gait = None
-        roles = (WHEEL, FLYWHEEL, TAB) if walking else (WHEEL, TAB, TAB)
-        legs = Pairs(sim.time, self._set_angles(sim), roles, self.gains.blend_s)
         self.momentum = h0 = angular_momentum_y(sim.model, sim.data, self._bodies, self._torso)
-        spinning = [p for p, r in enumerate(roles) if r != TAB]
-        tabs = [p for p, r in enumerate(roles) if r == TAB]
-        speed = h0 / (2 * len(spinning) * air.leg_inertia)
-        for p in spinning:
-            legs.speed[p] = speed
-        self.flywheel_speed = speed
-        tab_legs = [leg for p in tabs for leg in PAIRS[p]]
-        trim, self.trim_residual_m = air.trim(tab_legs)
-        # a tab's legs sit together at common angle + half-split (a half-split of pi puts both
-        # half a turn from the common angle): aim the common angle so the legs sit at the trim
-        self._tab_base = {p: nearest_turn(trim - legs.split1[p], legs.common[p]) for p in tabs}
-        self._tab_slope = air.com_slope(tab_legs, trim)
-        self._h_target = 0.0  # land with the legs slow (module doc: momentum)
-        self._legs = legs
-        self._beat = self.gains.slow_loop_every
+        self._legs = legs = FlightLegs(sim.time, self._set_angles(sim), walking, self.air,
+                                       self.gains, h0)
+        self.flywheel_speed, self.trim_residual_m = legs.flywheel_speed, legs.trim_residual_m
         self._fly_legs(sim, out, legs)
 
 
 _METHOD_OF = {
     Phase.STAND: Pilot._stand,
     Phase.WALK: Pilot._walk_phase,
-    Phase.REFUSED: Pilot._refused,
+    Phase.REFUSED: Pilot._ground_legs,
     Phase.TAKEOFF: Pilot._take_off,
     Phase.CLIMB: Pilot._climb,
     Phase.CRUISE: Pilot._cruise,
