@@ -326,7 +326,8 @@ def lhs_comparison(spec: StudySpec, runner: Runner, result: StudyResult, seed: i
     for i, rows in runner.run(points):
         outcomes[i] = outcome(spec, rows)
     lhs = [minimised(spec, o.values) for o in outcomes if o.feasible]
-    fronts = {"optuna": [minimised(spec, r.values) for r in result.pareto],
+    trials = [minimised(spec, r.values) for r in result.counted if r.feasible]
+    fronts = {"optuna": [trials[i] for i in non_dominated(trials)],
               "lhs": [lhs[i] for i in non_dominated(lhs)]}
-    hv = compare_fronts(fronts)
+    hv = compare_fronts(fronts, scale_by=trials + lhs)
     return Comparison(points, outcomes, hv["hypervolume"], hv["low"], hv["high"], hv["reference"])

@@ -9,8 +9,9 @@
 - ``hypervolume``: the volume the front dominates up to a reference point (Zitzler and Thiele
   1998), exact, by slicing along the last objective (in 2-D the area of the staircase); the
   fronts here have tens of points, so the simple recursion is quick.
-- ``normaliser``: objectives scaled to [0, 1] over the points of both fronts, so that an
-  objective in euros and one in fractions weigh alike, with the reference point at 1.1.
+- ``normaliser``: objectives scaled to [0, 1] over every feasible design both methods found, so
+  that an objective in euros and one in fractions weigh alike, with the reference point at 1.1
+  (10 % past the worst feasible value of each).
 """
 
 from __future__ import annotations
@@ -157,11 +158,15 @@ REFERENCE = 1.1
 """The hypervolume's reference point in normalised objectives (each 10 % past the worst point)."""
 
 
-def compare_fronts(fronts: Mapping[str, Sequence[Sequence[float]]]) -> dict:
+def compare_fronts(fronts: Mapping[str, Sequence[Sequence[float]]],
+                   scale_by: Sequence[Sequence[float]] | None = None) -> dict:
     """Hypervolume of each named front (minimised objective values) on a common scale: each
-    objective normalised over all the fronts' points, the reference point 1.1 in each (the
-    largest possible value is 1.1 ** d). Also the reference point in the objectives' units."""
+    objective normalised over ``scale_by`` (every feasible design both methods found; default:
+    the fronts' points), the reference point 1.1 in each (the largest possible value is
+    1.1 ** d). Also the normalisation and the reference point in the objectives' units."""
     sets = [list(ps) for ps in fronts.values() if ps]
+    if scale_by:
+        sets = [list(scale_by)]
     if not sets:
         return {"hypervolume": {k: 0.0 for k in fronts}, "low": [], "high": [], "reference": []}
     scale, low, high = normaliser(sets)

@@ -230,7 +230,7 @@ def summary_markdown(result: StudyResult) -> str:
                   f"| Latin hypercube | {len(cmp.points)} | {len(lhs_feasible)} | {len(front)} |"
                   f" {cmp.hypervolume.get('lhs', 0.0):.4f} |", "",
                   f"Hypervolume: the share of objective space the feasible front dominates, each"
-                  f" objective scaled to [0, 1] over both fronts' points, the reference point at"
+                  f" objective scaled to [0, 1] over every feasible design of both methods, the reference point at"
                   f" {REFERENCE:g} in each (at most {REFERENCE ** d:.4g}; here {ref}). Larger is"
                   " better.", ""]
     lines += ["Continue the study (the same command with a larger `--trials`):", "",
