@@ -66,8 +66,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
 
-    venv = make_vec_env(args.env, n_envs=args.num_envs, seed=args.seed, env_kwargs=kwargs,
-                        vec_env_cls=SubprocVecEnv if args.num_envs > 1 else None)
+    # "rhex_mj:" makes each subprocess import rhex_mj (which registers the envs) before making one
+    venv = make_vec_env(f"rhex_mj:{args.env}", n_envs=args.num_envs, seed=args.seed,
+                        env_kwargs=kwargs, vec_env_cls=SubprocVecEnv if args.num_envs > 1 else None)
     venv = VecNormalize(venv)
     model = PPO("MlpPolicy", venv, seed=args.seed, verbose=0)
     model.learn(total_timesteps=args.timesteps)

@@ -158,7 +158,8 @@ class MissionEnv(gymnasium.Env):
         sim = self.sim
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
         if a.shape != self.action_space.shape:
-            raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, got {a.shape}")
+            raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, "
+                             f"got {a.shape}")
         set_angles = sim.hip_set_angles()
         cmd = Command(hips={leg: (set_angles[leg], float(a[leg]) * self.servo_speed)
                             for leg in range(len(LEGS))})

@@ -85,11 +85,14 @@ class GroundReferee:
         why = None
         if abs(pitch) > ok.max_abs_pitch_deg:
             verb = "flipped over" if abs(pitch) > ok.flip_pitch_deg else "tipped"
-            why = f"{verb}: pitch reached {pitch:+.0f} deg at t = {sim.time:.2f} s (limit {ok.max_abs_pitch_deg:g})"
+            why = (f"{verb}: pitch reached {pitch:+.0f} deg at t = {sim.time:.2f} s "
+                   f"(limit {ok.max_abs_pitch_deg:g})")
         elif abs(yaw) > ok.max_abs_yaw_deg:
-            why = f"turned away: yaw reached {yaw:+.0f} deg at t = {sim.time:.2f} s (limit {ok.max_abs_yaw_deg:g})"
+            why = (f"turned away: yaw reached {yaw:+.0f} deg at t = {sim.time:.2f} s "
+                   f"(limit {ok.max_abs_yaw_deg:g})")
         elif not self.arena.contains(x, sim.body_height()):
-            why = f"left the arena at t = {sim.time:.2f} s (x = {x:.2f} m, z = {sim.body_height():.2f} m)"
+            why = (f"left the arena at t = {sim.time:.2f} s (x = {x:.2f} m, "
+                   f"z = {sim.body_height():.2f} m)")
         if why is not None:
             return Outcome(reward - self.penalty(steps_left), True, False, why)
         if truncating:
@@ -169,7 +172,8 @@ class FlightReferee:
         if not self.arena.contains(x, z):
             return f"left the arena at t = {t:.2f} s (x = {x:.2f} m, z = {z:.2f} m)"
         if self.charge.exhausted:
-            return f"the battery ran out at t = {t:.2f} s ({z - self.obstacle.surface(x) - self.reach_m:.1f} m up)"
+            up = z - self.obstacle.surface(x) - self.reach_m
+            return f"the battery ran out at t = {t:.2f} s ({up:.1f} m up)"
         if self.liftoff_t is None:
             clear = (z - self.reach_m - self.obstacle.surface(x)) > self.liftoff_height_m
             if clear and not sim.in_contact():
@@ -181,7 +185,8 @@ class FlightReferee:
                 return None
             c = self.landing
             if abs(c.pitch_deg) >= ok.max_abs_pitch_deg:
-                return f"not upright at touchdown: pitch {c.pitch_deg:+.0f} deg (limit {ok.max_abs_pitch_deg:g})"
+                return (f"not upright at touchdown: pitch {c.pitch_deg:+.0f} deg "
+                        f"(limit {ok.max_abs_pitch_deg:g})")
             if c.sink_speed_mps > ok.max_touchdown_speed_mps:
                 return (f"hard landing: {c.sink_speed_mps:.1f} m/s at first contact "
                         f"(limit {ok.max_touchdown_speed_mps:g} m/s)")

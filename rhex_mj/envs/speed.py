@@ -91,9 +91,10 @@ def env_steps_per_second(env_id: str = "rhex_mj/Ground-v0", seconds: float = 5.0
 def format_speed(result: dict) -> str:
     """A few lines a person reads."""
     r = result
-    return (f"{r['env_id']}: {r['steps']} agent steps of {1000 * r['agent_step_s']:.0f} ms, random actions\n"
+    return (f"{r['env_id']}: {r['steps']} agent steps of {1000 * r['agent_step_s']:.0f} ms, "
+            "random actions\n"
             f"  raw simulation      {r['raw_steps_per_s']:8.0f} steps/s\n"
-            f"  env.step            {r['env_steps_per_s']:8.0f} steps/s  ({100 * r['env_over_raw']:.0f} % of raw, "
-            f"{r['env_realtime_factor']:.0f}x real time)\n"
+            f"  env.step            {r['env_steps_per_s']:8.0f} steps/s  "
+            f"({100 * r['env_over_raw']:.0f} % of raw, {r['env_realtime_factor']:.0f}x real time)\n"
             f"  async x{r['num_envs']:<2d}           {r['vec_steps_per_s']:8.0f} steps/s  "
             f"({r['vec_over_env']:.2f}x one env)")
