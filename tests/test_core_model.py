@@ -48,7 +48,7 @@ def test_body_and_legs_carry_the_thesis_numbers():
     m = load_model(ROBOT_XML)
     idx = RobotIndex.of(m)
     assert m.body_mass[idx.torso] == pytest.approx(3.15)
-    # x roll, y pitch, z yaw (SPEC §2): m(W^2+H^2)/12, m(L^2+H^2)/12, m(L^2+W^2)/12 with W = 0.125
+    # x roll, y pitch, z yaw (Table 3.2's box formulas): m(W^2+H^2)/12, m(L^2+H^2)/12, m(L^2+W^2)/12 with W = 0.125
     np.testing.assert_allclose(m.body_inertia[idx.torso],
                                [0.0050663, 3.15 * (0.25**2 + 0.07**2) / 12, 3.15 * (0.25**2 + 0.125**2) / 12],
                                rtol=1e-4)

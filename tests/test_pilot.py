@@ -44,10 +44,10 @@ def _com_x_from_thrust_line(model, angles):
 
 def test_airframe_reads_the_selected_design(robot):
     _, forces, air = robot
-    assert air.mass_kg == pytest.approx(4.76, abs=0.005)  # SPEC §7: with the legs
+    assert air.mass_kg == pytest.approx(4.76, abs=0.005)  # Table 3.15's setup, 4.60 kg of parts plus the six legs
     assert air.max_thrust_n == pytest.approx(5.88 * 9.81, rel=1e-3)
     assert air.thrust_to_weight == pytest.approx(5.88 / 4.7595, rel=1e-3)
-    # a leg about its hip: centroidal 3.124e-5 + m r^2 with r = 0.06 m (SPEC §2)
+    # a leg about its hip: centroidal 3.124e-5 + m r^2 with r = 0.06 m (Table 3.1: a planar leg's CoM 0.06 m from its hip)
     assert air.leg_inertia == pytest.approx(3.124e-5 + 0.02592 * 0.06 ** 2, rel=0.01)
     assert 0.0177 < air.pitch_inertia < 0.03  # the body's 0.0177 plus legs, fans, packs
 

@@ -1,8 +1,9 @@
 """The forces MuJoCo does not make itself: thrust, rotor reaction torque, ground resistance, drag.
 
-SPEC §3. Each force is one small pure function (tested against its formula); ``ForceModel``
-applies them all, every step, through one mechanism: MuJoCo's passive-force callback
-(``mjcb_passive``), which adds them to ``qfrc_passive``. Callbacks are global to a process, so
+Thesis chapter 3 (eq. 6-7 and 23). Each force is one small pure function (tested against its
+formula); ``ForceModel`` applies them all, every step, through one mechanism: MuJoCo's
+passive-force callback (``mjcb_passive``), which adds them to ``qfrc_passive``. Callbacks are
+global to a process, so
 ``installed()`` sets it for the duration of a ``with`` block and restores whatever was there
 before, on exit and on exceptions; and the callback only acts on the model it was made for
 (any other model stepped meanwhile is passed on to the previous callback untouched).
@@ -124,7 +125,7 @@ class ForceModel:
             self._site_ids.append(sid)
         self._site_body = [int(m.site_bodyid[s]) for s in self._site_ids]
         # A thruster at the torso's origin, along its z (single and coaxial units): its
-        # generalized force is T z_x, T z_z on the slides and k T on the yaw hinge (SPEC §1 root),
+        # generalized force is T z_x, T z_z on the slides and k T on the yaw hinge (the root's slides along world x and z, its yaw hinge about the body z),
         # three adds instead of a Jacobian; any other placement goes through mj_applyFT.
         idx = self.index
         root_ok = (np.allclose(m.jnt_axis[m.dof_jntid[idx.dof_x]], [1, 0, 0])
