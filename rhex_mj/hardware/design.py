@@ -36,7 +36,7 @@ from rhex_mj.physics.forces import KGF_N, Thruster
 from rhex_mj.physics.model import compile_spec, load_model, load_spec
 
 __all__ = ["Design", "Parts", "resolve", "thrusters_of", "battery_placements", "build_spec",
-           "build_model", "export_xml", "component_mass_kg", "design_masses_kg", "cost_eur",
+           "build_model", "export_xml", "export_spec", "export_header", "component_mass_kg", "design_masses_kg", "cost_eur",
            "MIN_THRUST_TO_WEIGHT", "MIN_ENDURANCE_S", "CRITERIA", "design_rows", "design_row",
            "select", "selected_design", "design_with", "jsonable_row", "markdown_table", "text_table",
            "selection_line"]
@@ -151,6 +151,20 @@ def export_xml(design: Design, out: str | Path, xml: str | Path = ROBOT_XML,
     not compile.
     """
     spec, _ = build_spec(design, xml, catalog)
+    return export_spec(spec, out, xml, export_header(design))
+
+
+def export_header(design: Design, extra: str = "") -> str:
+    """The comment an exported file opens with: what design it is, where its meshes are."""
+    return (f"<!-- rhex_mj.design export: option {design.option}, battery {design.battery}, "
+            f"{design.units} unit(s), {design.batteries} pack(s), payload {design.payload_kg:g} kg."
+            f"{extra} Thrust is applied by rhex_mj.physics.forces; sites mark where. Meshes: the "
+            f"{MESH_FOLDER}/ folder beside this file (keep the two together). -->\n")
+
+
+def export_spec(spec: mujoco.MjSpec, out: str | Path, xml: str | Path, header: str) -> Path:
+    """Write an edited spec of ``xml`` as stand-alone MJCF at ``out`` (``export_xml``'s rule: its
+    meshes copied into ``meshes/`` beside it; nothing written if the spec does not compile)."""
     compile_spec(spec, str(xml))  # refuse to write what does not compile
     out = Path(out)
     src_dir = (Path(xml).resolve().parent / (spec.meshdir or "")).resolve()
@@ -162,10 +176,6 @@ def export_xml(design: Design, out: str | Path, xml: str | Path = ROBOT_XML,
     spec.meshdir = str(src_dir)  # absolute while MuJoCo writes (it reloads the meshes) ...
     text = spec.to_xml()
     text = text.replace(f'meshdir="{src_dir}"', f'meshdir="{MESH_FOLDER}"', 1)  # ... then beside
-    header = (f"<!-- rhex_mj.design export: option {design.option}, battery {design.battery}, "
-              f"{design.units} unit(s), {design.batteries} pack(s), payload {design.payload_kg:g} kg. "
-              f"Thrust is applied by rhex_mj.physics.forces; sites mark where. Meshes: the "
-              f"{MESH_FOLDER}/ folder beside this file (keep the two together). -->\n")
     mesh_out = out.parent / MESH_FOLDER
     for src, rel in meshes:
         dst = mesh_out / rel

@@ -22,6 +22,7 @@ from rhex_mj.paths import CATALOG_DIR
 
 PROPULSION_TOML = CATALOG_DIR / "propulsion.toml"
 BATTERIES_TOML = CATALOG_DIR / "batteries.toml"
+ROLL_TOML = CATALOG_DIR / "roll.toml"
 
 KINDS = ("propeller", "edf")
 NOT_SUITABLE = "not suitable"
@@ -85,6 +86,32 @@ class BatteryPack:
         return self.thesis_endurance_s.get(option)
 
 
+@dataclass(frozen=True)
+class RollActuatorPart:
+    """One roll actuator a 3D design may carry (``roll.toml``): exit vanes or a battery slider.
+
+    Vanes need ``gain_per_rad``, ``deflection_limit_deg``, ``time_constant_s`` and
+    ``below_centre_m``; a slider needs ``travel_mm`` and ``speed_mmps``."""
+
+    name: str
+    kind: str
+    mass_g: float
+    cost_eur: float
+    source: str
+    gain_per_rad: float | None = None
+    deflection_limit_deg: float | None = None
+    time_constant_s: float | None = None
+    below_centre_m: float | None = None
+    travel_mm: float | None = None
+    speed_mmps: float | None = None
+
+
+ROLL_KINDS = {"vanes": ("gain_per_rad", "deflection_limit_deg", "time_constant_s",
+                        "below_centre_m"),
+              "slider": ("travel_mm", "speed_mmps")}
+"""Each roll actuator kind and the fields it needs."""
+
+
 # -- schema ----------------------------------------------------------------------------------
 # Each field: (type, rule). Rules: "pos" > 0, "nonneg" >= 0, "any", or a tuple of allowed values.
 _UNIT_SCHEMA: dict[str, tuple[type, Any]] = {
@@ -99,6 +126,13 @@ _BATTERY_SCHEMA: dict[str, tuple[type, Any]] = {
     "voltage_v": (float, "pos"), "capacity_mah": (float, "pos"), "mass_g": (float, "nonneg"),
     "dimensions_mm": (list, 3), "cost_eur": (float, "nonneg"), "c_rating": (float, "pos"),
     "thesis_inertia_kgm2": (list, 2), "thesis_endurance_s": (dict, "endurance"),
+}
+
+_ROLL_SCHEMA: dict[str, tuple[type, Any]] = {
+    "name": (str, "any"), "kind": (str, tuple(ROLL_KINDS)), "mass_g": (float, "nonneg"),
+    "cost_eur": (float, "nonneg"), "source": (str, "any"), "gain_per_rad": (float, "pos"),
+    "deflection_limit_deg": (float, "pos"), "time_constant_s": (float, "pos"),
+    "below_centre_m": (float, "nonneg"), "travel_mm": (float, "pos"), "speed_mmps": (float, "pos"),
 }
 
 
@@ -208,6 +242,26 @@ def load_units(path: str | Path = PROPULSION_TOML) -> dict[int, PropulsionUnit]:
 def load_batteries(path: str | Path = BATTERIES_TOML) -> dict[int, BatteryPack]:
     """The batteries of ``path``, by number."""
     return _load(Path(path), "battery", "number", BatteryPack, _BATTERY_SCHEMA)
+
+
+def load_roll_actuators(path: str | Path = ROLL_TOML) -> dict[str, RollActuatorPart]:
+    """The roll actuators of ``path``, by name; each with the fields its kind needs."""
+    path = Path(path)
+    parts = _load(path, "roll_actuator", "name", RollActuatorPart, _ROLL_SCHEMA)
+    for name, part in parts.items():
+        if name == "none":
+            raise CatalogError(f"{path}: [[roll_actuator]] name 'none' is reserved (no actuator)")
+        for needed in ROLL_KINDS[part.kind]:
+            if getattr(part, needed) is None:
+                raise CatalogError(f"{path}: [[roll_actuator]] name {name}: a {part.kind} "
+                                   f"actuator needs {needed}")
+    return parts
+
+
+@lru_cache(maxsize=1)
+def default_roll_actuators() -> dict[str, RollActuatorPart]:
+    """The roll actuators shipped beside this module (loaded once)."""
+    return load_roll_actuators()
 
 
 @dataclass(frozen=True)

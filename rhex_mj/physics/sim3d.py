@@ -1,0 +1,173 @@
+"""``Simulation`` for the 3D robot: the same loop, with the free joint's angles and 3D commands.
+
+``Simulation3D`` is ``physics.sim.Simulation`` on a free-joint model (``physics.model3d``) driven by
+a ``ForceModel3D``. What differs:
+
+- angles come from the free joint's quaternion: ``roll``, ``pitch`` (nose up), ``yaw``, and
+  ``pitch_rate`` / ``roll_rate`` / ``yaw_rate`` from the body-frame angular velocity;
+- the log has ``y``, ``vy`` and ``roll_deg`` after the planar columns;
+- ``reset`` can start the body rolled (``start_roll_deg``);
+- a controller may return a ``Command3D``: the planar command plus the exit vanes' deflection
+  commands, the contra-rotating pair's thrust split (yaw) and the battery slider's set-point;
+- touchdowns record the quaternion's pitch.
+
+Until ``Simulation.__init__`` takes the robot index as a parameter, ``__init__`` here repeats its
+few lines of set-up with ``RobotIndex3D`` (the rest of the loop is inherited unchanged).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from rhex_mj.physics.forces import installed
+from rhex_mj.physics.forces3d import ForceModel3D
+from rhex_mj.physics.model3d import SLIDER_ACTUATOR, RobotIndex3D, euler_from_quat, quat_from_euler
+from rhex_mj.physics.sim import LOG_COLUMNS, Command, Simulation
+from rhex_mj.physics.touchdown import Touchdown, TouchdownRecorder
+
+LOG_COLUMNS_3D = LOG_COLUMNS + ("y", "vy", "roll_deg")
+"""The 3D log's base columns: the planar ones, then the lateral position, speed and roll."""
+
+
+@dataclass(slots=True)
+class Command3D(Command):
+    """A ``Command`` plus what only the 3D robot has. ``vanes``: (roll, pitch) deflection
+    commands, rad; ``yaw_split``: the contra-rotating pair's split, -1..1 (``ForceModel3D``);
+    ``slider_m``: the battery slider's set-point, m. None leaves each as it is."""
+
+    vanes: tuple[float, float] | None = None
+    yaw_split: float | None = None
+    slider_m: float | None = None
+
+    def __bool__(self) -> bool:
+        return (self.throttle is not None or bool(self.hips) or self.vanes is not None
+                or self.yaw_split is not None or self.slider_m is not None)
+
+
+class TouchdownRecorder3D(TouchdownRecorder):
+    """``TouchdownRecorder`` with the pitch read from the free joint's quaternion."""
+
+    def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        before = len(self.records)
+        super().__call__(m, d)
+        if len(self.records) > before:
+            q = self._index.qpos_quat
+            _, pitch, _ = euler_from_quat(*(float(v) for v in d.qpos[q:q + 4]))
+            self.records[-1] = dataclasses.replace(self.records[-1], pitch_deg=math.degrees(pitch))
+
+
+class Simulation3D(Simulation):
+    """``Simulation`` on the free-joint robot (module docstring)."""
+
+    def __init__(self, model: mujoco.MjModel, forces: ForceModel3D | None = None,
+                 controllers: Sequence = (), log_hz: float = 100.0, keyframe: str | None = "stand",
+                 extra_columns: Sequence[tuple[str, Callable[[], float]]] = (),
+                 start_x_m: float = 0.0, start_dz_m: float = 0.0, start_roll_deg: float = 0.0):
+        # Simulation.__init__'s set-up, with the 3D index (see the module docstring)
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.index = RobotIndex3D.of(model)
+        self.forces = forces or ForceModel3D(model)
+        if self.forces.model is not model:
+            raise ValueError("the ForceModel3D was made for another model")
+        self.controllers = list(controllers)
+        self.dt = float(model.opt.timestep)
+        self.log_every = max(1, round(1.0 / (log_hz * self.dt)))
+        self.keyframe = keyframe
+        self.extra_columns = list(extra_columns)
+        self.columns = LOG_COLUMNS_3D + tuple(name for name, _ in self.extra_columns)
+        self.start_x_m, self.start_dz_m = start_x_m, start_dz_m
+        self.start_roll_deg = start_roll_deg
+        self.mission: Any = None
+        self.touchdowns: list[Touchdown] = []
+        self.throttle_override: float | None = None
+        self.commanded_throttle = np.zeros(len(self.forces.thrusters))
+        self.forces.on_contact_begin = TouchdownRecorder3D(model, self.data, self.index,
+                                                           self.touchdowns)
+        self._slider_ctrl = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, SLIDER_ACTUATOR)
+        self._bind_views()
+        self.step = 0
+        self.reset()
+
+    def reset(self) -> None:
+        super().reset()
+        if self.start_roll_deg:
+            d, q = self.data, self.index.qpos_quat
+            roll, pitch, yaw = euler_from_quat(*(float(v) for v in d.qpos[q:q + 4]))
+            d.qpos[q:q + 4] = quat_from_euler(roll + math.radians(self.start_roll_deg), pitch, yaw)
+            with installed(self.forces):
+                mujoco.mj_forward(self.model, d)
+            del self.touchdowns[:]
+
+    # -- angles from the quaternion ----------------------------------------------------------
+    def attitude(self) -> tuple[float, float, float]:
+        """(roll, pitch nose up, yaw), rad."""
+        q, qpos = self.index.qpos_quat, self._qpos
+        return euler_from_quat(qpos[q], qpos[q + 1], qpos[q + 2], qpos[q + 3])
+
+    @property
+    def roll(self) -> float:
+        """Body roll, rad, about the body's x (left side up positive)."""
+        return self.attitude()[0]
+
+    @property
+    def pitch(self) -> float:
+        """Body pitch, rad, nose up positive."""
+        return self.attitude()[1]
+
+    @property
+    def yaw(self) -> float:
+        """Body yaw (heading), rad, about world z."""
+        return self.attitude()[2]
+
+    def body_rates(self) -> tuple[float, float, float]:
+        """The body-frame angular velocity (about x, y, z), rad/s."""
+        v, qvel = self.index.dof_roll, self._qvel
+        return qvel[v], qvel[v + 1], qvel[v + 2]
+
+    def pitch_rate(self) -> float:
+        """Nose-up pitch rate about the body's -y, rad/s (the planar hinge's rate when level)."""
+        return -self._qvel[self.index.dof_pitch]
+
+    def body_y(self) -> float:
+        """The body centre's world y, m."""
+        return self._qpos[self.index.qpos_y]
+
+    def body_velocity3(self) -> tuple[float, float, float]:
+        """The body centre's world (v_x, v_y, v_z), m/s."""
+        v, qvel = self.index.dof_x, self._qvel
+        return qvel[v], qvel[v + 1], qvel[v + 2]
+
+    # -- 3D commands -------------------------------------------------------------------------
+    def apply(self, command: Command) -> None:
+        """``Simulation.apply``, then a ``Command3D``'s vanes, yaw split and slider."""
+        super().apply(command)
+        if not isinstance(command, Command3D):
+            return
+        f = self.forces
+        if command.vanes is not None:
+            f.vane_command[0], f.vane_command[1] = command.vanes
+        if command.yaw_split is not None:
+            f.yaw_split[:] = command.yaw_split
+        if command.slider_m is not None and self._slider_ctrl >= 0:
+            self.data.ctrl[self._slider_ctrl] = command.slider_m
+
+    # -- logging -----------------------------------------------------------------------------
+    def sample(self) -> None:
+        """Append one log row (``columns``): the planar columns, then y, vy, roll."""
+        f, qvel, xpos, j = self.forces, self._qvel, self._xpos, self._torso_x
+        roll, pitch, yaw = self.attitude()
+        v = self.index.dof_x
+        row = (self.step * self.dt, xpos[j], xpos[j + 2], math.degrees(pitch), math.degrees(yaw),
+               qvel[v], qvel[v + 2], f.thrust_n, f.drag_n, 1.0 if f.ground_contact else 0.0,
+               xpos[j + 1], qvel[v + 1], math.degrees(roll))
+        if self.extra_columns:
+            row += tuple(fn() for _, fn in self.extra_columns)
+        self._rows.append(row)
