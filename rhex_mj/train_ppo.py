@@ -1,7 +1,6 @@
-"""Train a short PPO run on a mission env and set it beside the built-in pilot: the RL example.
-
-``python -m rhex_mj.train_ppo [--env rhex_mj/Ground-v0] [--timesteps 20000] [--num-envs 2]
-[--set KEY=VALUE ...] [--seed 0] [--episodes 1] [--out DIR]``
+"""``python -m rhex_mj.train_ppo [--env rhex_mj/Ground-v0] [--timesteps 20000] [--num-envs 2]
+[--set KEY=VALUE ...] [--seed 0] [--episodes 1] [--out DIR]``: a short PPO run on a mission env,
+beside the built-in pilot (the RL example).
 
 Uses stable-baselines3 (the optional ``[rl]`` extra: ``pip install -e ".[rl]"``, which brings
 PyTorch; not part of CI's install). Without it the command says so in one line and exits 2.
@@ -32,7 +31,9 @@ INSTALL_HINT = 'pip install -e ".[rl]"'
 
 
 def build_parser() -> ArgumentParser:
-    p = ArgumentParser(prog="python -m rhex_mj.train_ppo", description=__doc__.split("\n\n")[0])
+    p = ArgumentParser(prog="python -m rhex_mj.train_ppo",
+                       description="A short PPO run on a mission env (stable-baselines3, the [rl] "
+                                   "extra), its returns beside the built-in pilot's.")
     p.add_argument("--env", default="rhex_mj/Ground-v0", choices=sorted(rhex_mj.ENV_IDS),
                    help="the env to train on (default: %(default)s)")
     p.add_argument("--timesteps", type=positive_int, default=20_000,
