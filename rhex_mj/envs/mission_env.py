@@ -319,13 +319,14 @@ class FlightEnv(MissionEnv):
         thruster's share (``hardware.charge``), drawn as the one throttle with that share."""
         if not self.n_thrusters:
             return
-        share = sum(current_share(u, self.charge.exponent) for u in self._throttle) / self.n_thrusters
+        share = sum(current_share(float(u), self.charge.exponent)
+                    for u in self._throttle) / self.n_thrusters
         if share > 0:
             self.charge.draw(share ** (1.0 / self.charge.exponent), self.step_s, self.sim.time)
 
     def _info(self, outcome) -> dict:
         info = super()._info(outcome)
-        info["charge_used"] = self.charge.used
+        info["charge_used"] = float(self.charge.used)
         return info
 
     def builtin_controller(self):
