@@ -1,0 +1,145 @@
+"""A 3D hover and attitude controller for the free-joint robot: it returns actuator commands.
+
+The planar pilot (``control.pilot``) controls pitch with the front legs and has no roll to care
+about. In 3D the body must also be held level about its roll axis and kept on its line against
+the wind. ``AttitudeController`` is a cascade, run every ``period_s`` as a ``Simulation``
+controller (``next_event`` / ``update`` returning a ``physics.sim3d.Command3D``):
+
+- height: thrust = M (g + k_p e_z - k_d v_z + k_i int e_z) / (cos roll cos pitch), within 0..full;
+- horizontal position: a desired acceleration a = k_p e - k_d v + k_i int e per world axis
+  (the wind's steady push is what the integral learns), turned into attitude targets
+  roll* = atan(-a_y' / g) and pitch* = atan(-a_x' / g) in the heading frame (a positive roll,
+  left side up, tilts the thrust toward -y; nose up tilts it toward -x), each within
+  ``max_tilt_deg``;
+- roll and pitch: a PD with integral on the angle error, as a torque demand I (k_p e - k_d omega
+  + k_i int e) (I from the model's mass matrix); carried out by the design's roll actuator:
+  exit vanes (deflection = torque / (k T h), both axes), a battery slider (roll only: set-point
+  = torque M / (T m_packs), moved at most at the slider's speed) or nothing ("none": no
+  command; the torque demand is still computed, for the log);
+- yaw: a PD as a torque demand, carried out by the contra-rotating pair's thrust split
+  s = torque / (k T) (its thrust cost is ``ForceModel3D``'s: a rotor at its cap).
+
+Pitch with "none" or the slider is left to the legs (the planar pilot's job, not done here).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from rhex_mj.hardware.design3d import Build3D
+from rhex_mj.physics.forces import GRAVITY_MPS2
+from rhex_mj.physics.sim3d import Command3D
+
+
+@dataclass(frozen=True)
+class AttitudeGains:
+    """Loop gains as natural frequencies (rad/s) with a damping ratio, and an integral rate;
+    the attitude loop's 12 rad/s sits below the vanes' 0.03 s servo lag (33 rad/s)."""
+
+    attitude_radps: float = 12.0
+    yaw_radps: float = 4.0
+    height_radps: float = 3.0
+    position_radps: float = 1.2
+    damping: float = 0.8
+    integral_per_s: float = 0.5
+    max_tilt_deg: float = 15.0
+    period_s: float = 0.005
+
+
+class AttitudeController:
+    """Hold ``target`` (x, y, z, m) and ``heading`` (rad) with the design's actuators (module
+    docstring). ``sim`` must be a ``Simulation3D`` of ``built``'s model."""
+
+    def __init__(self, sim, built: Build3D, target: tuple[float, float, float],
+                 heading: float = 0.0, gains: AttitudeGains | None = None):
+        self.built, self.gains = built, gains or AttitudeGains()
+        self.target = np.array(target, dtype=float)
+        self.heading = heading
+        m = sim.model
+        self.mass_kg = float(m.body_subtreemass[sim.index.torso])
+        full = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, sim.data, full)
+        r = sim.index.dof_roll
+        self.inertia = (float(full[r, r]), float(full[r + 1, r + 1]), float(full[r + 2, r + 2]))
+        self.part = built.part
+        self.every = max(1, round(self.gains.period_s / sim.dt))
+        self.dt = self.every * sim.dt
+        self._next = sim.step
+        self._int_pos = np.zeros(3)
+        self._int_att = np.zeros(2)
+        self._slider = 0.0
+        self.torque_demand = (0.0, 0.0, 0.0)
+        self.targets_rad = (0.0, 0.0)
+        k = built.yaw_pairs[0] if built.yaw_pairs else 0.0
+        self._yaw_k = k
+        self._packs_kg = sum(b.mass for b in built.spec.bodies if b.name.startswith("battery_"))
+
+    def next_event(self, step: int) -> int:
+        return self._next
+
+    def update(self, sim, step: int) -> Command3D:
+        self._next = step + self.every
+        g, dt, gains = GRAVITY_MPS2, self.dt, self.gains
+        x, y, z = (float(v) for v in sim.body_pos())
+        vx, vy, vz = sim.body_velocity3()
+        roll, pitch, yaw = sim.attitude()
+        wx, wy, wz = sim.body_rates()
+        zeta = gains.damping
+        # horizontal position and height: desired accelerations (world)
+        err = self.target - (x, y, z)
+        self._int_pos += err * dt
+        self._int_pos = np.clip(self._int_pos, -2.0, 2.0)
+        wp, wh = gains.position_radps, gains.height_radps
+        acc = np.empty(3)
+        for i, (w, v) in enumerate(((wp, vx), (wp, vy), (wh, vz))):
+            acc[i] = w * w * err[i] - 2 * zeta * w * v + gains.integral_per_s * w * w * self._int_pos[i]
+        cr, cp = math.cos(roll), math.cos(pitch)
+        full = sim.forces.max_thrust_n
+        thrust = self.mass_kg * (g + acc[2]) / max(0.5, cr * cp)
+        throttle = min(1.0, max(0.0, thrust / full)) if full > 0 else 0.0
+        # attitude targets in the heading frame
+        ch, sh = math.cos(yaw), math.sin(yaw)
+        ax_h = ch * acc[0] + sh * acc[1]
+        ay_h = -sh * acc[0] + ch * acc[1]
+        tilt = math.radians(gains.max_tilt_deg)
+        roll_t = max(-tilt, min(tilt, math.atan2(-ay_h, g)))
+        pitch_t = max(-tilt, min(tilt, math.atan2(-ax_h, g)))
+        self.targets_rad = (roll_t, pitch_t)
+        wa = gains.attitude_radps
+        e_att = np.array([roll_t - roll, pitch_t - pitch])
+        self._int_att += e_att * dt
+        self._int_att = np.clip(self._int_att, -0.5, 0.5)
+        ki = gains.integral_per_s * 4.0
+        roll_acc = wa * wa * (e_att[0] + ki * self._int_att[0]) - 2 * zeta * wa * wx
+        pitch_acc = wa * wa * (e_att[1] + ki * self._int_att[1]) - 2 * zeta * wa * (-wy)
+        wyaw = gains.yaw_radps
+        e_yaw = math.remainder(self.heading - yaw, 2 * math.pi)
+        yaw_acc = wyaw * wyaw * e_yaw - 2 * zeta * wyaw * wz
+        tau = (self.inertia[0] * roll_acc, self.inertia[1] * pitch_acc, self.inertia[2] * yaw_acc)
+        self.torque_demand = tau
+        out = Command3D(throttle=throttle)
+        thrust_now = throttle * full
+        if thrust_now > 0 and self._yaw_k > 0:
+            out.yaw_split = max(-1.0, min(1.0, tau[2] / (self._yaw_k * thrust_now)))
+        part = self.part
+        if part is not None and thrust_now > 0:
+            if part.kind == "vanes":
+                vanes = self.built.vanes
+                lever = part.below_centre_m  # from the torso origin, where the torque demand acts
+                per_rad = vanes.gain_per_rad * thrust_now * lever
+                lim = vanes.limit_rad
+                out.vanes = (max(-lim, min(lim, tau[0] / per_rad)),
+                             max(-lim, min(lim, tau[1] / per_rad)))
+            elif part.kind == "slider":
+                travel = part.travel_mm / 1000.0
+                # a positive roll torque wants the centre of mass toward -y: the packs to -y
+                want = -tau[0] * self.mass_kg / (thrust_now * self._packs_kg)
+                step_m = part.speed_mmps / 1000.0 * dt
+                self._slider += max(-step_m, min(step_m, want - self._slider))
+                self._slider = max(-travel, min(travel, self._slider))
+                out.slider_m = self._slider
+        return out
