@@ -90,6 +90,18 @@
            rotors. -->
       <site name="thruster" pos="0 0 0" size="0.01" zaxis="0 0 1"/>
       <site name="imu" pos="0 0 0" size="0.008"/>
+      <!-- Rangefinder mounts (the course world's rangefinders cast along each site's +z; the
+           robot itself carries no rangefinder sensor, so its other worlds pay nothing for rays).
+           All on the centre line (y = 0), between the left and right legs, so no ray meets a
+           leg. Forward: on the front face, tilted by its elevation above the horizontal. -->
+      <site name="range_up30" pos="0.126 0 0.02" size="0.005" zaxis="0.866025 0 0.5"/>
+      <site name="range_up10" pos="0.126 0 0.01" size="0.005" zaxis="0.984808 0 0.173648"/>
+      <site name="range_level" pos="0.126 0 0" size="0.005" zaxis="1 0 0"/>
+      <site name="range_down10" pos="0.126 0 -0.01" size="0.005" zaxis="0.984808 0 -0.173648"/>
+      <site name="range_down20" pos="0.126 0 -0.02" size="0.005" zaxis="0.939693 0 -0.342020"/>
+      <site name="range_down35" pos="0.126 0 -0.03" size="0.005" zaxis="0.819152 0 -0.573576"/>
+      <!-- Downward, under the front of the body. -->
+      <site name="range_down" pos="0.12 0 -0.036" size="0.005" zaxis="0 0 -1"/>
       <!-- Side view that follows the robot's centre of mass; x stays horizontal in the frame. -->
       <camera name="side" mode="trackcom" pos="0 -2.2 0.35" xyaxes="1 0 0 0 0.16 1"/>
       <!-- front left leg -->
