@@ -62,7 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.quiet:
         feasible = sum(1 for r in result.counted if r.feasible)
         print(f"{spec.name}: {len(result.counted)} trials ({result.ran} run now, {result.wall_s:.1f} s),"
-              f" {feasible} feasible, {len(result.pareto)} on the front ({result.sampler})")
+              f" {feasible} feasible, {result.pareto_designs} designs on the front ({result.sampler})")
         if result.comparison is not None:
             hv = result.comparison.hypervolume
             print(f"  hypervolume: optuna {hv.get('optuna', 0.0):.4f},"

@@ -95,7 +95,8 @@ def test_two_objective_study_writes_outputs_and_a_feasible_front(tmp_path):
     points = [(-float(t["mean_speed_mps"]), float(t["max_abs_pitch_deg"])) for t in feasible]
     expected = {int(feasible[i]["trial"]) for i, p in enumerate(points)
                 if not any(q[0] <= p[0] and q[1] <= p[1] and q != p for q in points)}
-    pareto = {int(r["trial"]) for r in read_csv(out / "pareto.csv")}
+    front = read_csv(out / "pareto.csv")  # each design once, with the trials that repeated it
+    pareto = {int(n) for r in front for n in [r["trial"], *r["same_design_in"].split()]}
     assert pareto == expected and pareto
     assert pareto == {t.number for t in load(out).best_trials}  # optuna agrees, constraints included
 
@@ -146,7 +147,8 @@ def test_more_trials_continue_the_same_study(tmp_path):
     # the same --trials again runs nothing
     assert optimize(spec, out, trials=8, workers=2).ran == 0
     # a changed file is refused on the stored study, in one line
-    changed = load_study(study_file(tmp_path, GROUND_STUDY.replace('"minimize"', '"maximize"'), "b.toml"))
+    other = GROUND_STUDY.replace('"minimize"', '"maximize"')
+    changed = load_study(study_file(tmp_path, other, "b.toml"))
     with pytest.raises(Exception, match="made from .* other missions, variables, objectives"):
         optimize(changed, out, trials=9, workers=2)
 
@@ -203,7 +205,8 @@ BAD_FILES = [
     ('[variables]\n"gait.perid_s" = { low = 0.2, high = 0.3 }\n',
      "is not a key of the ground mission ground (did you mean gait.period_s?)"),
     ('[variables]\n"gait.ramp_s" = { low = -0.2, high = 0.3 }\n', "gait.ramp_s must be >= 0"),
-    ('[variables]\n"gait.ramp_s" = { choices = [0.1, [1]] }\n', "must be a number, a word or true/false"),
+    ('[variables]\n"gait.ramp_s" = { choices = [0.1, [1]] }\n',
+     "must be a number, a word or true/false"),
     ('[objectives]\nmax_abs_yaw_deg = "maximse"\n', "did you mean maximize?"),
     ('[objectives]\nmean_sped_mps = "maximize"\n', "did you mean mean_speed_mps?"),
     ('[constraints]\nat_most = { max_abs_pich_deg = 5 }\n', "did you mean max_abs_pitch_deg?"),

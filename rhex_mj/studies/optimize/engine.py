@@ -117,7 +117,10 @@ def open_study(spec: StudySpec, url: str, seed: int) -> optuna.Study:
 
 
 def _requeue(study: optuna.Study, trial_id: int, number: int, params: Mapping[str, Any]) -> None:
-    """A trial cut off by an interrupt: failed and marked ``interrupted``, its design queued."""
+    """A trial cut off by an interrupt: failed and marked ``interrupted``, its design queued
+    (nothing, if the interrupt came just after the trial was told)."""
+    if study.get_trials(deepcopy=False)[number].state != TrialState.RUNNING:
+        return
     optuna.trial.Trial(study, trial_id).set_user_attr("interrupted", True)
     study.tell(number, state=TrialState.FAIL, skip_if_finished=True)
     study.enqueue_trial(dict(params), user_attrs={"requeued_from": number})

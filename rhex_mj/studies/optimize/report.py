@@ -75,16 +75,27 @@ def trial_table(result: StudyResult) -> tuple[list[str], list[list[Any]]]:
     return header, rows
 
 
-def pareto_rows(result: StudyResult) -> list[TrialRecord]:
-    return sorted(result.pareto, key=lambda r: (minimised(result.spec, r.values), r.number))
+def pareto_rows(result: StudyResult) -> list[tuple[TrialRecord, list[int]]]:
+    """The front's designs sorted by the objectives, each once: (first trial, later trials that
+    asked for the same design: NSGA-II's crossover of two equal parents does; their runs were
+    not flown again, ``runs.jsonl`` had them)."""
+    firsts: dict[str, tuple[TrialRecord, list[int]]] = {}
+    for r in sorted(result.pareto, key=lambda r: r.number):
+        key = repr(sorted(r.params.items()))
+        if key in firsts:
+            firsts[key][1].append(r.number)
+        else:
+            firsts[key] = (r, [])
+    return sorted(firsts.values(), key=lambda e: (minimised(result.spec, e[0].values), e[0].number))
 
 
 def pareto_table(result: StudyResult) -> tuple[list[str], list[list[Any]]]:
     spec = result.spec
     params = list(spec.distributions)
-    header = ["trial"] + params + [o.name for o in spec.objectives] + _shown(spec)
+    header = ["trial"] + params + [o.name for o in spec.objectives] + _shown(spec) + ["same_design_in"]
     rows = [[r.number] + [r.params.get(p) for p in params] + list(r.values)
-            + [r.shown.get(c) for c in _shown(spec)] for r in pareto_rows(result)]
+            + [r.shown.get(c) for c in _shown(spec)] + [" ".join(map(str, again)) or None]
+            for r, again in pareto_rows(result)]
     return header, rows
 
 
@@ -133,6 +144,7 @@ def draw_pareto(result: StudyResult, path: Path) -> Path:
     infeasible = [r for r in done if not r.feasible]
     cmp = result.comparison
     lhs = [o.values for o in cmp.outcomes if o.feasible] if cmp else []
+    lhs_front = [lhs[k] for k in non_dominated([minimised(spec, v) for v in lhs])]
     pairs = list(itertools.combinations(range(n), 2))[:3] if n > 1 else []
     fig = Figure(figsize=(5.4 * max(1, len(pairs)), 4.4))
     FigureCanvasAgg(fig)
@@ -162,22 +174,31 @@ def draw_pareto(result: StudyResult, path: Path) -> Path:
                    color="0.65", label=f"infeasible ({len(infeasible)})")
         ax.scatter([r.values[i] for r in feasible], [r.values[j] for r in feasible], color="C0",
                    alpha=0.6, label=f"feasible ({len(feasible)})")
-        if feasible:
-            xs, ys = _staircase([(r.values[i], r.values[j]) for r in feasible], spec, i, j)
-            ax.plot(xs, ys, "-o", color="C3", ms=4, label="optuna front")
+        front = [r for r in feasible if r.pareto]
+        if n == 2 and front:  # the front as the boundary of what it dominates
+            xs, ys = _staircase([(r.values[i], r.values[j]) for r in front], spec, i, j)
+            ax.plot(xs, ys, "-o", color="C3", ms=4, label=f"optuna front ({len(front)})")
+        elif front:  # several objectives: the front's designs, seen in this pair
+            ax.scatter([r.values[i] for r in front], [r.values[j] for r in front], color="C3",
+                       zorder=3, label=f"optuna front ({len(front)})")
         if lhs:
             ax.scatter([v[i] for v in lhs], [v[j] for v in lhs], facecolors="none",
                        edgecolors="C2", label=f"LHS feasible ({len(lhs)})")
-            xs, ys = _staircase([(v[i], v[j]) for v in lhs], spec, i, j)
-            ax.plot(xs, ys, "--", color="C2", label="LHS front")
+            if n == 2:
+                xs, ys = _staircase([(v[i], v[j]) for v in lhs_front], spec, i, j)
+                ax.plot(xs, ys, "--", color="C2", label=f"LHS front ({len(lhs_front)})")
+            else:
+                ax.scatter([v[i] for v in lhs_front], [v[j] for v in lhs_front], marker="+",
+                           s=80, color="C2", zorder=3, label=f"LHS front ({len(lhs_front)})")
         ax.set_xlabel(_label(spec, i))
         ax.set_ylabel(_label(spec, j))
         if n > 2:
-            ax.set_title("front of all objectives, seen in two", fontsize=9)
+            ax.set_title(f"the {n}-objective front seen in two of them", fontsize=9)
         ax.legend(fontsize=8)
     fig.suptitle(f"{spec.name}: {len(result.counted)} trials ({result.sampler})", fontsize=10)
     fig.tight_layout()
-    return atomic_save(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110), what="the front's figure")
+    return atomic_save(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110),
+                       what="the front's figure")
 
 
 # -- summary.md ---------------------------------------------------------------------------------
@@ -201,11 +222,13 @@ def summary_markdown(result: StudyResult) -> str:
              f" storage `{result.storage}`.", "",
              f"- trials: {len(counted)} ({len(complete)} complete, {len(feasible)} feasible,"
              f" {len(counted) - len(complete)} failed to give a value"
-             + (f"; {len(interrupted)} more cut off by an interrupt and run again" if interrupted else "")
+             + (f"; {len(interrupted)} more cut off by an interrupt and run again"
+                if interrupted else "")
              + f"); {result.ran} run by the last invocation in {result.wall_s:.1f} s",
              f"- constraints: {', '.join(constraint_labels(spec)) or 'none'}",
-             f"- the front: {len(result.pareto)} feasible designs no other feasible design beats in"
-             " every objective", ""]
+             f"- the front: {result.pareto_designs} feasible designs no other feasible design beats"
+             f" in every objective ({len(result.pareto)} trials: NSGA-II may ask for a design again)",
+             ""]
     header, rows = pareto_table(result)
     if rows:
         lines += ["## Pareto front", "", "| " + " | ".join(header) + " |",
@@ -226,15 +249,17 @@ def summary_markdown(result: StudyResult) -> str:
                   " missions and judged by the same constraints (`lhs.csv`).", "",
                   "| method | designs | feasible | front | hypervolume |", "|---|---|---|---|---|",
                   f"| optuna ({result.sampler}) | {len(counted)} | {len(feasible)} |"
-                  f" {len(result.pareto)} | {cmp.hypervolume.get('optuna', 0.0):.4f} |",
+                  f" {result.pareto_designs} | {cmp.hypervolume.get('optuna', 0.0):.4f} |",
                   f"| Latin hypercube | {len(cmp.points)} | {len(lhs_feasible)} | {len(front)} |"
                   f" {cmp.hypervolume.get('lhs', 0.0):.4f} |", "",
                   f"Hypervolume: the share of objective space the feasible front dominates, each"
-                  f" objective scaled to [0, 1] over every feasible design of both methods, the reference point at"
+                  f" objective scaled to [0, 1] over every feasible design of both methods, the"
+                  f" reference point at"
                   f" {REFERENCE:g} in each (at most {REFERENCE ** d:.4g}; here {ref}). Larger is"
                   " better.", ""]
     lines += ["Continue the study (the same command with a larger `--trials`):", "",
-              f"    python -m rhex_mj.optimize {spec.path} --trials {len(counted) * 2} --out {result.out}", ""]
+              f"    python -m rhex_mj.optimize {spec.path} --trials {len(counted) * 2}"
+              f" --out {result.out}", ""]
     return "\n".join(lines)
 
 

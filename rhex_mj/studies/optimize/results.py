@@ -63,4 +63,10 @@ class StudyResult:
 
     @property
     def pareto(self) -> list[TrialRecord]:
+        """The trials on the front (a design NSGA-II asked for twice is there twice)."""
         return [r for r in self.records if r.pareto]
+
+    @property
+    def pareto_designs(self) -> int:
+        """How many different designs the front holds."""
+        return len({repr(sorted(r.params.items())) for r in self.pareto})

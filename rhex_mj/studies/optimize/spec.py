@@ -222,7 +222,8 @@ def _check_fields(spec: StudySpec) -> None:
     used += [("report.show", n) for n in spec.show]
     for key, name in used:
         if name not in known:
-            what = "worst_margin needs [report] margins" if name == WORST_MARGIN else _hint(name, sorted(known))
+            what = ("worst_margin needs [report] margins" if name == WORST_MARGIN
+                    else _hint(name, sorted(known)))
             raise _err(spec.path, key, f"names {name!r}, which no mission of the study reports ({what})")
 
 
@@ -254,7 +255,8 @@ def _unknown_keys(path: Path, data: dict) -> None:
             continue
         for key in content:
             if key not in allowed:
-                raise _err(path, f"{section}.{key}", f"is not a {section} setting ({_hint(key, allowed)})")
+                raise _err(path, f"{section}.{key}",
+                           f"is not a {section} setting ({_hint(key, allowed)})")
 
 
 def load_study(path: str | Path, *, check_fields: bool = True) -> StudySpec:
@@ -291,15 +293,17 @@ def load_study(path: str | Path, *, check_fields: bool = True) -> StudySpec:
                                         " a range or a list)")
     objectives = []
     for key, direction in data.get("objectives", {}).items():
-        if direction not in DIRECTIONS:
+        if not isinstance(direction, str) or direction not in DIRECTIONS:
             raise _err(path, f"objectives.{key}", f"must be \"minimize\" or \"maximize\" (got"
-                                                  f" {direction!r}; {_hint(str(direction), ['minimize', 'maximize'])})")
+                                                  f" {direction!r};"
+                                                  f" {_hint(str(direction), ['minimize', 'maximize'])})")
         objectives.append(Objective(key, DIRECTIONS[direction]))
     if not objectives:
         raise _err(path, "[objectives]", "is missing: name at least one field, e.g."
                                          " design_cost_eur = \"minimize\"")
     report = data.get("report", {})
-    margins = dict(parse_margin(path, m) for m in _names(path, "report.margins", report.get("margins", [])))
+    margins = dict(parse_margin(path, m)
+                   for m in _names(path, "report.margins", report.get("margins", [])))
     constraints = data.get("constraints", {})
     spec = StudySpec(
         path=path, name=name, missions=missions, variables=variables,
