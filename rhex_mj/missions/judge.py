@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rhex_mj.control.pilot import Phase
+from rhex_mj.physics.model import robot_mass
 from rhex_mj.physics.touchdown import Touchdown
 
 def first_contact_after(sim, t0: float | None) -> Touchdown | None:
@@ -148,7 +149,7 @@ def summary_of(ms, sim, log) -> dict:
         "design_battery": ms.design.battery,
         "design_fits": ms.design_fits,
         "design_fit_reasons": list(ms.design_fit_reasons),
-        "mass_kg": ms.mass_kg,
+        "mass_kg": robot_mass(sim.model, sim.index),  # as flown: a disturbance may change it
         "thrust_to_weight": ms.airframe.thrust_to_weight,
         "takeoff_time_s": liftoff,
         "landing_time_s": td.t_s if td else None,
