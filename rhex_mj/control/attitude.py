@@ -7,7 +7,10 @@ controller (``next_event`` / ``update`` returning a ``physics.sim3d.Command3D``)
 
 - height: thrust = M (g + k_p e_z - k_d v_z + k_i int e_z) / (cos roll cos pitch), within 0..full;
 - horizontal position: a desired acceleration a = k_p e - k_d v + k_i int e per world axis
-  (the wind's steady push is what the integral learns), turned into attitude targets
+  (the wind's steady push is what the integral learns), less the vanes' own side force (last
+  commands' k T delta low-passed over ``PUSH_FILTER_S``, over M: holding a roll torque pushes
+  the body sideways), turned into
+  attitude targets
   roll* = atan(-a_y' / g) and pitch* = atan(-a_x' / g) in the heading frame (a positive roll,
   left side up, tilts the thrust toward -y; nose up tilts it toward -x), each within
   ``max_tilt_deg``;
@@ -33,6 +36,11 @@ import numpy as np
 from rhex_mj.hardware.design3d import Build3D
 from rhex_mj.physics.forces import GRAVITY_MPS2
 from rhex_mj.physics.sim3d import Command3D
+
+
+PUSH_FILTER_S = 1.0
+"""The vanes' side-force feed-forward is low-passed over this long: slower than the attitude
+loop, so the tilt does not chase the vanes' own transients, only their steady push."""
 
 
 @dataclass(frozen=True)
@@ -72,6 +80,7 @@ class AttitudeController:
         self._int_pos = np.zeros(3)
         self._int_att = np.zeros(2)
         self._slider = 0.0
+        self._vane_push: tuple[float, float] | None = None  # (y, x) body-frame side forces, N
         self.torque_demand = (0.0, 0.0, 0.0)
         self.targets_rad = (0.0, 0.0)
         k = built.yaw_pairs[0] if built.yaw_pairs else 0.0
@@ -105,6 +114,9 @@ class AttitudeController:
         ch, sh = math.cos(yaw), math.sin(yaw)
         ax_h = ch * acc[0] + sh * acc[1]
         ay_h = -sh * acc[0] + ch * acc[1]
+        if self._vane_push:  # the vanes' own side force pushes the body (low-passed: the
+            ay_h -= self._vane_push[0] / self.mass_kg  # tilt loop must not chase its own vanes)
+            ax_h -= self._vane_push[1] / self.mass_kg
         tilt = math.radians(gains.max_tilt_deg)
         roll_t = max(-tilt, min(tilt, math.atan2(-ay_h, g)))
         pitch_t = max(-tilt, min(tilt, math.atan2(-ax_h, g)))
@@ -134,6 +146,11 @@ class AttitudeController:
                 lim = vanes.limit_rad
                 out.vanes = (max(-lim, min(lim, tau[0] / per_rad)),
                              max(-lim, min(lim, tau[1] / per_rad)))
+                k_t = vanes.gain_per_rad * thrust_now
+                a = dt / PUSH_FILTER_S
+                old = self._vane_push or (0.0, 0.0)
+                self._vane_push = (old[0] + a * (k_t * out.vanes[0] - old[0]),
+                                   old[1] + a * (k_t * out.vanes[1] - old[1]))
             elif part.kind == "slider":
                 travel = part.travel_mm / 1000.0
                 # a positive roll torque wants the centre of mass toward -y: the packs to -y

@@ -1,0 +1,88 @@
+"""The 3D attitude controller, hovering in a crosswind: run directly with Simulation3D."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from rhex_mj.control.attitude import AttitudeController
+from rhex_mj.hardware.design import selected_design
+from rhex_mj.hardware.design3d import build_model3d, forces_of
+from rhex_mj.hardware.roll import RollDesign
+from rhex_mj.paths import ROBOT_XML
+from rhex_mj.physics.aero import Wind
+from rhex_mj.physics.forces import GRAVITY_MPS2
+from rhex_mj.physics.model3d import SLIDER_ACTUATOR
+from rhex_mj.physics.sim3d import Command3D, Simulation3D
+
+
+def hover(control: str, offset_m: float = 0.0, wind: Wind | None = None, seconds: float = 5.0,
+          heading: float = 0.0, log_hz: float = 100.0):
+    """Hover in free air at the start point, holding it with the attitude controller."""
+    model, built = build_model3d(selected_design(), RollDesign(control, offset_m), ROBOT_XML)
+    forces = forces_of(model, built, wind)
+    sim = Simulation3D(model, forces, log_hz=log_hz)
+    start = tuple(float(v) for v in sim.body_pos())
+    ctrl = AttitudeController(sim, built, target=start, heading=heading)
+    sim.controllers = [ctrl]
+    return sim, ctrl, sim.run(seconds), start
+
+
+@pytest.mark.parametrize("offset_m", [0.0, 0.002])
+def test_vanes_hold_roll_and_place_in_a_3_mps_crosswind(offset_m):
+    sim, ctrl, log, start = hover("vanes", offset_m, Wind(3.0, 90.0), seconds=8.0)
+    assert np.abs(log["roll_deg"]).max() <= 15.0
+    assert np.abs(log["pitch_deg"]).max() <= 15.0
+    # holding the offset's torque pushes sideways until the position loop tilts against it
+    assert np.abs(log["y"] - start[1]).max() < (0.3 if offset_m else 0.05)
+    assert abs(log["y"][-1] - start[1]) < 0.05  # back on its line: the wind's push learned
+    assert np.abs(log["z"] - start[2]).max() < 0.02
+    assert sim.forces.side_drag_n > 0  # the wind did push (toward +y)
+    # holding the offset needs a steady roll-vane deflection of about T y_c / (k T h)
+    part = ctrl.part
+    steady = offset_m / (part.gain_per_rad * part.below_centre_m)
+    assert abs(sim.forces.vane_deflection[0]) == pytest.approx(steady, abs=0.02)
+
+
+def test_without_roll_control_a_2mm_offset_rolls_past_30_degrees_as_the_torque_says():
+    """No actuator: roll grows as 1/2 alpha t^2 with alpha = T y_c / I_roll (about the centre
+    of mass, T ~ the weight the height loop holds)."""
+    sim, _, log, _ = hover("none", 0.002, seconds=0.5, log_hz=1000.0)
+    roll = np.abs(log["roll_deg"])
+    assert roll.max() > 30.0
+    i = int(np.argmax(roll > 30.0))
+    t30 = float(np.interp(30.0, roll[i - 1:i + 1], log["t"][i - 1:i + 1]))
+    m, d = sim.model, mujoco.MjData(sim.model)
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    torso, r = sim.index.torso, sim.index.dof_roll
+    mass = float(m.body_subtreemass[torso])
+    arm = d.subtree_com[torso] - d.xpos[torso]
+    inertia = full[r, r] - mass * (arm[1] ** 2 + arm[2] ** 2)  # about the centre of mass
+    alpha = mass * GRAVITY_MPS2 * 0.002 / inertia
+    assert t30 == pytest.approx(math.sqrt(2 * math.radians(30.0) / alpha), rel=0.03)
+    assert log["roll_deg"][i] < 0  # the centre of mass is to the left (+y): it rolls right-down
+
+
+def test_yaw_turns_by_the_pairs_split():
+    sim, ctrl, log, _ = hover("vanes", heading=math.radians(20.0), seconds=4.0)
+    assert log["yaw_deg"][-1] == pytest.approx(20.0, abs=1.5)
+    assert log["yaw_deg"][0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_slider_servo_carries_the_packs_to_its_set_point():
+    model, built = build_model3d(selected_design(), RollDesign("slider"), ROBOT_XML)
+    sim = Simulation3D(model, forces_of(model, built), start_dz_m=10.0)
+    model.opt.gravity[:] = 0.0
+    sim.apply(Command3D(slider_m=0.012))
+    sim.run(1.0)
+    joint = model.joint(SLIDER_ACTUATOR)
+    assert sim.data.qpos[joint.qposadr[0]] == pytest.approx(0.012, abs=5e-4)
+
+
+def test_slider_set_point_moves_no_faster_than_the_slider():
+    sim, ctrl, log, _ = hover("slider", 0.002, seconds=0.3)
+    part = ctrl.part
+    assert abs(ctrl._slider) <= part.speed_mmps / 1000.0 * 0.3 + 1e-9

@@ -1,0 +1,112 @@
+"""Roll control as a design choice: the catalog's roll actuators, their authority against the
+formulas, and what each puts into the 3D model."""
+
+import math
+
+import mujoco
+import pytest
+
+from rhex_mj.errors import RhexError
+from rhex_mj.hardware.catalog import CatalogError, default_roll_actuators, load_roll_actuators
+from rhex_mj.hardware.design import selected_design
+from rhex_mj.hardware.design3d import build_model3d
+from rhex_mj.hardware.roll import (RollDesign, com_offset_roll_torque_nm, roll_authority_at_hover_nm,
+                                   roll_cost_eur, roll_mass_kg, slider_roll_authority_nm,
+                                   vane_roll_authority_nm)
+from rhex_mj.paths import ROBOT_XML
+from rhex_mj.physics.model3d import SLIDER_ACTUATOR
+
+
+def test_catalog_has_vanes_and_a_slider_with_their_fields():
+    parts = default_roll_actuators()
+    assert set(parts) == {"vanes", "slider"}
+    vanes, slider = parts["vanes"], parts["slider"]
+    assert vanes.gain_per_rad > 0 and vanes.deflection_limit_deg > 0 and vanes.time_constant_s > 0
+    assert slider.travel_mm > 0 and slider.speed_mmps > 0
+    assert all(p.source.startswith("Estimate") for p in parts.values())
+
+
+def test_catalog_refuses_an_actuator_without_its_kind_fields(tmp_path):
+    bad = tmp_path / "roll.toml"
+    bad.write_text('[[roll_actuator]]\nname = "v2"\nkind = "vanes"\nmass_g = 40\ncost_eur = 18\n'
+                   'source = "x"\ngain_per_rad = 0.5\n')
+    with pytest.raises(CatalogError, match="name v2: a vanes actuator needs deflection_limit_deg"):
+        load_roll_actuators(bad)
+    bad.write_text('[[roll_actuator]]\nname = "none"\nkind = "slider"\nmass_g = 1\ncost_eur = 1\n'
+                   'source = "x"\ntravel_mm = 5\nspeed_mmps = 5\n')
+    with pytest.raises(CatalogError, match="'none' is reserved"):
+        load_roll_actuators(bad)
+
+
+def test_unknown_roll_control_names_the_known_ones():
+    with pytest.raises(RhexError, match="design.roll_control 'fins' is not one of none, slider, vanes"):
+        RollDesign("fins").part()
+    with pytest.raises(RhexError, match="com_offset_y_m"):
+        RollDesign("none", 0.2)
+
+
+def test_authority_formulas():
+    assert vane_roll_authority_nm(40.0, 0.5, 0.2, 0.05) == pytest.approx(0.5 * 40.0 * 0.2 * 0.05)
+    assert slider_roll_authority_nm(40.0, 0.6, 0.02, 4.0) == pytest.approx(40.0 * 0.6 * 0.02 / 4.0)
+    assert com_offset_roll_torque_nm(46.7, 0.002) == pytest.approx(0.0934)
+
+
+def test_authority_at_hover_from_the_catalog_and_the_model():
+    parts = default_roll_actuators()
+    model, _ = build_model3d(selected_design(), RollDesign("vanes"), ROBOT_XML)
+    torso = model.body("torso").id
+    d = mujoco.MjData(model)
+    mujoco.mj_forward(model, d)
+    total = float(model.body_subtreemass[torso])
+    below = float(d.xpos[torso][2] - d.subtree_com[torso][2])
+    vanes = parts["vanes"]
+    hover = total * 9.81
+    expected = (vanes.gain_per_rad * hover * math.radians(vanes.deflection_limit_deg)
+                * (vanes.below_centre_m - below))
+    assert roll_authority_at_hover_nm(vanes, total, below, 0.64) == pytest.approx(expected)
+    # it beats a 2 mm lateral centre-of-mass error at hover several times over
+    assert expected > 3 * com_offset_roll_torque_nm(hover, 0.002)
+    slider = parts["slider"]
+    assert roll_authority_at_hover_nm(slider, total, below, 0.64) == pytest.approx(
+        0.64 * 9.81 * slider.travel_mm / 1000)
+    assert roll_authority_at_hover_nm(None, total, below, 0.64) == 0.0
+
+
+@pytest.mark.parametrize("control", ["none", "vanes", "slider"])
+def test_each_choice_adds_its_mass_and_cost(control):
+    model, built = build_model3d(selected_design(), RollDesign(control), ROBOT_XML)
+    bare, _ = build_model3d(selected_design(), RollDesign(), ROBOT_XML)
+    torso = model.body("torso").id
+    added = model.body_subtreemass[torso] - bare.body_subtreemass[torso]
+    assert added == pytest.approx(roll_mass_kg(RollDesign(control)), abs=1e-12)
+    part = default_roll_actuators().get(control)
+    assert roll_cost_eur(RollDesign(control)) == (part.cost_eur if part else 0.0)
+    slider = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, SLIDER_ACTUATOR)
+    assert (slider >= 0) == (control == "slider")
+    assert (model.nv, built.vanes is not None) == (13 if control == "slider" else 12, control == "vanes")
+
+
+@pytest.mark.parametrize("control", ["none", "slider"])
+def test_com_offset_moves_the_whole_robot_centre_of_mass(control):
+    model, built = build_model3d(selected_design(), RollDesign(control, 0.002), ROBOT_XML)
+    bare, _ = build_model3d(selected_design(), RollDesign(control), ROBOT_XML)
+    torso = model.body("torso").id
+    coms = []
+    for m in (model, bare):
+        d = mujoco.MjData(m)
+        mujoco.mj_forward(m, d)
+        coms.append(d.subtree_com[torso].copy())
+    assert coms[0][1] - coms[1][1] == pytest.approx(0.002, abs=1e-9)
+    assert coms[0][0] == pytest.approx(coms[1][0], abs=1e-12)
+    assert built.moved_kg == pytest.approx(0.64)  # the two packs
+
+
+def test_com_offset_without_packs_moves_the_body_frame():
+    design = selected_design()
+    bare = type(design)(design.option, design.battery, design.units, 0)
+    model, built = build_model3d(bare, RollDesign("none", -0.003), ROBOT_XML)
+    d = mujoco.MjData(model)
+    mujoco.mj_forward(model, d)
+    assert d.subtree_com[model.body("torso").id][1] == pytest.approx(-0.003, abs=1e-9)
+    with pytest.raises(RhexError, match="slider' moves the packs"):
+        build_model3d(bare, RollDesign("slider"), ROBOT_XML)
