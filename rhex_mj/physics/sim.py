@@ -279,10 +279,10 @@ class Simulation:
                 self._throttle = memoryview(self._throttle_array)
             if isinstance(u, float):  # one number for every thruster: element writes, no numpy
                 commanded, throttle = self._commanded, self._throttle
+                goes_out = self.throttle_override is None
                 for i in range(len(commanded)):
                     commanded[i] = u
-                if self.throttle_override is None:
-                    for i in range(len(throttle)):
+                    if goes_out:
                         throttle[i] = u
             else:
                 self.commanded_throttle[:] = u

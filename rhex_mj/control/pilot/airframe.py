@@ -133,13 +133,16 @@ def geom_bounds(model, d, geoms: np.ndarray) -> np.ndarray:
                      centre[:, 2] - half[:, 2], centre[:, 2] + half[:, 2]], axis=1)
 
 
-def angular_momentum_y(model, d, bodies: np.ndarray, torso: int) -> float:
+def angular_momentum_y(model, d, bodies: np.ndarray | slice, torso: int) -> float:
     """The robot's angular momentum about its CoM, world y component (+y; pitch is about -y).
 
     MuJoCo's ``subtree_angmom`` gives the same but relies on the masses summed at compile time
     (``body_subtreemass``), so a model whose masses were edited afterwards (a sweep's mass
     scatter) reads wrong there; this sums the bodies' own masses and velocities. ``d.cvel`` is
-    each body's spatial velocity about the tree's reference point ``subtree_com[torso]``."""
+    each body's spatial velocity about the tree's reference point ``subtree_com[torso]``.
+    ``bodies`` as a slice (``as_slice``) reads views instead of copies: the same numbers."""
+    if not isinstance(bodies, slice):
+        bodies = as_slice(bodies)
     cvel = d.cvel[bodies]
     w = cvel[:, :3]
     x = d.xipos[bodies]
@@ -158,3 +161,10 @@ def robot_bodies(model, torso: int) -> np.ndarray:
     """The torso and every body in its tree (legs, fans, packs, payload)."""
     return np.array([b for b in range(1, model.nbody) if model.body_rootid[b] == torso])
 
+
+def as_slice(bodies: np.ndarray) -> slice | np.ndarray:
+    """Consecutive body ids as a ``slice`` (numpy then views the arrays), else as they are."""
+    b = np.asarray(bodies)
+    if len(b) and (np.diff(b) == 1).all():
+        return slice(int(b[0]), int(b[-1]) + 1)
+    return b

@@ -46,7 +46,7 @@ from dataclasses import replace
 
 from rhex_mj.control.gait import TWO_PI, BuehlerClock, Gait, nearest_turn
 from rhex_mj.control.pilot import preflight
-from rhex_mj.control.pilot.airframe import Airframe, angular_momentum_y, robot_bodies
+from rhex_mj.control.pilot.airframe import Airframe, angular_momentum_y, as_slice, robot_bodies
 from rhex_mj.control.pilot.legs import FlightLegs, Glide, paired_up
 from rhex_mj.control.pilot.phases import ON_GROUND, TAKEOFFS, Phase
 from rhex_mj.control.pilot.plan import FlightPlan, Gains
@@ -57,8 +57,7 @@ from rhex_mj.physics.model import LEGS
 from rhex_mj.physics.sim import Command
 
 MIN_TILT_COS = 0.5
-"""The thrust's tilt correction (1 / cos pitch) is capped at 2: beyond 60 deg it would ask for
-more than the robot can give."""
+"""The thrust's tilt correction 1 / cos(pitch) is capped at 2 (beyond 60 deg it asks too much)."""
 
 
 class Pilot:
@@ -83,6 +82,7 @@ class Pilot:
         self.failure: str | None = None
         self.throttle = 0.0  # what the pilot last asked of every thruster, 0..1
         self.pitch_target = 0.0  # rad
+        self._pitch_limit = math.radians(gains.max_pitch_deg)  # |pitch_target| at most, rad
         self.touchdown: dict | None = None  # first contact seen descending: t, x, z, vz, vx, pitch, legs
         self.liftoff_t: float | None = None
         self.collision: dict | None = None  # first contact while climbing or cruising
@@ -97,7 +97,7 @@ class Pilot:
         # set by start(): the control rate and the model's parts
         self.ctrl_dt = 0.0
         self._every = 1
-        self._bodies = None  # the robot's bodies (for its angular momentum)
+        self._bodies = None  # the robot's bodies, a slice of body ids (for its angular momentum)
         self._torso = 0
         self._next = 0
         self._out = Command()  # this event's command, being filled
@@ -127,6 +127,7 @@ class Pilot:
         return preflight.refusal(self.air, self.gains, self.plan, self.battery)
 
     def estimated_flight_s(self) -> float:
+        """The planned flight's length, s."""
         return preflight.flight_seconds(self.air, self.gains, self.plan)
 
     def estimated_flight_share(self) -> float:
@@ -164,7 +165,7 @@ class Pilot:
         self._every = max(1, round(1.0 / (self.gains.control_hz * sim.dt)))
         self.ctrl_dt = self._every * sim.dt
         self._torso = sim.index.torso
-        self._bodies = robot_bodies(sim.model, self._torso)
+        self._bodies = as_slice(robot_bodies(sim.model, self._torso))
         self._airborne_events = 0
         self._a_z_trim = 0.0
         self._last_battery_t = sim.time
@@ -206,22 +207,22 @@ class Pilot:
         return out
 
     # -- one control event --------------------------------------------------------------------
-    def _set_phase(self, sim, phase: Phase) -> None:
+    def _set_phase(self, sim, phase: Phase) -> None:  # (the first time in it is kept)
         self.phase = phase
         self.phase_times.setdefault(phase.label, sim.time)
         self._phase_t = sim.time
 
-    def _finish(self, sim, phase: Phase) -> None:
+    def _finish(self, sim, phase: Phase) -> None:  # the robot's last phase
         self._set_phase(sim, phase)
         self.done_at = sim.time
 
     def _control(self, sim, out: Command) -> None:
-        """One control event: pay the battery for the last interval, then the phase's method."""
+        """One control event: the battery pays for the last interval (at the throttle then set),
+        then the phase's method runs."""
         t = sim.time
-        # The battery pays for the last interval at the throttle then set.
         if self.throttle > 0.0:
             self.battery.draw(self.throttle, t - self._last_battery_t, t)
-            if self.battery.exhausted and self.phase != Phase.FAILED:
+            if self.battery.exhausted and self.phase is not _FAILED:
                 x = sim.body_x()
                 self.failure = (f"battery exhausted at t = {self.battery.exhausted_at_s:.2f} s, "
                                 f"{sim.body_height() - self.plan.surface(x) - self.air.reach_m:.1f} m "
@@ -230,12 +231,12 @@ class Pilot:
                 self._hold(sim)
                 self._finish(sim, Phase.FAILED)
         self._last_battery_t = t
-        if self.phase != Phase.FAILED:
-            _PHASE_METHODS[self.phase](self, sim, out)
+        method = _PHASE_METHODS[self.phase]
+        if method is not None:  # failed: nothing more to do
+            method(self, sim, out)
 
     # -- on the ground, before flying and after landing -------------------------------------------
-    def _ground_legs(self, sim, out: Command) -> None:
-        """The glide on the ground, if one is on (all a refused mission does)."""
+    def _ground_legs(self, sim, out: Command) -> None:  # a glide, if on (all a refusal does)
         if isinstance(self._legs, Glide) and self._legs.command(
                 out, sim.time, self.ctrl_dt * self.gains.ground_loop_every):
             self._legs = None
@@ -419,7 +420,7 @@ class Pilot:
         """Horizontal: speed command -> acceleration -> pitch target; then the legs hold it."""
         g = self.gains
         a_x = g.speed_gain_per_s * (vx_cmd - sim.body_velocity()[0])
-        limit = math.radians(g.max_pitch_deg)
+        limit = self._pitch_limit
         self.pitch_target = max(-limit, min(limit, -math.atan(a_x / GRAVITY_MPS2)))
         legs = self._legs
         if isinstance(legs, FlightLegs):
@@ -496,3 +497,4 @@ _METHOD_OF = {
 }
 """Each phase's method for one control event (failed: nothing more to do)."""
 _PHASE_METHODS = tuple(_METHOD_OF.get(p) for p in Phase)  # by value: an index, not a hash
+_FAILED = Phase.FAILED  # read per event: a constant is cheaper than an enum attribute
