@@ -5,7 +5,8 @@ is checked: a two-objective study writes its four outputs and its front is the n
 of the feasible trials (recomputed here from trials.csv, and equal to optuna's own best_trials);
 a trial's values are its mission's (one re-run by hand); the Latin-hypercube comparison runs the
 sweep engine's sample; the same command with more trials continues the study (first trials
-unchanged, and the same as a study run in one go); an interrupted study (SIGTERM, SIGINT, in a
+unchanged, and the same as a study run in one go); Dask gives the same trials as the local
+pool; an interrupted study (SIGTERM, SIGINT, in a
 subprocess) keeps every finished trial and is continued; a bad study file is one line, exit 2,
 nothing written; the hypervolume against hand-worked areas and a brute-force count.
 """
@@ -151,6 +152,14 @@ def test_more_trials_continue_the_same_study(tmp_path):
     changed = load_study(study_file(tmp_path, other, "b.toml"))
     with pytest.raises(Exception, match="made from .* other missions, variables, objectives"):
         optimize(changed, out, trials=9, workers=2)
+
+
+def test_dask_gives_the_same_trials_as_the_local_pool(tmp_path):
+    pytest.importorskip("distributed")
+    spec = load_study(study_file(tmp_path))
+    optimize(spec, tmp_path / "local", trials=2, workers=2, report=False)
+    optimize(spec, tmp_path / "dask", trials=2, workers=2, scheduler="local", report=False)
+    assert trial_rows(load(tmp_path / "dask")) == trial_rows(load(tmp_path / "local"))
 
 
 @pytest.mark.parametrize("sig, rc", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
