@@ -107,6 +107,21 @@ def run_key(row: dict) -> tuple:
             *sorted((k, row[k]) for k in row if "." in k and row[k] != ""))
 
 
+CHANGED_IN_SWEEPS: dict[tuple[str, str], str] = {
+    ("pond_width", "max_abs_pitch_deg"):
+        "issue 9 §2: the pond ends 1.5 s after walking 1 m on; the old maximum came later in the walk",
+    ("pond_width", "pitch_margin_deg"): "issue 9 §2: 30 - max_abs_pitch_deg, as above",
+    **{("wall_height", f): "issue 9 §2: the 16 m walls now land (the mission lasts as long as its job; "
+                           "it used to end at 16 s mid-descent)"
+       for f in ("success", "failure_reason", "final_phase", "battery_used_fraction", "battery_left")},
+    **{("wall_pitch_gains", f): "issue 9 §2: two slow-pitch runs that timed out at 16 s now fly on "
+                                "(one lands, one crashes later)"
+       for f in ("success", "failure_reason", "final_phase", "battery_used_fraction", "battery_left",
+                 "max_leg_speed_rad_s", "max_abs_pitch_deg", "pitch_margin_deg")},
+}
+"""(Sweep, field) -> why that sweep's field may differ: the rows whose runs now last longer."""
+
+
 SWEEPS = sorted(p.name.removesuffix(".csv.gz") for p in (GOLDEN / "sweeps").glob("*.csv.gz"))
 
 
@@ -123,6 +138,9 @@ def test_example_sweeps_match_their_recordings(tmp_path):
             now = {run_key(r): r for r in csv.DictReader(f)}
         then = {run_key(r): r for r in read_csv_gz(GOLDEN / "sweeps" / f"{name}.csv.gz")}
         assert set(now) == set(then), f"{name}: the runs differ: {sorted(set(now) ^ set(then))[:5]}"
+        changed = {f for (sweep, f) in CHANGED_IN_SWEEPS if sweep == name}
         for key in sorted(then):
-            problems += differences(now[key], then[key], f"{name} run {key}")
+            problems += differences({k: v for k, v in now[key].items() if k not in changed},
+                                    {k: v for k, v in then[key].items() if k not in changed},
+                                    f"{name} run {key}")
     assert not problems, "\n".join(problems[:30])
