@@ -72,15 +72,27 @@ MATERIALS = {"ground": (0.30, 0.42, 0.22, 1.0), "rough": (0.45, 0.38, 0.25, 1.0)
 
 @dataclass(frozen=True)
 class Walkable:
-    """What the legs cross, open loop (module doc). Each figure is the largest size the
-    ``course`` mission's gait crossed in the measurement of ``tests/test_course.py``; the next
-    size up failed there."""
+    """What the legs cross, open loop: the ``course`` mission's gait (``missions/course.toml``:
+    period 0.25 s, duty 0.55, sweep 1.2 rad) walking at the feature from five start points a
+    fifth of a stride apart, crossing it (1 m past its end within 10 s) without ever pitching
+    beyond ``UPRIGHT_DEG``. Each figure is the largest size all five crossed; the sizes in
+    ``BEYOND`` failed at least once (``course.walkability.measure``; ``tests/test_course.py``
+    re-measures both sides)."""
 
-    step_up_m: float = 0.06  # highest step up walked onto
-    step_down_m: float = 0.20  # deepest step down walked off, upright
-    gap_m: float = 0.15  # widest gap walked across
-    bump_m: float = 0.04  # highest bump of a rough patch walked over
-    slope_deg: float = 20.0  # steepest ramp walked up (and down)
+    step_up_m: float = 0.07  # 0.08 crosses at 44-45 deg of pitch, 0.09 tumbles back
+    step_down_m: float = 0.15  # 0.20 pitches 43-54 deg going down
+    gap_m: float = 0.15  # 0.17: one start in five drops a leg pair in and flips
+    bump_m: float = 0.05  # a rough patch of bumps this high (0.6-1 of it); 0.07 stops it
+    slope_up_deg: float = 15.0  # 18 deg: the feet slip, no progress
+    slope_down_deg: float = 12.0  # 15 deg: the body yaws round (the planar model's yaw)
+
+
+BEYOND = {"step_up_m": 0.09, "step_down_m": 0.25, "gap_m": 0.19, "bump_m": 0.07,
+          "slope_up_deg": 18.0, "slope_down_deg": 15.0}
+"""Sizes just past each limit at which the measurement failed (some or all starts)."""
+
+UPRIGHT_DEG = 45.0
+"""Pitch beyond this is a fall, for the walkability measurement and the course's judge."""
 
 
 WALKABLE = Walkable()
@@ -428,7 +440,8 @@ def _lay_feature(lay: _Layer, kind: str, dims: dict[str, float], n: int, walk: W
         lay.extra.append(Box(name, x0, x0 + width, level, level + h, -math.inf, "slope"))
         lay.x, lay.level = x0 + width, level + h
         steep = math.degrees(math.atan2(abs(h), width))
-        lay.obstacles.append(CourseObstacle("slope", x0, x0 + width, h, steep <= walk.slope_deg,
+        limit = walk.slope_up_deg if h > 0 else walk.slope_down_deg
+        lay.obstacles.append(CourseObstacle("slope", x0, x0 + width, h, steep <= limit,
                                             level, lay.level))
     elif kind in ("step", "cliff"):
         lay.level = level + h
