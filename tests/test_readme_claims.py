@@ -215,20 +215,21 @@ def test_one_or_three_packs_are_refused():
 
 @pytest.mark.slow
 def test_the_wall_heights_the_readme_claims():
-    """"The wall is cleared from 4 to 16 m (only the battery limits it)": every height of the
-    sweep's range is flown, and the tallest wall the pre-flight battery check lets go is too."""
-    m = claim(r"The wall is cleared from (\d+) to\s+(\d+) m \(only the battery limits it\)")
-    low, high = int(m.group(1)), int(m.group(2))
+    """The wall heights the README states: the sweep's range flown by the selected setup, the
+    tallest wall it says is cleared, and the first one it says the pre-flight check refuses."""
+    m = claim(r"clears the wall from (\d+) to (\d+) m; only the battery\s+limits the height: option (\d) "
+              r"with battery (\d) clears up to (\d+) m, and from (\d+) m the pre-flight\s+check keeps it on "
+              r"the ground \(the flight would need (\d+) % of the charge")
+    low, high, option, battery, top, refused, need = (int(g) for g in m.groups())
+    design = {"design.option": option, "design.battery": battery}
     for height in range(low, high + 1, 3):
-        summary, _, _ = run_mission("wall", {"world.wall_height_m": float(height)})
+        summary, _, _ = run_mission("wall", {**design, "world.wall_height_m": float(height)})
         assert summary["success"], f"{height} m: {summary['failure_reason']}"
-    height = high
-    while build_mission("wall", {"world.wall_height_m": height + 10.0}).mission.pilot.refusal is None:
-        height += 10.0
-    refused = build_mission("wall", {"world.wall_height_m": height + 10.0}).mission.pilot.refusal
-    assert refused.startswith("not enough battery")
-    summary, _, _ = run_mission("wall", {"world.wall_height_m": height})
-    assert summary["success"], f"{height} m: {summary['failure_reason']}"
+    summary, _, _ = run_mission("wall", {**design, "world.wall_height_m": float(top)})
+    assert summary["success"], f"{top} m: {summary['failure_reason']}"
+    reason = build_mission("wall", {**design, "world.wall_height_m": float(refused)}).mission.pilot.refusal
+    assert reason is not None and reason.startswith("not enough battery"), reason
+    assert f"needs about {need} %" in reason, reason
 
 
 @pytest.mark.slow
