@@ -61,6 +61,20 @@ def _crossing_s(log, column: str, limit: float) -> float | None:
     return float(np.interp(limit, values[i - 1:i + 1], t[i - 1:i + 1]))
 
 
+def _run_until_over(sim: Simulation3D, seconds: float):
+    """Run up to ``seconds``, stopping once the body is past 90 deg of roll or 80 deg of pitch
+    (over: a thrust that keeps pushing a tumbling body spins it up without end)."""
+    chunk = round(0.1 / sim.dt)
+    total = round(seconds / sim.dt)
+    while sim.step < total:
+        sim.advance(min(chunk, total - sim.step))
+        roll, pitch, _ = sim.attitude()
+        if abs(roll) > math.pi / 2 or abs(pitch) > math.radians(80.0):
+            break
+    sim.sample()
+    return sim.log()
+
+
 def hover_case(design: Design, offset_m: float = 0.0, wind: Wind | None = None,
                start_roll_deg: float = 0.0, seconds: float = 3.0, trim_pitch: bool = True) -> dict:
     """Hover at the thrust that holds the weight, no controller: when roll and pitch reach 30 deg.
@@ -82,7 +96,7 @@ def hover_case(design: Design, offset_m: float = 0.0, wind: Wind | None = None,
     mass = float(model.body_subtreemass[sim.index.torso])
     throttle = mass * GRAVITY_MPS2 / forces.max_thrust_n
     sim.apply(Command(throttle=throttle))
-    log = sim.run(seconds)
+    log = _run_until_over(sim, seconds)
     t_roll = _crossing_s(log, "roll_deg", ROLL_LIMIT_DEG)
     at = log["t"] <= (t_roll if t_roll is not None else seconds)
     early = log["t"] <= 0.2
@@ -93,9 +107,11 @@ def hover_case(design: Design, offset_m: float = 0.0, wind: Wind | None = None,
         "pitch_at_that_time_deg": float(log["pitch_deg"][at][-1]),
         "max_abs_roll_deg": float(np.abs(log["roll_deg"]).max()),
         "roll_at_0_5s_deg": float(np.interp(0.5, log["t"], log["roll_deg"])),
+        "roll_at_end_deg": float(log["roll_deg"][-1]),
         "lateral_m": float(log["y"][-1] - log["y"][0]),
         "early_lateral_acceleration_mps2": float(lateral_acc),
-        "hover_throttle": throttle, "mass_kg": mass, "seconds": seconds, "trim_pitch": trim_pitch,
+        "hover_throttle": throttle, "mass_kg": mass, "seconds": float(log["t"][-1]),
+        "trim_pitch": trim_pitch,
         "side_drag_at_start_n": _side_drag_at_start(model, built, wind),
     }
 
