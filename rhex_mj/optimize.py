@@ -61,8 +61,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                       progress=not args.quiet and sys.stderr.isatty())
     if not args.quiet:
         feasible = sum(1 for r in result.counted if r.feasible)
+        designs = f"{result.pareto_designs} design" + ("" if result.pareto_designs == 1 else "s")
         print(f"{spec.name}: {len(result.counted)} trials ({result.ran} run now, {result.wall_s:.1f} s),"
-              f" {feasible} feasible, {result.pareto_designs} designs on the front ({result.sampler})")
+              f" {feasible} feasible, {designs} on the front ({result.sampler})")
         if result.comparison is not None:
             hv = result.comparison.hypervolume
             print(f"  hypervolume: optuna {hv.get('optuna', 0.0):.4f},"

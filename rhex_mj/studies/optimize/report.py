@@ -226,8 +226,9 @@ def summary_markdown(result: StudyResult) -> str:
                 if interrupted else "")
              + f"); {result.ran} run by the last invocation in {result.wall_s:.1f} s",
              f"- constraints: {', '.join(constraint_labels(spec)) or 'none'}",
-             f"- the front: {result.pareto_designs} feasible designs no other feasible design beats"
-             f" in every objective ({len(result.pareto)} trials: NSGA-II may ask for a design again)",
+             f"- the front: {result.pareto_designs} feasible design(s) no other feasible design"
+             f" beats in every objective ({len(result.pareto)} trial(s): NSGA-II may ask for a"
+             " design again)",
              ""]
     header, rows = pareto_table(result)
     if rows:
