@@ -125,19 +125,20 @@ class ForceModel:
             self._site_ids.append(sid)
         self._site_body = [int(m.site_bodyid[s]) for s in self._site_ids]
         # A thruster at the torso's origin, along its z (single and coaxial units): its
-        # generalized force is T z_x, T z_z on the slides and k T on the yaw hinge (the root's slides along world x and z, its yaw hinge about the body z),
-        # three adds instead of a Jacobian; any other placement goes through mj_applyFT.
+        # generalized force is T z_x, T z_z on the root's slides (world x and z) and k T on its
+        # yaw hinge (about the body z): three adds instead of a Jacobian; any other placement
+        # goes through mj_applyFT.
         idx = self.index
-        root_ok = (np.allclose(m.jnt_axis[m.dof_jntid[idx.dof_x]], [1, 0, 0])
-                   and np.allclose(m.jnt_axis[m.dof_jntid[idx.dof_z]], [0, 0, 1])
-                   and np.allclose(m.jnt_axis[m.dof_jntid[idx.dof_pitch]], [0, -1, 0])
-                   and np.allclose(m.jnt_axis[m.dof_jntid[idx.dof_yaw]], [0, 0, 1])
-                   and np.allclose(m.jnt_pos[m.dof_jntid[idx.dof_pitch]], 0)
-                   and np.allclose(m.jnt_pos[m.dof_jntid[idx.dof_yaw]], 0)
-                   and np.allclose(m.body_quat[idx.torso], [1, 0, 0, 0])
+        root_ok = (_near(m.jnt_axis[m.dof_jntid[idx.dof_x]], [1, 0, 0])
+                   and _near(m.jnt_axis[m.dof_jntid[idx.dof_z]], [0, 0, 1])
+                   and _near(m.jnt_axis[m.dof_jntid[idx.dof_pitch]], [0, -1, 0])
+                   and _near(m.jnt_axis[m.dof_jntid[idx.dof_yaw]], [0, 0, 1])
+                   and _near(m.jnt_pos[m.dof_jntid[idx.dof_pitch]], 0)
+                   and _near(m.jnt_pos[m.dof_jntid[idx.dof_yaw]], 0)
+                   and _near(m.body_quat[idx.torso], [1, 0, 0, 0])
                    and int(m.body_parentid[idx.torso]) == 0)
-        self._at_origin = [root_ok and b == idx.torso and np.allclose(m.site_pos[s], 0)
-                           and np.allclose(m.site_quat[s], [1, 0, 0, 0])
+        self._at_origin = [root_ok and b == idx.torso and _near(m.site_pos[s], 0)
+                           and _near(m.site_quat[s], [1, 0, 0, 0])
                            for s, b in zip(self._site_ids, self._site_body)]
         self._max = [t.max_thrust_n for t in self.thrusters]
         self._reaction = [t.reaction_nm_per_n for t in self.thrusters]
@@ -184,8 +185,10 @@ class ForceModel:
         self._data = d
         self._qfrc_array = d.qfrc_passive  # for mj_applyFT
         self._site_xpos = d.site_xpos
-        thrusters = tuple((i, 9 * sid, self._reaction[i], self._at_origin[i])
-                          for i, sid in enumerate(self._site_ids))
+        # per thruster: its index, where its site's z axis sits in xmat (row-major 3x3: column
+        # 2), its reaction per newton, whether it acts at the body's origin, its site
+        thrusters = tuple((i, 9 * sid + 2, 9 * sid + 5, 9 * sid + 8, self._reaction[i],
+                           self._at_origin[i], sid) for i, sid in enumerate(self._site_ids))
         xmat = memoryview(d.site_xmat).cast("B").cast("d") if self._site_ids else None
         self._hot = (memoryview(d.qvel), memoryview(d.qfrc_passive), xmat, self._dof_x,
                      self._dof_z, self._dof_pitch, self._dof_yaw, self._k_drag,
@@ -227,15 +230,14 @@ class ForceModel:
             self._bind_throttle()
         throttle, full = self._throttle, self._max
         total = 0.0
-        for i, j, reaction, at_origin in thrusters:
+        for i, jx, jy, jz, reaction, at_origin, sid in thrusters:
             u = throttle[i]
             if u <= 0.0:
                 continue
             thrust = (u if u < 1.0 else 1.0) * full[i]
             total += thrust
             k = reaction * thrust
-            # the site's rotation, row-major 3x3 from xmat[j]: its z axis is column 2
-            ax, ay, az = xmat[j + 2], xmat[j + 5], xmat[j + 8]
+            ax, ay, az = xmat[jx], xmat[jy], xmat[jz]  # the site's z axis, world frame
             if at_origin:
                 qfrc[dx] += thrust * ax
                 qfrc[dz] += thrust * az
@@ -245,9 +247,16 @@ class ForceModel:
             f, tq = self._force, self._torque
             f[0], f[1], f[2] = thrust * ax, thrust * ay, thrust * az
             tq[0], tq[1], tq[2] = k * ax, k * ay, k * az
-            mujoco.mj_applyFT(m, d, f, tq, self._site_xpos[j // 9], self._site_body[i],
-                              self._qfrc_array)
+            mujoco.mj_applyFT(m, d, f, tq, self._site_xpos[sid], self._site_body[i], self._qfrc_array)
         self.thrust_n = total
+
+
+def _near(values, target) -> bool:
+    """``np.allclose`` (|a - b| <= 1e-8 + 1e-5 |b|) for a few numbers, without its overhead."""
+    a = np.ravel(values).tolist()
+    b = np.ravel(target).tolist()
+    b = b * len(a) if len(b) == 1 else b
+    return len(a) == len(b) and all(abs(x - y) <= 1e-8 + 1e-5 * abs(y) for x, y in zip(a, b))
 
 
 @contextmanager
