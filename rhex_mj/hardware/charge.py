@@ -18,6 +18,22 @@ At full throttle this is the current that empties the usable charge in ``enduran
 thesis's figure or its formula, chosen in the mission file), so the share of the charge used is
 the integral of u^(3/2) dt / endurance_s. "Exhausted" means the usable charge is gone: the 20 %
 that eq. 52 keeps back is already left out of ``endurance_s``, and the fans stop.
+
+**Walking draws too** (issue 12), so walking around an obstacle and flying over it are a real
+trade-off of charge. Each hip motor's electrical power is its shaft power over the drive's
+efficiency, P = tau omega / eta while it drives (tau omega > 0), with tau the hip's actuator
+torque (both servo halves, after the 2 N m limit: ``qfrc_actuator``) and omega its speed.
+``HIP_DRIVE_EFFICIENCY`` = 0.5 is the product of a small brushed DC motor's efficiency at the
+torques a gait asks (Maxon's RE 25 datasheet: 87 % at best, 60-80 % over most of its torque
+range), a planetary gearhead's (Maxon GP 32: 70-80 %) and the H-bridge driver's (~95 %): 0.75 x
+0.75 x 0.95 = 0.53, rounded down. RHex's own hips were Maxon RE motors on planetary gearheads
+(Saranli, Buehler, Koditschek 2001). While a motor brakes (tau omega < 0) no power is returned:
+hobby-grade servo drivers dissipate braking energy in the bridge rather than push it back into
+a LiPo (and a regenerating drive would need a charge controller the design does not have), so
+the draw is a bound from below that ignores the copper loss of holding a torque at standstill.
+The charge share is the energy over the packs' usable energy (``pack_energy_j``: capacity x
+voltage x the 80 % eq. 52 leaves, the same pack the fans draw on); ``HipMeter`` integrates it
+in a simulation.
 """
 
 from __future__ import annotations
@@ -25,7 +41,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from rhex_mj.errors import RhexError
+from rhex_mj.hardware.endurance import DISCHARGE_SAFETY
+from rhex_mj.hardware.parts import Design, resolve
 
 CURRENT_EXPONENT = 1.5
 """I_pack proportional to u^1.5 (module docstring)."""
@@ -51,6 +71,7 @@ class Charge:
     exponent: float = CURRENT_EXPONENT
     used: float = 0.0  # share of the usable charge already drawn (a part-charged start > 0)
     exhausted_at_s: float | None = field(default=None)
+    usable_energy_j: float | None = None  # the packs' usable energy (walking draws on it)
 
     def __post_init__(self) -> None:
         if not (self.endurance_s > 0 and math.isfinite(self.endurance_s)):
@@ -86,9 +107,82 @@ class Charge:
         self.used += need
         return throttle
 
+    def draw_energy(self, joules: float, now_s: float = 0.0) -> bool:
+        """Take ``joules`` of electrical energy (the hips') from the packs; False once exhausted
+        (the charge cannot give them). Needs ``usable_energy_j``."""
+        if self.usable_energy_j is None or not self.usable_energy_j > 0:
+            raise RhexError("this charge has no usable_energy_j: the walking draw needs the packs'"
+                            " energy (hardware.charge.pack_energy_j)")
+        if self.exhausted:
+            return False
+        self.used += joules / self.usable_energy_j
+        if self.used >= 1.0:
+            self.used = 1.0
+            self.exhausted_at_s = now_s
+            return False
+        return True
+
     def share_for(self, throttle: float, seconds: float) -> float:
         """Share of the usable charge that ``seconds`` at ``throttle`` would draw."""
         return current_share(throttle, self.exponent) * seconds / self.endurance_s
+
+
+HIP_DRIVE_EFFICIENCY = 0.5
+"""Electrical to shaft power of a hip drive: motor x gearhead x driver (module doc)."""
+
+
+def pack_energy_j(design: Design, catalog=None) -> float:
+    """The design's packs' usable energy: packs x capacity x voltage x (1 - eq. 52's 20 %), J."""
+    pack = resolve(design, catalog).battery
+    if pack is None:
+        return 0.0
+    return (design.batteries * pack.capacity_mah / 1000.0 * 3600.0 * pack.voltage_v
+            * (1.0 - DISCHARGE_SAFETY))
+
+
+def hip_power_w(torque_nm, speed_rad_s, efficiency: float = HIP_DRIVE_EFFICIENCY) -> float:
+    """The hips' electrical power: sum of tau omega / eta over the hips that drive (tau omega >
+    0); a braking hip returns nothing (module doc)."""
+    if not 0.0 < efficiency <= 1.0:
+        raise RhexError(f"hip drive efficiency must be in (0, 1], got {efficiency}")
+    shaft = np.asarray(torque_nm, dtype=float) * np.asarray(speed_rad_s, dtype=float)
+    return float(np.clip(shaft, 0.0, None).sum() / efficiency)
+
+
+class HipMeter:
+    """A controller (``physics.sim``'s protocol) that pays the hips' electrical energy out of a
+    ``Charge`` at ``rate_hz``: each look takes the power of that instant (``hip_power_w``) as
+    held since the last look. It commands nothing. ``energy_j`` is the total drawn, ``peak_w``
+    the highest power seen; ``exhausted_at_s`` is set once the charge cannot pay."""
+
+    def __init__(self, charge: Charge, rate_hz: float = 250.0,
+                 efficiency: float = HIP_DRIVE_EFFICIENCY):
+        if not rate_hz > 0:
+            raise RhexError(f"the hip meter's rate must be > 0 Hz, got {rate_hz}")
+        self.charge, self.rate_hz, self.efficiency = charge, rate_hz, efficiency
+        self.energy_j = 0.0
+        self.peak_w = 0.0
+        self.exhausted_at_s: float | None = None
+
+    def start(self, sim) -> None:
+        self._every = max(1, round(1.0 / (self.rate_hz * sim.dt)))
+        self._dt = self._every * sim.dt
+        self._dof = np.asarray(sim.index.hip_dof)
+        self._next = sim.step + self._every
+
+    def next_event(self, step: int) -> int | None:
+        return self._next
+
+    def update(self, sim, step: int) -> None:
+        self._next = step + self._every
+        d = sim.data
+        power = hip_power_w(d.qfrc_actuator[self._dof], d.qvel[self._dof], self.efficiency)
+        joules = power * self._dt
+        self.energy_j += joules
+        self.peak_w = max(self.peak_w, power)
+        if not self.charge.draw_energy(joules, sim.time) and self.exhausted_at_s is None:
+            self.exhausted_at_s = sim.time
+        return None
 
 
 Battery = Charge
