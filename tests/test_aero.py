@@ -157,3 +157,53 @@ def test_yaw_split_gives_k_times_the_thrust_difference_and_costs_thrust_at_the_c
         assert d.qfrc_passive[idx.dof_yaw] == pytest.approx(k * (upper - lower), rel=1e-9)
         assert f.thrust_n == pytest.approx(upper + lower)
     assert f.thrust_n < 0.9 * f.max_thrust_n  # the upper rotor at its cap: thrust lost
+
+
+def test_generalized_force_equals_mj_applyft_at_the_origin(robot):
+    """The callback writes F and R^T tau straight into the free joint: the same as mj_applyFT."""
+    model, built = robot
+    f = forces_of(model, built, Wind(2.5, 30.0))
+    sim = Simulation3D(model, f, start_dz_m=3.0, start_roll_deg=12.0)
+    d = sim.data
+    d.qvel[:6] = (0.4, -0.7, -1.2, 0.3, -0.2, 0.5)
+    mujoco.mj_forward(model, d)
+    f.vane_deflection[:] = (0.1, -0.05)
+    sim.apply(Command3D(throttle=0.7, vanes=(0.1, -0.05), yaw_split=0.1))
+    d.qfrc_passive[:] = 0.0
+    f(model, d)
+    ours = d.qfrc_passive.copy()
+    # the same force and torque, summed by hand from the read-backs, through mj_applyFT
+    torso = sim.index.torso
+    rot = d.xmat[torso].reshape(3, 3)
+    x_b, y_b = rot[:, 0], rot[:, 1]
+    force = np.array([0.0, 0.0, f.drag_n]) + f.side_drag_n * y_b + f.front_drag_n * x_b
+    force += f.vane_force_n[0] * y_b + f.vane_force_n[1] * x_b
+    sid = model.site(built.thrusters[0].site).id
+    vid = model.site(built.vanes.site).id
+    z_t = d.site_xmat[sid].reshape(3, 3)[:, 2]
+    half = f.max_thrust_n / 2
+    upper, lower = 0.7 * 1.1 * half, 0.7 * 0.9 * half
+    force += (upper + lower) * z_t
+    origin = d.xpos[torso]
+    torque = np.cross(d.site_xpos[sid] - origin, (upper + lower) * z_t)
+    torque += built.yaw_pairs[0] * (upper - lower) * z_t
+    torque += np.cross(d.site_xpos[vid] - origin,
+                       f.vane_force_n[0] * y_b + f.vane_force_n[1] * x_b)
+    theirs = np.zeros(model.nv)
+    mujoco.mj_applyFT(model, d, force, torque, origin, torso, theirs)
+    np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-12)
+
+
+def test_thrust_scale_and_a_new_wind_reach_the_running_callback(robot):
+    model, built = robot
+    f = forces_of(model, built)
+    sim = Simulation3D(model, f, start_dz_m=10.0)
+    sim.apply(Command3D(throttle=0.5))
+    sim.run(0.01)
+    assert f.thrust_n == pytest.approx(0.5 * f.max_thrust_n)
+    full = f.max_thrust_n
+    f.set_thrust_scale(0.9)
+    f.wind = Wind(3.0, 0.0)
+    sim.run(0.01)
+    assert f.thrust_n == pytest.approx(0.5 * 0.9 * full)
+    assert f.wind_mps == pytest.approx((3.0, 0.0))

@@ -21,8 +21,8 @@ way, and applies, every step, through the same passive-force callback:
   deflection rolls the body positive (about +x: left side up), a positive pitch deflection
   pitches it nose up (the vanes sit below the centre of mass).
 
-Every force is summed into one force and one torque about the torso's origin and applied with
-one ``mj_applyFT`` (every thruster and vane site must be on the torso).
+Every force is summed into one force and one torque about the torso's origin and written into
+the free joint's generalized force (every thruster and vane site must be on the torso).
 """
 
 from __future__ import annotations
@@ -106,9 +106,8 @@ class ForceModel3D(ForceModel):
         self._k_front = 0.5 * self.env.rho * self.air.cd * self.air.front_area_m2
         dt = float(m.opt.timestep)
         self._vane_alpha = 1.0 - math.exp(-dt / self.vanes.time_constant_s) if self.vanes else 0.0
-        self._force = np.zeros(3)
-        self._torque = np.zeros(3)
         self._data: mujoco.MjData | None = None
+        self._bound_wind: Wind | None = None
         self._previous = None
         self._n_thrusters = len(self.thrusters)
         self.thrust_n = self.drag_n = self.side_drag_n = self.front_drag_n = 0.0
@@ -116,6 +115,11 @@ class ForceModel3D(ForceModel):
         self.wind_mps = (0.0, 0.0)
         self.ground_contact = False
         self.on_contact_begin = None
+
+    def set_thrust_scale(self, scale: float) -> None:
+        """``ForceModel.set_thrust_scale``; the callback re-reads the thrusts at its next call."""
+        super().set_thrust_scale(scale)
+        self._data = None
 
     def _torso_site(self, name: str, what: str) -> int:
         m = self.model
@@ -127,44 +131,59 @@ class ForceModel3D(ForceModel):
         return sid
 
     def bind(self, d: mujoco.MjData) -> None:
-        """Attach to the data stepped with this model."""
+        """Attach to the data stepped with this model: flat memoryviews on what the callback
+        reads and writes (indexing one gives a Python float: scalar code, no numpy scalars)."""
         self._data = d
+        flat = lambda a: memoryview(a).cast("B").cast("d")  # noqa: E731
+        self._views = (memoryview(d.qvel), memoryview(d.qfrc_passive), flat(d.xpos), flat(d.xmat),
+                       flat(d.site_xpos), flat(d.site_xmat))
+        wind = self._bound_wind = self.wind
+        steady = None if wind.gust_mps else wind.velocity(0.0)  # no gusts: one vector for the run
+        thrusters = tuple((i, 9 * sid, 3 * sid, self._max[i], self._reaction[i], self._pairs[i])
+                          for i, sid in enumerate(self._site_ids))
+        self._hot = (self.index.dof_x, 3 * self.index.torso, 9 * self.index.torso, steady,
+                     self._k_drag, self._k_side, self._k_front, thrusters)
         self._bind_throttle()
 
     def _bind_throttle(self) -> None:
         self._throttle_array = self.throttle
+        self._inputs = (memoryview(self.throttle), memoryview(self.yaw_split),
+                        memoryview(self.vane_command), memoryview(self.vane_deflection),
+                        memoryview(self.vane_force_n))
 
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        # Runs every step: plain scalar code on cached memoryviews. The summed force F (world)
+        # at the torso's origin and torque tau (world) about it go straight into the free
+        # joint's generalized force: F on its three slides, R^T tau on its three body-frame
+        # rotations (the torso's Jacobian at its own origin; nothing below the torso is moved
+        # by a force on the torso). Equal to mj_applyFT at the origin (tests/test_aero.py).
         if m is not self.model:  # another model stepped in this process: not ours to touch
             if self._previous is not None:
                 self._previous(m, d)
             return
-        if d is not self._data:
+        if d is not self._data or self.wind is not self._bound_wind:
             self.bind(d)
-        idx = self.index
-        v0 = idx.dof_x
-        qvel = d.qvel
-        vx, vy, vz = float(qvel[v0]), float(qvel[v0 + 1]), float(qvel[v0 + 2])
-        o = d.xpos[idx.torso]
-        ox, oy, oz = float(o[0]), float(o[1]), float(o[2])
-        r = d.xmat[idx.torso]  # row-major: body x = (r0, r3, r6), y = (r1, r4, r7), z = (r2, r5, r8)
-        wind = self.wind
-        wx, wy = (0.0, 0.0) if wind.calm else wind.velocity(float(d.time))
+        if self.throttle is not self._throttle_array:  # the array was replaced: view the new one
+            self._bind_throttle()
+        qvel, qfrc, xpos, xmat, site_xpos, site_xmat = self._views
+        v0, j3, j9, steady, k_drag, k_side, k_front, thrusters = self._hot
+        vx, vy, vz = qvel[v0], qvel[v0 + 1], qvel[v0 + 2]
+        ox, oy, oz = xpos[j3], xpos[j3 + 1], xpos[j3 + 2]
+        # row-major: body x = (r0, r3, r6), y = (r1, r4, r7), z = (r2, r5, r8)
+        xx, yx, zx_b, xy, yy, zy_b, xz, yz, zz_b = xmat[j9:j9 + 9]
+        wx, wy = steady if steady is not None else self.wind.velocity(d.time)
         self.wind_mps = (wx, wy)
         ax, ay, az = vx - wx, vy - wy, vz
         # vertical drag (thesis eq. 23) on the vertical air velocity
-        drag = -self._k_drag * az * abs(az)
-        fx, fy, fz = 0.0, 0.0, drag
+        drag = -k_drag * az * abs(az)
         # side and front plates on the horizontal air velocity's parts along the body's y and x
-        yx, yy, yz = float(r[1]), float(r[4]), float(r[7])
-        xx, xy, xz = float(r[0]), float(r[3]), float(r[6])
         vs = ax * yx + ay * yy
-        side = -self._k_side * vs * abs(vs)
+        side = -k_side * vs * abs(vs)
         vf = ax * xx + ay * xy
-        front = -self._k_front * vf * abs(vf)
-        fx += side * yx + front * xx
-        fy += side * yy + front * xy
-        fz += side * yz + front * xz
+        front = -k_front * vf * abs(vf)
+        fx = side * yx + front * xx
+        fy = side * yy + front * xy
+        fz = drag + side * yz + front * xz
         self.drag_n, self.side_drag_n, self.front_drag_n = drag, side, front
         if d.ncon > 0:
             if not self.ground_contact and self.on_contact_begin is not None:
@@ -179,14 +198,12 @@ class ForceModel3D(ForceModel):
             self.resistance_n = 0.0
         tx = ty = tz = 0.0
         total = 0.0
-        throttle, split = self.throttle, self.yaw_split
-        for i in range(self._n_thrusters):
-            u = float(throttle[i])
+        throttle, split, cmd, dfl, vane_force = self._inputs
+        for i, a, b, full, reaction, k_pair in thrusters:
+            u = throttle[i]
             if u <= 0.0:
                 continue
-            full = self._max[i]
-            k_pair = self._pairs[i]
-            s = float(split[i])
+            s = split[i]
             if k_pair > 0.0 and s != 0.0:
                 upper = min(u * (1.0 + s), 1.0) * 0.5 * full
                 lower = min(u * (1.0 - s), 1.0) * 0.5 * full
@@ -196,11 +213,9 @@ class ForceModel3D(ForceModel):
                 thrust = (u if u < 1.0 else 1.0) * full
                 spin = 0.0
             total += thrust
-            k = self._reaction[i] * thrust + spin
-            sid = self._site_ids[i]
-            sm, sp = d.site_xmat[sid], d.site_xpos[sid]
-            zx, zy, zz = float(sm[2]), float(sm[5]), float(sm[8])
-            px, py, pz = float(sp[0]) - ox, float(sp[1]) - oy, float(sp[2]) - oz
+            k = reaction * thrust + spin
+            zx, zy, zz = site_xmat[a + 2], site_xmat[a + 5], site_xmat[a + 8]
+            px, py, pz = site_xpos[b] - ox, site_xpos[b + 1] - oy, site_xpos[b + 2] - oz
             f1, f2, f3 = thrust * zx, thrust * zy, thrust * zz
             fx += f1
             fy += f2
@@ -211,26 +226,28 @@ class ForceModel3D(ForceModel):
         self.thrust_n = total
         if self.vanes is not None:
             vanes = self.vanes
-            cmd, dfl, alpha, lim = self.vane_command, self.vane_deflection, self._vane_alpha, vanes.limit_rad
-            for j in range(2):
-                c = float(cmd[j])
+            alpha, lim = self._vane_alpha, vanes.limit_rad
+            for n in range(2):
+                c = cmd[n]
                 c = lim if c > lim else -lim if c < -lim else c
-                dfl[j] += alpha * (c - dfl[j])
-            f_roll = vanes.gain_per_rad * total * float(dfl[0])  # along the body's y
-            f_pitch = vanes.gain_per_rad * total * float(dfl[1])  # along the body's x
-            self.vane_force_n[0], self.vane_force_n[1] = f_roll, f_pitch
+                dfl[n] += alpha * (c - dfl[n])
+            f_roll = vanes.gain_per_rad * total * dfl[0]  # along the body's y
+            f_pitch = vanes.gain_per_rad * total * dfl[1]  # along the body's x
+            vane_force[0], vane_force[1] = f_roll, f_pitch
             f1 = f_roll * yx + f_pitch * xx
             f2 = f_roll * yy + f_pitch * xy
             f3 = f_roll * yz + f_pitch * xz
-            sp = d.site_xpos[self._vane_site]
-            px, py, pz = float(sp[0]) - ox, float(sp[1]) - oy, float(sp[2]) - oz
+            b = 3 * self._vane_site
+            px, py, pz = site_xpos[b] - ox, site_xpos[b + 1] - oy, site_xpos[b + 2] - oz
             fx += f1
             fy += f2
             fz += f3
             tx += py * f3 - pz * f2
             ty += pz * f1 - px * f3
             tz += px * f2 - py * f1
-        f, tq = self._force, self._torque
-        f[0], f[1], f[2] = fx, fy, fz
-        tq[0], tq[1], tq[2] = tx, ty, tz
-        mujoco.mj_applyFT(m, d, f, tq, o, idx.torso, d.qfrc_passive)
+        qfrc[v0] += fx
+        qfrc[v0 + 1] += fy
+        qfrc[v0 + 2] += fz
+        qfrc[v0 + 3] += xx * tx + xy * ty + xz * tz  # R^T tau: the torque in the body's frame
+        qfrc[v0 + 4] += yx * tx + yy * ty + yz * tz
+        qfrc[v0 + 5] += zx_b * tx + zy_b * ty + zz_b * tz
