@@ -6,11 +6,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex_mj.control.attitude import AttitudeController
+from rhex_mj.control.attitude import AttitudeController, SteeredGait, SteeringGains
+from rhex_mj.control.gait import Gait
 from rhex_mj.hardware.design import selected_design
 from rhex_mj.hardware.design3d import build_model3d, forces_of
 from rhex_mj.hardware.roll import RollDesign
-from rhex_mj.paths import ROBOT_XML
+from rhex_mj.paths import ROBOT_XML, SCENE_XML
 from rhex_mj.physics.aero import Wind
 from rhex_mj.physics.forces import GRAVITY_MPS2
 from rhex_mj.physics.model3d import SLIDER_ACTUATOR
@@ -86,3 +87,28 @@ def test_slider_set_point_moves_no_faster_than_the_slider():
     sim, ctrl, log, _ = hover("slider", 0.002, seconds=0.3)
     part = ctrl.part
     assert abs(ctrl._slider) <= part.speed_mmps / 1000.0 * 0.3 + 1e-9
+
+
+def walk(steering, seconds):
+    model, built = build_model3d(selected_design(), RollDesign(), SCENE_XML)
+    sim = Simulation3D(model, forces_of(model, built))
+    sim.controllers = [steering]
+    steering.start(sim)
+    return sim.run(seconds)
+
+
+def test_steering_with_no_gain_is_the_plain_gait():
+    plain = walk(Gait(), 2.0)
+    steered = walk(SteeredGait(gains=SteeringGains(sweep_per_rad=0.0)), 2.0)
+    np.testing.assert_array_equal(plain.rows, steered.rows)
+
+
+def test_steered_walk_keeps_its_line_for_30_s():
+    """The open-loop clock drifts about a metre off its line in 30 s (studies.planar_hides);
+    steering by the left/right sweep difference keeps it within 0.5 m at the same speed."""
+    log = walk(SteeredGait(), 30.0)
+    late = log["t"] >= 5.0
+    speed = float(np.polyfit(log["t"][late], log["x"][late], 1)[0])
+    assert 0.7 <= speed <= 0.9
+    assert np.abs(log["y"]).max() < 0.5
+    assert abs(log["yaw_deg"][-1]) < 5.0

@@ -23,18 +23,24 @@ controller (``next_event`` / ``update`` returning a ``physics.sim3d.Command3D``)
   s = torque / (k T) (its thrust cost is ``ForceModel3D``'s: a rotor at its cap).
 
 Pitch with "none" or the slider is left to the legs (the planar pilot's job, not done here).
+
+On the ground, ``SteeredGait`` holds the heading and the line by RHex's own means: a different
+stance sweep on the left and right legs.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from rhex_mj.control.gait import BuehlerClock, Gait
 from rhex_mj.hardware.design3d import Build3D
 from rhex_mj.physics.forces import GRAVITY_MPS2
+from rhex_mj.physics.model import LEGS
 from rhex_mj.physics.sim3d import Command3D
 
 
@@ -160,3 +166,62 @@ class AttitudeController:
                 self._slider = max(-travel, min(travel, self._slider))
                 out.slider_m = self._slider
         return out
+
+
+@dataclass(frozen=True)
+class SteeringGains:
+    """Heading and line keeping on the ground: sweep difference per radian of heading error, the
+    heading target per metre off the line, and their limits."""
+
+    sweep_per_rad: float = 1.0
+    max_sweep_difference_rad: float = 0.3
+    heading_per_m: float = 0.5
+    max_heading_rad: float = math.radians(15.0)
+
+
+class SteeredGait:
+    """RHex's way of steering: the Buehler clock with a different stance sweep on each side.
+
+    Two ``control.gait.Gait`` clocks with the same period and duty factor run in step, one for
+    the left legs and one for the right; the left sweep is s - delta, the right s + delta, so the
+    side with the larger sweep pushes farther each stride and the robot turns toward the other
+    (delta > 0 turns it left, toward +yaw). delta = k_psi (psi* - psi) (within its limit),
+    psi* = psi_0 - k_y (y - y*) (within its limit): the
+    heading is held and the line y* kept. delta changes only at the clock's segment boundaries
+    (where the gait commands anyway). A ``Simulation3D`` controller; ``start(sim)`` arms it."""
+
+    def __init__(self, clock: BuehlerClock | None = None, line_y_m: float = 0.0,
+                 heading: float = 0.0, gains: SteeringGains | None = None):
+        self.clock = clock or BuehlerClock()
+        self.gains = gains or SteeringGains()
+        self.line_y_m, self.heading = line_y_m, heading
+        self.left, self.right = Gait(self.clock), Gait(self.clock)
+        self.sweep_difference = 0.0
+
+    def start(self, sim) -> None:
+        self.left.start(sim)
+        self.right.start(sim)
+
+    def next_event(self, step: int) -> int | None:
+        events = [e for e in (self.left.next_event(step), self.right.next_event(step)) if e is not None]
+        return min(events) if events else None
+
+    def update(self, sim, step: int) -> Command3D | None:
+        g = self.gains
+        wanted = -g.heading_per_m * (sim.body_y() - self.line_y_m)
+        wanted = self.heading + max(-g.max_heading_rad, min(g.max_heading_rad, wanted))
+        error = math.remainder(wanted - sim.yaw, 2 * math.pi)
+        delta = max(-g.max_sweep_difference_rad,
+                    min(g.max_sweep_difference_rad, g.sweep_per_rad * error))
+        self.sweep_difference = delta
+        s = self.clock.sweep_rad
+        self.left.clock = dataclasses.replace(self.clock, sweep_rad=s - delta)
+        self.right.clock = dataclasses.replace(self.clock, sweep_rad=s + delta)
+        out, left, right = Command3D(), Command3D(), Command3D()
+        self.left.command(sim, step, left)
+        self.right.command(sim, step, right)
+        for leg, name in enumerate(LEGS):
+            source = left if name.endswith("l") else right
+            if leg in source.hips:
+                out.hips[leg] = source.hips[leg]
+        return out if out.hips else None
