@@ -48,7 +48,8 @@ def test_wind_blows_toward_its_direction_and_gusts_are_seeded():
     other = Wind(2.0, 45.0, gust_mps=1.0, gust_period_s=0.5, seed=8)
     assert any(other.gust_mps_at(t) != gusty.gust_mps_at(t) for t in ts)
     wx, wy = gusty.velocity(3.21)
-    assert wx == pytest.approx(wy) and math.hypot(wx, wy) == pytest.approx(2.0 + gusty.gust_mps_at(3.21))
+    assert wx == pytest.approx(wy)
+    assert math.hypot(wx, wy) == pytest.approx(2.0 + gusty.gust_mps_at(3.21))
     with pytest.raises(RhexError, match="wind.gust_period_s"):
         Wind(gust_period_s=0)
 
@@ -69,7 +70,8 @@ def test_thrust_accelerates_as_in_the_planar_model():
     planar, thrusters = build_model(design, ROBOT_XML)
     model, built = build_model3d(design, RollDesign(), ROBOT_XML)
     out = []
-    for m, f, z in ((planar, ForceModel(planar, thrusters), 1), (model, forces_of(model, built), 2)):
+    cases = ((planar, ForceModel(planar, thrusters), 1), (model, forces_of(model, built), 2))
+    for m, f, z in cases:
         d = mujoco.MjData(m)
         mujoco.mj_resetDataKeyframe(m, d, 0)
         f.throttle[:] = 1.0
@@ -127,7 +129,8 @@ def test_vanes_torque_is_k_t_delta_times_their_depth(robot):
     assert d.qfrc_passive[idx.dof_y] == pytest.approx(side, rel=1e-9)
     assert d.qfrc_passive[idx.dof_roll] == pytest.approx(side * part.below_centre_m, rel=1e-9)
     pitch_side = part.gain_per_rad * thrust * (-delta / 2)
-    assert -d.qfrc_passive[idx.dof_pitch] == pytest.approx(pitch_side * part.below_centre_m, rel=1e-9)
+    nose_up = -d.qfrc_passive[idx.dof_pitch]
+    assert nose_up == pytest.approx(pitch_side * part.below_centre_m, rel=1e-9)
 
 
 def test_vanes_follow_their_command_with_the_servo_lag(robot):

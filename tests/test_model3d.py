@@ -109,7 +109,8 @@ def test_stand_keyframe_rests_upright_on_the_floor(both):
     d = mujoco.MjData(planar)  # the planar robot rests at the same height
     mujoco.mj_resetDataKeyframe(planar, d, 0)
     mujoco.mj_step(planar, d, 2000)
-    assert sim.body_height() == pytest.approx(float(d.xpos[RobotIndex.of(planar).torso][2]), abs=5e-4)
+    planar_height = float(d.xpos[RobotIndex.of(planar).torso][2])
+    assert sim.body_height() == pytest.approx(planar_height, abs=5e-4)
 
 
 def test_export_loads_from_another_folder(tmp_path):

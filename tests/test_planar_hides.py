@@ -43,7 +43,8 @@ def test_a_crosswind_pushes_at_the_side_plates_drag():
     case = hover_case(DESIGN, wind=Wind(2.0, 90.0), seconds=0.5)
     force = 0.5 * AIR_DENSITY_KGPM3 * PLATE_DRAG_COEFFICIENT * BODY_SIDE_M2 * 2.0 ** 2
     assert case["side_drag_at_start_n"] == pytest.approx(force)
-    assert case["early_lateral_acceleration_mps2"] == pytest.approx(force / case["mass_kg"], rel=0.05)
+    acceleration = case["early_lateral_acceleration_mps2"]
+    assert acceleration == pytest.approx(force / case["mass_kg"], rel=0.05)
 
 
 def test_3d_walk_keeps_the_planar_speed_and_drifts_sideways():

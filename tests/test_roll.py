@@ -10,9 +10,9 @@ from rhex_mj.errors import RhexError
 from rhex_mj.hardware.catalog import CatalogError, default_roll_actuators, load_roll_actuators
 from rhex_mj.hardware.design import selected_design
 from rhex_mj.hardware.design3d import build_model3d
-from rhex_mj.hardware.roll import (RollDesign, com_offset_roll_torque_nm, roll_authority_at_hover_nm,
-                                   roll_cost_eur, roll_mass_kg, slider_roll_authority_nm,
-                                   vane_roll_authority_nm)
+from rhex_mj.hardware.roll import (RollDesign, com_offset_roll_torque_nm,
+                                   roll_authority_at_hover_nm, roll_cost_eur, roll_mass_kg,
+                                   slider_roll_authority_nm, vane_roll_authority_nm)
 from rhex_mj.paths import ROBOT_XML
 from rhex_mj.physics.model3d import SLIDER_ACTUATOR
 
@@ -39,7 +39,8 @@ def test_catalog_refuses_an_actuator_without_its_kind_fields(tmp_path):
 
 
 def test_unknown_roll_control_names_the_known_ones():
-    with pytest.raises(RhexError, match="design.roll_control 'fins' is not one of none, slider, vanes"):
+    known = "design.roll_control 'fins' is not one of none, slider, vanes"
+    with pytest.raises(RhexError, match=known):
         RollDesign("fins").part()
     with pytest.raises(RhexError, match="com_offset_y_m"):
         RollDesign("none", 0.2)
@@ -83,7 +84,8 @@ def test_each_choice_adds_its_mass_and_cost(control):
     assert roll_cost_eur(RollDesign(control)) == (part.cost_eur if part else 0.0)
     slider = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, SLIDER_ACTUATOR)
     assert (slider >= 0) == (control == "slider")
-    assert (model.nv, built.vanes is not None) == (13 if control == "slider" else 12, control == "vanes")
+    assert model.nv == (13 if control == "slider" else 12)
+    assert (built.vanes is not None) == (control == "vanes")
 
 
 @pytest.mark.parametrize("control", ["none", "slider"])

@@ -111,7 +111,8 @@ class AttitudeController:
         wp, wh = gains.position_radps, gains.height_radps
         acc = np.empty(3)
         for i, (w, v) in enumerate(((wp, vx), (wp, vy), (wh, vz))):
-            acc[i] = w * w * err[i] - 2 * zeta * w * v + gains.integral_per_s * w * w * self._int_pos[i]
+            acc[i] = (w * w * err[i] - 2 * zeta * w * v
+                      + gains.integral_per_s * w * w * self._int_pos[i])
         cr, cp = math.cos(roll), math.cos(pitch)
         full = sim.forces.max_thrust_n
         thrust = self.mass_kg * (g + acc[2]) / max(0.5, cr * cp)
@@ -203,7 +204,8 @@ class SteeredGait:
         self.right.start(sim)
 
     def next_event(self, step: int) -> int | None:
-        events = [e for e in (self.left.next_event(step), self.right.next_event(step)) if e is not None]
+        events = [e for e in (self.left.next_event(step), self.right.next_event(step))
+                  if e is not None]
         return min(events) if events else None
 
     def update(self, sim, step: int) -> Command3D | None:

@@ -88,11 +88,13 @@ def build3d(design: Design, roll: RollDesign | None = None, xml: str | Path = RO
     if part is not None and part.kind == "vanes":
         m = part.mass_g / 1000.0
         body = torso.add_body(name=VANES_BODY, pos=[0, 0, -part.below_centre_m], mass=m,
-                              ipos=[0, 0, 0], inertia=list(layouts.box_inertia(m, (0.09, 0.09, 0.02))),
+                              ipos=[0, 0, 0],
+                              inertia=list(layouts.box_inertia(m, (0.09, 0.09, 0.02))),
                               explicitinertial=True)
         vanes = exit_vanes(part)
         torso.add_site(name=VANES_SITE, pos=[0, 0, -part.below_centre_m], size=[0.008, 0, 0])
-        for name, size in (("roll_vane_geom", [0.04, 0.001, 0.01]), ("pitch_vane_geom", [0.001, 0.04, 0.01])):
+        for name, size in (("roll_vane_geom", [0.04, 0.001, 0.01]),
+                           ("pitch_vane_geom", [0.001, 0.04, 0.01])):
             body.add_geom(default=visual, name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=size,
                           rgba=[0.2, 0.2, 0.25, 1])
     elif part is not None and part.kind == "slider":

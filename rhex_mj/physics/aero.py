@@ -10,8 +10,8 @@ R(v) along world x in the ground phase (eq. 6-7) and vertical drag on the body's
 - vertical drag is the thesis's, on the vertical air velocity v_z - w_z;
 - lateral drag on the body's side: F = -1/2 rho C_d A_side v_s|v_s| along the body's y, v_s the
   horizontal air velocity's component along the body's y axis (the vertical part is the
-  thesis's vertical drag's; for a level body the split is exact, tilted it is not), A_side = 0.25 x 0.07 m (the body box's side,
-  Table 3.2), C_d = 2.17, the thesis's flat-plate coefficient from Munson (the same table the
+  thesis's vertical drag's; for a level body the split is exact, tilted it is not),
+  A_side = 0.25 x 0.07 m (the body box's side, Table 3.2), C_d = 2.17, the thesis's flat-plate coefficient from Munson (the same table the
   thesis took for the planform). That is the conservative end: Munson's three-dimensional
   rectangular plate of aspect ratio 0.25/0.07 = 3.6 has about 1.2, the two-dimensional plate 2.0;
   the legs beside the body add area the plate does not count;

@@ -94,7 +94,8 @@ class ForceModel3D(ForceModel):
         self._reaction = [t.reaction_nm_per_n for t in self.thrusters]
         pairs = list(self.yaw_pairs) or [0.0] * len(self.thrusters)
         if len(pairs) != len(self.thrusters):
-            raise ModelError(f"yaw_pairs has {len(pairs)} entries for {len(self.thrusters)} thrusters")
+            raise ModelError(f"yaw_pairs has {len(pairs)} entries for "
+                             f"{len(self.thrusters)} thrusters")
         self._pairs = pairs
         self.throttle = np.zeros(len(self.thrusters))
         self.yaw_split = np.zeros(len(self.thrusters))

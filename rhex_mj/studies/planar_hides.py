@@ -169,7 +169,8 @@ def legs_in_the_air(design: Design, seconds: float = 10.0, all_legs_same_way: bo
     floating = copy.copy(model)
     floating.opt.gravity[:] = 0.0
     sim = Simulation3D(floating, forces_of(floating, built), log_hz=200.0,
-                       extra_columns=[("roll_rate_degps", lambda: math.degrees(sim.body_rates()[0]))])
+                       extra_columns=[("roll_rate_degps",
+                                       lambda: math.degrees(sim.body_rates()[0]))])
     command = Command()
     for i, leg in enumerate(LEGS):
         left = leg.endswith("l")
