@@ -15,18 +15,21 @@ from pathlib import Path
 from typing import Any
 
 from rhex_mj.missions import ground, hybrid
+from rhex_mj.missions.course import mission as course
 from rhex_mj.missions.spec import MissionSpec, Override
 
 MISSIONS = {
     "ground": "rhex_mj.missions.ground",
     "pond": "rhex_mj.missions.hybrid",
     "wall": "rhex_mj.missions.hybrid",
+    "course": "rhex_mj.missions.course.mission",
 }
 """Mission kind (``[mission] name``, and the shipped file ``missions/NAME.toml``) -> module with
 ``build(spec, *, log_hz) -> Simulation`` (set up, controllers started, nothing run) and
 ``run(spec, *, seconds, progress, on_sample, log_hz)`` returning ``(summary, log, sim)``."""
 
-_MODULES = {"rhex_mj.missions.ground": ground, "rhex_mj.missions.hybrid": hybrid}
+_MODULES = {"rhex_mj.missions.ground": ground, "rhex_mj.missions.hybrid": hybrid,
+            "rhex_mj.missions.course.mission": course}
 
 Overrides = Mapping[str, Any] | Iterable[Override] | None
 
@@ -63,6 +66,8 @@ def mission_time_cap_s(name: str | Path, overrides: Overrides = None, *, source:
     module, spec = load_mission(name, overrides, source=source)
     if module is ground:
         return ground.time_cap_s(spec, seconds)
+    if module is course:
+        return course.build(spec, seconds=seconds).mission.time_cap_s
     return hybrid.build(spec, seconds=seconds).mission.time_cap_s
 
 

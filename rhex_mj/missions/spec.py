@@ -214,7 +214,7 @@ class Section:
 class MissionSection(Section):
     """``[mission]``: which mission, its world, and an optional time cap."""
 
-    name: str = text(REQUIRED, "the kind of mission (ground, pond, wall): says which sections apply")
+    name: str = text(REQUIRED, "the kind of mission (ground, pond, wall, course): says which sections apply")
     world: Path = file(REQUIRED, "the world XML, relative to the mission file")
     seconds: float | None = number(None, "explicit cap on simulated time (absent: a flying mission"
                                    " ends when its job is done or its failure is certain, capped by"
@@ -471,6 +471,54 @@ class WallSuccess(FlightSuccess):
                                 " past the face (the face watch stops)", ge=0)
 
 
+PLANNERS = ("oracle", "walk")
+"""``pilot.planner`` of the course: oracle (knows the course's records: flies every obstacle the
+legs cannot cross, the yardstick), walk (never flies). The sensing planners (auto, fly) are the
+next step of issue 12."""
+
+
+@dataclass(frozen=True)
+class CourseSection(Section):
+    """``[course]``: the seeded obstacle course (``missions.course.terrain``)."""
+
+    seed: int = integer(0, "the course's random seed (the same seed lays the same course)", ge=0)
+    difficulty: float = number(0.3, "0: small walkable features only; 1: big ones, about six in"
+                               " ten needing a flight", ge=0, le=1)
+    length_m: float = number(40.0, "start (x = 0) to the finish line", ge=7)
+
+
+@dataclass(frozen=True)
+class CoursePilot(FlightPilot):
+    """``[pilot]`` of the course: who decides when to fly, and the route keys of every flight."""
+
+    takeoff: str = choice("halt", TAKEOFFS, "halt: walk to the take-off point, stop, take off"
+                          " standing; walk: fans on while walking")
+    planner: str = choice("oracle", PLANNERS, "oracle: fly what the course's records say the legs"
+                          " cannot cross (the yardstick); walk: never fly")
+    takeoff_before_edge_m: float = number(0.6, "stop (or switch the fans on) this far before an"
+                                          " obstacle the route flies", ge=0)
+    land_beyond_edge_m: float = number(0.8, "touch down this far past the far edge of the"
+                                       " obstacles a flight crosses", gt=0)
+    cruise_height_m: float = number(0.5, "lowest robot point above the highest ground a flight"
+                                    " crosses", gt=0)
+    min_flat_between_m: float = number(2.0, "obstacles with less flat than this between them are"
+                                       " flown in one flight (room to land and take off again)",
+                                       ge=0)
+
+
+@dataclass(frozen=True)
+class CourseSuccess(FlightSuccess):
+    """``[success]`` of the course: reach the finish line upright, dry, not stuck."""
+
+    max_abs_pitch_deg: float = number(45.0, "beyond this the robot fell (the walkable limits were"
+                                      " measured against the same figure)", gt=0)
+    stuck_s: float = number(6.0, "on the ground and not this much further on in this long: stuck",
+                            gt=0)
+    stuck_m: float = number(0.3, "... (the progress that counts)", gt=0)
+    fall_below_m: float = number(0.3, "the body this far below the ground it was on, over a gap:"
+                                 " fell in", gt=0)
+
+
 # -- mission kinds ------------------------------------------------------------------------------
 
 def _pond_route(spec: "MissionSpec", blame) -> None:
@@ -525,6 +573,8 @@ KINDS: dict[str, Kind] = {
                  (_pond_route,)),
     "wall": Kind({**_FLYING, "world": WallWorld, "pilot": WallPilot, "success": WallSuccess},
                  (_wall_route,)),
+    "course": Kind({**_FLYING, "course": CourseSection, "pilot": CoursePilot,
+                    "success": CourseSuccess}),
 }
 """Mission kind (``[mission] name``) -> its sections. Add a section here, a kind here."""
 

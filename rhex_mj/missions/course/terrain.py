@@ -73,22 +73,23 @@ MATERIALS = {"ground": (0.30, 0.42, 0.22, 1.0), "rough": (0.45, 0.38, 0.25, 1.0)
 @dataclass(frozen=True)
 class Walkable:
     """What the legs cross, open loop: the ``course`` mission's gait (``missions/course.toml``:
-    period 0.25 s, duty 0.55, sweep 1.2 rad) walking at the feature from five start points a
+    period 0.25 s, duty 0.55, sweep 1.2 rad) and design (4.76 kg with the selected fans and two
+    packs; the bare 3.46 kg robot crosses more), walking at the feature from five start points a
     fifth of a stride apart, crossing it (1 m past its end within 10 s) without ever pitching
     beyond ``UPRIGHT_DEG``. Each figure is the largest size all five crossed; the sizes in
     ``BEYOND`` failed at least once (``course.walkability.measure``; ``tests/test_course.py``
     re-measures both sides)."""
 
-    step_up_m: float = 0.07  # 0.08 crosses at 44-45 deg of pitch, 0.09 tumbles back
-    step_down_m: float = 0.15  # 0.20 pitches 43-54 deg going down
-    gap_m: float = 0.15  # 0.17: one start in five drops a leg pair in and flips
-    bump_m: float = 0.05  # a rough patch of bumps this high (0.6-1 of it); 0.07 stops it
-    slope_up_deg: float = 15.0  # 18 deg: the feet slip, no progress
-    slope_down_deg: float = 12.0  # 15 deg: the body yaws round (the planar model's yaw)
+    step_up_m: float = 0.07  # 0.08: two starts in five pitch past 45 deg
+    step_down_m: float = 0.15  # 0.20: four in five pitch past 45 deg going down
+    gap_m: float = 0.12  # 0.15: two in five drop a leg pair in and tumble
+    bump_m: float = 0.04  # a rough patch of bumps this high (0.6-1 of it); 0.05 stops one start
+    slope_up_deg: float = 10.0  # 13 deg: the feet slip, too little progress
+    slope_down_deg: float = 15.0  # 18 deg: the body yaws round (the planar model's yaw)
 
 
-BEYOND = {"step_up_m": 0.09, "step_down_m": 0.25, "gap_m": 0.19, "bump_m": 0.07,
-          "slope_up_deg": 18.0, "slope_down_deg": 15.0}
+BEYOND = {"step_up_m": 0.08, "step_down_m": 0.20, "gap_m": 0.15, "bump_m": 0.05,
+          "slope_up_deg": 13.0, "slope_down_deg": 18.0}
 """Sizes just past each limit at which the measurement failed (some or all starts)."""
 
 UPRIGHT_DEG = 45.0
@@ -238,6 +239,10 @@ class Course:
             world.add_geom(name=b.name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos, size=size,
                            quat=quat, material=f"course_{b.material}", **kw)
 
+    def apply(self, mjspec: mujoco.MjSpec) -> None:
+        """``add_to`` under the name the missions' world builder calls (``hybrid.compiled_world``)."""
+        self.add_to(mjspec)
+
     def world_xml(self, path: str | Path) -> Path:
         """Write the course as a world XML at ``path``: the robot with its rangefinders
         (``missions/course_robot.xml``, included by a path relative to the written file, so it
@@ -312,7 +317,7 @@ def feature_dims(kind: str, size: float, up: bool, rng: np.random.Generator) -> 
         return {"height": 0.01 + 0.06 * size, "width": float(rng.uniform(1.5, 3.0))}
     if kind == "slope":
         run = float(rng.uniform(1.5, 3.0))
-        return {"height": sign * min(0.8, run * math.tan(math.radians(5.0 + 30.0 * size))),
+        return {"height": sign * min(0.8, run * math.tan(math.radians(3.0 + 20.0 * size))),
                 "width": run}
     if kind == "step":
         height = 0.02 + 0.10 * size if up else -(0.05 + 0.30 * size)  # the legs step down more

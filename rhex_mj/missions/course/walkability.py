@@ -15,11 +15,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from rhex_mj.control.gait import BuehlerClock, Gait
+from rhex_mj.hardware.parts import Design
+from rhex_mj.missions import hybrid
 from rhex_mj.missions.course import terrain
+from rhex_mj.missions.spec import MissionSpec
 from rhex_mj.paths import MISSIONS_DIR
 from rhex_mj.physics.sim import Simulation
 
@@ -60,13 +62,21 @@ class Walk:
     final_x_m: float
 
 
+def course_design() -> Design:
+    """The design the course mission carries (``missions/course.toml``'s ``[design]``): the
+    limits are measured with its mass (fans, packs), not the bare robot's."""
+    return hybrid.design_from(MissionSpec.load("course"))
+
+
 def walk_course(course: terrain.Course, start_x_m: float = 0.0, seconds: float = SECONDS,
-                clock: BuehlerClock = CLOCK) -> tuple[Simulation, object]:
-    """Walk ``course`` open loop for ``seconds``: (simulation, log)."""
-    spec = mujoco.MjSpec.from_file(str(MISSIONS_DIR / "course.xml"))
-    course.add_to(spec)
+                clock: BuehlerClock = CLOCK, design: Design | None = None
+                ) -> tuple[Simulation, object]:
+    """Walk ``course`` open loop for ``seconds`` carrying ``design`` (default
+    ``course_design()``): (simulation, log)."""
+    world = MISSIONS_DIR / "course.xml"
+    model = hybrid.compiled_world(world, design or course_design(), course)
     gait = Gait(clock, ramp_s=0.3)
-    sim = Simulation(spec.compile(), controllers=[gait], start_x_m=start_x_m)
+    sim = Simulation(model, controllers=[gait], start_x_m=start_x_m)
     gait.start(sim)
     return sim, sim.run(seconds)
 
