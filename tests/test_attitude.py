@@ -6,7 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex_mj.control.attitude import AttitudeController, SteeredGait, SteeringGains
+from rhex_mj.control.attitude import (AttitudeController, Leg3D, SteeredGait, SteeringGains,
+                                      WaypointPilot)
 from rhex_mj.control.gait import Gait
 from rhex_mj.hardware.design import selected_design
 from rhex_mj.hardware.design3d import build_model3d, forces_of
@@ -112,3 +113,34 @@ def test_steered_walk_keeps_its_line_for_30_s():
     assert 0.7 <= speed <= 0.9
     assert np.abs(log["y"]).max() < 0.5
     assert abs(log["yaw_deg"][-1]) < 5.0
+
+
+def wall_like_flight(control: str, offset_m: float, wind: Wind, seconds: float = 30.0):
+    """Up 7.4 m, 3 m across, down again: the wall mission's shape, flown by WaypointPilot."""
+    model, built = build_model3d(selected_design(), RollDesign(control, offset_m), SCENE_XML)
+    sim = Simulation3D(model, forces_of(model, built, wind))
+    x0, y0, z0 = (float(v) for v in sim.body_pos())
+    attitude = AttitudeController(sim, built, target=(x0, y0, z0))
+    pilot = WaypointPilot(sim, attitude, [Leg3D((x0, y0, 7.5)), Leg3D((x0 + 3.0, y0, 7.5)),
+                                          Leg3D((x0 + 3.0, y0, z0 - 0.05))])
+    sim.controllers = [pilot]
+    log = sim.run(seconds)
+    return sim, pilot, log, (x0, y0, z0)
+
+
+def test_vanes_fly_the_wall_shape_in_a_3_mps_crosswind_and_land_softly():
+    sim, pilot, log, (x0, y0, _) = wall_like_flight("vanes", 0.002, Wind(3.0, 90.0))
+    assert pilot.lifted_off_s is not None and pilot.landed_s is not None
+    air = (log["t"] >= pilot.lifted_off_s) & (log["t"] <= pilot.landed_s)
+    assert np.abs(log["roll_deg"][air]).max() <= 15.0
+    assert log["z"].max() > 7.0
+    landing = sim.touchdown_after(pilot.lifted_off_s)
+    assert landing.sink_speed_mps <= 1.5
+    assert math.hypot(log["x"][-1] - x0 - 3.0, log["y"][-1] - y0) < 0.3
+    assert abs(log["roll_deg"][-1]) < 2.0 and all(sim.legs_in_contact())
+
+
+def test_without_roll_control_the_same_flight_rolls_over_at_once():
+    sim, pilot, log, _ = wall_like_flight("none", 0.002, Wind(), seconds=2.0)
+    assert np.abs(log["roll_deg"]).max() > 90.0
+    assert log["z"].max() < 1.0

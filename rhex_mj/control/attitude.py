@@ -5,8 +5,9 @@ about. In 3D the body must also be held level about its roll axis and kept on it
 the wind. ``AttitudeController`` is a cascade, run every ``period_s`` as a ``Simulation``
 controller (``next_event`` / ``update`` returning a ``physics.sim3d.Command3D``):
 
-- height: thrust = M (g + k_p e_z - k_d v_z + k_i int e_z) / (cos roll cos pitch), within 0..full;
-- horizontal position: a desired acceleration a = k_p e - k_d v + k_i int e per world axis
+- height: thrust = M (g + k_p e_z - k_d (v_z - v*_z) + k_i int e_z) / (cos roll cos pitch),
+  within 0..full (v* the target's own velocity, zero for a fixed target);
+- horizontal position: a desired acceleration a = k_p e - k_d (v - v*) + k_i int e per world axis
   (the wind's steady push is what the integral learns), less the vanes' own side force (last
   commands' k T delta low-passed over ``PUSH_FILTER_S``, over M: holding a roll torque pushes
   the body sideways), turned into
@@ -72,6 +73,8 @@ class AttitudeController:
                  heading: float = 0.0, gains: AttitudeGains | None = None):
         self.built, self.gains = built, gains or AttitudeGains()
         self.target = np.array(target, dtype=float)
+        self.target_velocity = np.zeros(3)
+        """The target's own velocity (a moving target: ``WaypointPilot``), m/s, world."""
         self.heading = heading
         m = sim.model
         self.mass_kg = float(m.body_subtreemass[sim.index.torso])
@@ -110,7 +113,8 @@ class AttitudeController:
         self._int_pos = np.clip(self._int_pos, -2.0, 2.0)
         wp, wh = gains.position_radps, gains.height_radps
         acc = np.empty(3)
-        for i, (w, v) in enumerate(((wp, vx), (wp, vy), (wh, vz))):
+        tv = self.target_velocity
+        for i, (w, v) in enumerate(((wp, vx - tv[0]), (wp, vy - tv[1]), (wh, vz - tv[2]))):
             acc[i] = (w * w * err[i] - 2 * zeta * w * v
                       + gains.integral_per_s * w * w * self._int_pos[i])
         cr, cp = math.cos(roll), math.cos(pitch)
@@ -227,3 +231,74 @@ class SteeredGait:
             if leg in source.hips:
                 out.hips[leg] = source.hips[leg]
         return out if out.hips else None
+
+
+@dataclass(frozen=True)
+class Leg3D:
+    """One leg of a ``WaypointPilot``'s flight: fly to ``to`` (x, y, z, m) at most at
+    ``speed_mps`` horizontally, ``climb_mps`` up and ``descent_mps`` down."""
+
+    to: tuple[float, float, float]
+    speed_mps: float = 1.0
+    climb_mps: float = 1.0
+    descent_mps: float = 0.5
+
+
+class WaypointPilot:
+    """Flies an ``AttitudeController`` through ``legs`` by moving its target: a carrot that
+    travels from waypoint to waypoint within each leg's speed limits (its velocity fed to the
+    controller), then lands: once the robot touches the ground after lift-off, the throttle is
+    ramped to zero over ``ramp_down_s`` and the controller stops. The legs are held as they are
+    (straight down): this is a flight test of roll, pitch and place, not the planar pilot's
+    take-off and landing with its legs."""
+
+    def __init__(self, sim, attitude: AttitudeController, legs: list[Leg3D],
+                 ramp_down_s: float = 0.5):
+        self.attitude, self.legs = attitude, list(legs)
+        self.carrot = np.array(attitude.target, dtype=float)
+        self.leg = 0
+        self.ramp_down_s = ramp_down_s
+        self.lifted_off_s: float | None = None
+        self.landed_s: float | None = None
+        self._throttle_at_landing = 0.0
+
+    @property
+    def done(self) -> bool:
+        return self.leg >= len(self.legs)
+
+    def next_event(self, step: int) -> int:
+        return self.attitude.next_event(step)
+
+    def update(self, sim, step: int) -> Command3D:
+        a = self.attitude
+        t = sim.time
+        if self.lifted_off_s is None and not sim.in_contact():
+            self.lifted_off_s = t
+        if self.landed_s is None and self.lifted_off_s is not None and sim.in_contact():
+            self.landed_s = t
+        if self.landed_s is not None:  # on the ground again: thrust ramped down, nothing else
+            a._next = step + a.every
+            left = max(0.0, 1.0 - (t - self.landed_s) / self.ramp_down_s)
+            return Command3D(throttle=self._throttle_at_landing * left, vanes=(0.0, 0.0),
+                             yaw_split=0.0)
+        velocity = np.zeros(3)
+        if not self.done:
+            leg = self.legs[self.leg]
+            to = np.array(leg.to, dtype=float)
+            gap = to - self.carrot
+            dt = a.dt
+            horizontal = math.hypot(gap[0], gap[1])
+            step_h = leg.speed_mps * dt
+            if horizontal > step_h:
+                gap[:2] *= step_h / horizontal
+            rate = leg.climb_mps if gap[2] > 0 else leg.descent_mps
+            gap[2] = max(-rate * dt, min(rate * dt, gap[2]))
+            self.carrot += gap
+            velocity = gap / dt
+            if np.allclose(self.carrot, to):
+                self.leg += 1
+        a.target[:] = self.carrot
+        a.target_velocity[:] = velocity
+        command = a.update(sim, step)
+        self._throttle_at_landing = float(command.throttle)
+        return command
