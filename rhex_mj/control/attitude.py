@@ -86,8 +86,8 @@ class AttitudeController:
         self.every = max(1, round(self.gains.period_s / sim.dt))
         self.dt = self.every * sim.dt
         self._next = sim.step
-        self._int_pos = np.zeros(3)
-        self._int_att = np.zeros(2)
+        self._int_pos = [0.0, 0.0, 0.0]
+        self._int_att = [0.0, 0.0]
         self._slider = 0.0
         self._vane_push: tuple[float, float] | None = None  # (y, x) body-frame side forces, N
         self.torque_demand = (0.0, 0.0, 0.0)
@@ -102,21 +102,22 @@ class AttitudeController:
     def update(self, sim, step: int) -> Command3D:
         self._next = step + self.every
         g, dt, gains = GRAVITY_MPS2, self.dt, self.gains
-        x, y, z = (float(v) for v in sim.body_pos())
-        vx, vy, vz = sim.body_velocity3()
+        # plain floats throughout: this runs at 200 Hz and numpy's small-array calls would cost
+        # more than the physics
+        position = sim.body_pos()
+        velocity = sim.body_velocity3()
         roll, pitch, yaw = sim.attitude()
         wx, wy, wz = sim.body_rates()
         zeta = gains.damping
         # horizontal position and height: desired accelerations (world)
-        err = self.target - (x, y, z)
-        self._int_pos += err * dt
-        self._int_pos = np.clip(self._int_pos, -2.0, 2.0)
         wp, wh = gains.position_radps, gains.height_radps
-        acc = np.empty(3)
-        tv = self.target_velocity
-        for i, (w, v) in enumerate(((wp, vx - tv[0]), (wp, vy - tv[1]), (wh, vz - tv[2]))):
-            acc[i] = (w * w * err[i] - 2 * zeta * w * v
-                      + gains.integral_per_s * w * w * self._int_pos[i])
+        target, tv, integral = self.target, self.target_velocity, self._int_pos
+        acc = [0.0, 0.0, 0.0]
+        for i, w in ((0, wp), (1, wp), (2, wh)):
+            e = float(target[i]) - float(position[i])
+            integral[i] = max(-2.0, min(2.0, integral[i] + e * dt))
+            acc[i] = (w * w * e - 2 * zeta * w * (velocity[i] - float(tv[i]))
+                      + gains.integral_per_s * w * w * integral[i])
         cr, cp = math.cos(roll), math.cos(pitch)
         full = sim.forces.max_thrust_n
         thrust = self.mass_kg * (g + acc[2]) / max(0.5, cr * cp)
@@ -133,9 +134,10 @@ class AttitudeController:
         pitch_t = max(-tilt, min(tilt, math.atan2(-ax_h, g)))
         self.targets_rad = (roll_t, pitch_t)
         wa = gains.attitude_radps
-        e_att = np.array([roll_t - roll, pitch_t - pitch])
-        self._int_att += e_att * dt
-        self._int_att = np.clip(self._int_att, -0.5, 0.5)
+        e_att = (roll_t - roll, pitch_t - pitch)
+        ia = self._int_att
+        ia[0] = max(-0.5, min(0.5, ia[0] + e_att[0] * dt))
+        ia[1] = max(-0.5, min(0.5, ia[1] + e_att[1] * dt))
         ki = gains.integral_per_s * 4.0
         roll_acc = wa * wa * (e_att[0] + ki * self._int_att[0]) - 2 * zeta * wa * wx
         pitch_acc = wa * wa * (e_att[1] + ki * self._int_att[1]) - 2 * zeta * wa * (-wy)
@@ -255,7 +257,7 @@ class WaypointPilot:
     def __init__(self, sim, attitude: AttitudeController, legs: list[Leg3D],
                  ramp_down_s: float = 0.5):
         self.attitude, self.legs = attitude, list(legs)
-        self.carrot = np.array(attitude.target, dtype=float)
+        self.carrot = [float(v) for v in attitude.target]
         self.leg = 0
         self.ramp_down_s = ramp_down_s
         self.lifted_off_s: float | None = None
@@ -281,23 +283,26 @@ class WaypointPilot:
             left = max(0.0, 1.0 - (t - self.landed_s) / self.ramp_down_s)
             return Command3D(throttle=self._throttle_at_landing * left, vanes=(0.0, 0.0),
                              yaw_split=0.0)
-        velocity = np.zeros(3)
+        velocity = (0.0, 0.0, 0.0)
+        carrot = self.carrot
         if not self.done:
             leg = self.legs[self.leg]
-            to = np.array(leg.to, dtype=float)
-            gap = to - self.carrot
+            to = leg.to
+            gap = [to[0] - carrot[0], to[1] - carrot[1], to[2] - carrot[2]]
             dt = a.dt
             horizontal = math.hypot(gap[0], gap[1])
             step_h = leg.speed_mps * dt
             if horizontal > step_h:
-                gap[:2] *= step_h / horizontal
+                gap[0] *= step_h / horizontal
+                gap[1] *= step_h / horizontal
             rate = leg.climb_mps if gap[2] > 0 else leg.descent_mps
             gap[2] = max(-rate * dt, min(rate * dt, gap[2]))
-            self.carrot += gap
-            velocity = gap / dt
-            if np.allclose(self.carrot, to):
+            for i in range(3):
+                carrot[i] += gap[i]
+            velocity = (gap[0] / dt, gap[1] / dt, gap[2] / dt)
+            if max(abs(to[i] - carrot[i]) for i in range(3)) < 1e-9:
                 self.leg += 1
-        a.target[:] = self.carrot
+        a.target[:] = carrot
         a.target_velocity[:] = velocity
         command = a.update(sim, step)
         self._throttle_at_landing = float(command.throttle)
