@@ -12,8 +12,8 @@ from rhex_mj.physics.aero import BODY_SIDE_M2, Wind
 from rhex_mj.physics.forces import (AIR_DENSITY_KGPM3, GRAVITY_MPS2, PLATE_DRAG_COEFFICIENT,
                                     ForceModel)
 from rhex_mj.physics.sim import Simulation
-from rhex_mj.studies.planar_hides import (hover_case, legs_in_the_air, planar_hides,
-                                          roll_rate_from_offset, walking_case)
+from rhex_mj.studies.planar_hides import (hover_case, legs_in_the_air, markdown, planar_hides,
+                                          roll_actuators, roll_rate_from_offset, walking_case)
 
 DESIGN = selected_design()
 
@@ -75,3 +75,18 @@ def test_planar_hides_returns_every_figure():
                             "com_offset_2mm_formula", "crosswind_2mps", "initial_roll_2deg",
                             "walk", "legs_left_against_right", "legs_all_together"}
     assert figures["design"] == {"option": 6, "battery": 1, "roll_control": "none"}
+
+
+def test_roll_actuators_weigh_each_choice_and_the_section_carries_the_figures():
+    rows = {r["roll_control"]: r for r in roll_actuators()}
+    assert set(rows) == {"none", "vanes", "slider"}
+    assert rows["none"]["authority_nm"] == 0.0
+    assert rows["vanes"]["authority_nm"] > rows["vanes"]["offset_5mm_nm"]  # vanes hold 5 mm
+    assert rows["slider"]["offset_2mm_nm"] < rows["slider"]["authority_nm"] \
+        < rows["slider"]["offset_5mm_nm"]  # the slider holds 2 mm, not 5 mm
+    figures = planar_hides(hover_s=0.5, walk_s=1.0, air_s=1.0)
+    text = markdown(figures, list(rows.values()))
+    assert f"| 2 mm lateral centre-of-mass offset | " \
+           f"{figures['com_offset_2mm']['time_to_30deg_roll_s']:.3f} s" in text
+    assert "| 2 m/s crosswind | not within the run s" in text  # 0.5 s is too short for the wind
+    assert f"| vanes | {rows['vanes']['authority_nm']:.3f} |" in text

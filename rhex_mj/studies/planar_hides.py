@@ -21,8 +21,9 @@ option 6, battery 1) and ``roll_control = "none"``, ``planar_hides`` measures:
   should give pitch only: its Euler roll is meaningless once pitch passes 90 deg, so its body
   roll rate is given too).
 
-``planar_hides()`` returns the figures as a dict (no files, no printing: the report or a user
-formats them).
+``planar_hides()`` returns the figures as a dict (no files, no printing); ``roll_actuators()``
+weighs each roll-control choice (authority at hover against the offsets' torques, mass, cost);
+``markdown`` formats both as a section for ``renders/REPORT.md``.
 """
 
 from __future__ import annotations
@@ -37,7 +38,9 @@ from rhex_mj.control.gait import Gait
 from rhex_mj.hardware.design import selected_design
 from rhex_mj.hardware.design3d import build_model3d, forces_of
 from rhex_mj.hardware.parts import Design
-from rhex_mj.hardware.roll import RollDesign
+from rhex_mj.hardware.catalog import default_roll_actuators
+from rhex_mj.hardware.roll import (RollDesign, com_offset_roll_torque_nm, roll_authority_at_hover_nm,
+                                   roll_cost_eur, roll_mass_kg)
 from rhex_mj.paths import ROBOT_XML, SCENE_XML
 from rhex_mj.physics.aero import Wind
 from rhex_mj.physics.forces import GRAVITY_MPS2
@@ -210,3 +213,83 @@ def planar_hides(design: Design | None = None, hover_s: float = 20.0, walk_s: fl
         "legs_left_against_right": legs_in_the_air(design, air_s),
         "legs_all_together": legs_in_the_air(design, air_s, all_legs_same_way=True),
     }
+
+
+def roll_actuators(design: Design | None = None) -> list[dict]:
+    """Each roll-control choice on ``design``: its roll authority at hover (N m) beside the roll
+    torque of a 2 mm and a 5 mm lateral centre-of-mass error, its mass and cost."""
+    design = design or selected_design()
+    rows = []
+    for control in ("none", *sorted(default_roll_actuators())):
+        roll = RollDesign(control)
+        model, built = build_model3d(design, roll, ROBOT_XML)
+        d = mujoco.MjData(model)
+        mujoco.mj_forward(model, d)
+        torso = model.body("torso").id
+        total = float(model.body_subtreemass[torso])
+        below = float(d.xpos[torso][2] - d.subtree_com[torso][2])
+        packs = sum(b.mass for b in built.spec.bodies if b.name.startswith("battery_"))
+        authority = roll_authority_at_hover_nm(built.part, total, below, packs)
+        hover = total * GRAVITY_MPS2
+        rows.append({"roll_control": control, "authority_nm": authority,
+                     "offset_2mm_nm": com_offset_roll_torque_nm(hover, 0.002),
+                     "offset_5mm_nm": com_offset_roll_torque_nm(hover, 0.005),
+                     "mass_kg": roll_mass_kg(roll), "cost_eur": roll_cost_eur(roll),
+                     "robot_kg": total})
+    return rows
+
+
+def _s(value, spec: str = ".2f", none: str = "not within the run") -> str:
+    """A figure formatted, or what its absence means."""
+    return none if value is None else format(value, spec)
+
+
+def markdown(figures: dict, actuators: list[dict] | None = None) -> str:
+    """``planar_hides``'s figures (and ``roll_actuators``' rows) as a REPORT.md section."""
+    f = figures
+    off, formula = f["com_offset_2mm"], f["com_offset_2mm_formula"]
+    wind, tilt, base = f["crosswind_2mps"], f["initial_roll_2deg"], f["hover_untrimmed"]
+    walk, lr, all6 = f["walk"], f["legs_left_against_right"], f["legs_all_together"]
+    lines = [
+        "## What the planar model hides (3D, selected setup, no roll control)",
+        "",
+        f"Option {f['design']['option']} with battery {f['design']['battery']}, hovering at the "
+        f"thrust that holds the weight (throttle {off['hover_throttle']:.3f}), hip servos holding "
+        "the legs, no pilot (`rhex_mj.studies.planar_hides`). The legs put the centre of mass "
+        f"about 1 mm ahead of the thrust line: untrimmed, pitch reaches 30 deg in "
+        f"{_s(base['time_to_30deg_pitch_s'])} s (the planar pilot trims that with its legs); the "
+        "rows below move the thrust onto the centre of mass to show roll alone.",
+        "",
+        "| disturbance | time to 30 deg roll | checked against |",
+        "|---|---|---|",
+        f"| 2 mm lateral centre-of-mass offset | {_s(off['time_to_30deg_roll_s'], '.3f')} s | "
+        f"sqrt(2 phi I / (T y_c)) = {formula['time_to_30deg_s']:.3f} s (I = "
+        f"{formula['roll_inertia_kgm2']:.5f} kg m^2) |",
+        f"| 2 m/s crosswind | {_s(wind['time_to_30deg_roll_s'])} s | side plate drag "
+        f"{wind['side_drag_at_start_n']:.3f} N: sideways "
+        f"{wind['early_lateral_acceleration_mps2']:.4f} m/s^2 at first (F/M = "
+        f"{wind['side_drag_at_start_n'] / wind['mass_kg']:.4f}) |",
+        f"| 2 deg initial roll | {_s(tilt['time_to_30deg_roll_s'])} s | sideways "
+        f"{tilt['early_lateral_acceleration_mps2']:.3f} m/s^2 at first (-g tan 2 deg = "
+        f"{-GRAVITY_MPS2 * math.tan(math.radians(2.0)):.3f}); roll "
+        f"{tilt['roll_at_0_5s_deg']:.2f} deg at 0.5 s |",
+        "",
+        f"Walking, open-loop Buehler clock, {walk['seconds']:.0f} s: {walk['distance_m']:.1f} m at "
+        f"{_s(walk['speed_mps'], none='-')} m/s, {walk['final_y_m']:+.2f} m off its line, heading error "
+        f"{walk['heading_error_deg']:+.1f} deg, |roll| <= {walk['max_abs_roll_deg']:.1f} deg, "
+        f"|pitch| <= {walk['max_abs_pitch_deg']:.1f} deg.",
+        "",
+        f"Legs in the air (zero gravity, no thrust), left at +{lr['leg_speed_radps']:.0f} rad/s "
+        f"against right at -{lr['leg_speed_radps']:.0f}: roll oscillates +/-"
+        f"{lr['roll_oscillation_deg']:.1f} deg and drifts {lr['roll_drift_degps']:+.3f} deg/s "
+        "(a leg's spin torque is about its hip axis, the body's y: only the legs' offset centres "
+        f"of mass couple it into roll); all six together: pitch to {all6['max_abs_pitch_deg']:.0f} "
+        f"deg, roll rate {all6['max_abs_roll_rate_degps']:.1f} deg/s.",
+    ]
+    if actuators:
+        lines += ["", "| roll control | authority at hover N m | 2 mm / 5 mm offset N m | "
+                  "adds kg | EUR |", "|---|---|---|---|---|"]
+        lines += [f"| {r['roll_control']} | {r['authority_nm']:.3f} | {r['offset_2mm_nm']:.3f} / "
+                  f"{r['offset_5mm_nm']:.3f} | {r['mass_kg']:.3f} | {r['cost_eur']:.0f} |"
+                  for r in actuators]
+    return "\n".join(lines) + "\n"
