@@ -5,7 +5,8 @@
 - a wrapper that drops ``update``'s return value (the viewer's guard does) still has the
   command applied, once;
 - the viewer's thrust override wins over the commands and gives back what they last asked for;
-- the contact accessors read the XML's ``contact_*`` sensors and agree with MuJoCo's contacts.
+- the contact accessors read the XML's ``contact_*`` sensors and agree with MuJoCo's contacts;
+- a NaN or an infinity in the state stops the run.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 import pytest
 
 from rhex_mj.control.pilot import Command, Phase, Pilot
+from rhex_mj.errors import DivergenceError
 from rhex_mj.missions.registry import build_mission
 from rhex_mj.physics.model import LEGS, load_model
 from rhex_mj.paths import SCENE_XML
@@ -145,3 +147,15 @@ def test_named_state_accessors_match_the_body():
     assert vx == sim.data.qvel[sim.index.dof_x] and vz == sim.data.qvel[sim.index.dof_z]
     assert sim.hip_set_angles() == list(sim.data.act[sim.index.hip_act_state])
     assert isinstance(Command(throttle=0.5), Command) and isinstance(sim.mission.pilot, Pilot)
+
+
+def test_a_nan_or_infinity_in_the_state_stops_the_run():
+    sim = Simulation(load_model(SCENE_XML))
+    sim.check_health()  # a fresh state is healthy
+    for array, value in ((sim.data.qvel, np.nan), (sim.data.qpos, np.inf), (sim.data.qvel, -np.inf)):
+        saved = array.copy()
+        array[-1] = value
+        with pytest.raises(DivergenceError, match="NaN in the state"):
+            sim.check_health()
+        array[:] = saved
+    sim.check_health()

@@ -20,8 +20,7 @@ Where we follow the thesis and where not:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -259,14 +258,23 @@ def _near(values, target) -> bool:
     return len(a) == len(b) and all(abs(x - y) <= 1e-8 + 1e-5 * abs(y) for x, y in zip(a, b))
 
 
-@contextmanager
-def installed(forces: ForceModel) -> Iterator[ForceModel]:
-    """Install ``forces`` as the process's passive callback for a ``with`` block, then restore."""
-    previous = mujoco.get_mjcb_passive()
-    forces._previous = previous
-    mujoco.set_mjcb_passive(forces)
-    try:
-        yield forces
-    finally:
-        mujoco.set_mjcb_passive(previous)
-        forces._previous = None
+class installed:
+    """Install ``forces`` as the process's passive callback for a ``with`` block, then restore
+    whatever was there before (on exit and on exceptions). A class rather than a generator:
+    it is entered at every ``Simulation.advance``, and this costs less."""
+
+    __slots__ = ("forces", "previous")
+
+    def __init__(self, forces: ForceModel):
+        self.forces = forces
+        self.previous = None
+
+    def __enter__(self) -> ForceModel:
+        self.previous = mujoco.get_mjcb_passive()
+        self.forces._previous = self.previous
+        mujoco.set_mjcb_passive(self.forces)
+        return self.forces
+
+    def __exit__(self, *exc) -> None:
+        mujoco.set_mjcb_passive(self.previous)
+        self.forces._previous = None

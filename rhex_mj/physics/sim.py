@@ -326,7 +326,8 @@ class Simulation:
                         f"simulation diverged at t = {self.time:.3f} s: {what} (MuJoCo "
                         f"{name.replace('mjWARN_', '')}, index {d.warning[i].lastinfo}); "
                         "try a smaller timestep or gentler gains")
-        if full and not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        # a NaN or an infinity anywhere makes the sum one (finite states never overflow it)
+        if full and not (math.isfinite(sum(self._qpos)) and math.isfinite(sum(self._qvel))):
             raise DivergenceError(f"simulation diverged at t = {self.time:.3f} s: NaN in the state")
 
     def log(self) -> Log:
