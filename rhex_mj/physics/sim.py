@@ -340,6 +340,7 @@ class Simulation:
         step = self.step
         end = step + n_steps
         every = self.log_every
+        mj_step, apply = mujoco.mj_step, self.apply  # looked up once: this loop runs per event
         with installed(self.forces):
             while step < end:
                 if step % every == 0:
@@ -347,7 +348,9 @@ class Simulation:
                     self.sample()
                     if on_sample is not None:
                         on_sample(self)
-                target = min(end, (step // every + 1) * every)  # the next sample at the latest
+                target = (step // every + 1) * every  # the next sample at the latest
+                if target > end:
+                    target = end
                 for c in self.controllers:
                     nxt = c.next_event(step)
                     if nxt is not None and nxt <= step:
@@ -355,11 +358,11 @@ class Simulation:
                         if command is None:
                             command = _unreturned_command(c, step)
                         if command is not None:
-                            self.apply(command)
+                            apply(command)
                         nxt = c.next_event(step)
                     if nxt is not None and nxt < target:
-                        target = max(nxt, step + 1)
-                mujoco.mj_step(m, d, target - step)
+                        target = nxt if nxt > step else step + 1
+                mj_step(m, d, target - step)
                 self.step = step = target
         self.check_health()
 
