@@ -10,13 +10,13 @@ controller (``next_event`` / ``update`` returning a ``physics.sim3d.Command3D``)
 - horizontal position: a desired acceleration a = k_p e - k_d (v - v*) + k_i int e per world axis
   (the wind's steady push is what the integral learns), less the vanes' own side force (last
   commands' k T delta low-passed over ``PUSH_FILTER_S``, over M: holding a roll torque pushes
-  the body sideways), turned into
-  attitude targets
-  roll* = atan(-a_y' / g) and pitch* = atan(-a_x' / g) in the heading frame (a positive roll,
-  left side up, tilts the thrust toward -y; nose up tilts it toward -x), each within
-  ``max_tilt_deg``;
+  the body sideways), turned into attitude targets roll* = atan(-a_y' / g) and
+  pitch* = atan(-a_x' / g) in the heading frame (a positive roll, left side up, tilts the thrust
+  toward -y; nose up tilts it toward -x), each within ``max_tilt_deg`` (10 deg: room below a
+  15 deg roll limit for the attitude loop's overshoot);
 - roll and pitch: a PD with integral on the angle error, as a torque demand I (k_p e - k_d omega
-  + k_i int e) (I from the model's mass matrix); carried out by the design's roll actuator:
+  + k_i int e) (I from the model's mass matrix; no integration while the actuator is at its
+  limit in the error's direction); carried out by the design's roll actuator:
   exit vanes (deflection = torque / (k T h), both axes), a battery slider (roll only: set-point
   = torque M / (T m_packs), moved at most at the slider's speed) or nothing ("none": no
   command; the torque demand is still computed, for the log);
@@ -61,7 +61,8 @@ class AttitudeGains:
     position_radps: float = 1.2
     damping: float = 0.8
     integral_per_s: float = 0.5
-    max_tilt_deg: float = 15.0
+    attitude_integral_per_s: float = 2.0
+    max_tilt_deg: float = 10.0
     period_s: float = 0.005
 
 
@@ -88,6 +89,7 @@ class AttitudeController:
         self._next = sim.step
         self._int_pos = [0.0, 0.0, 0.0]
         self._int_att = [0.0, 0.0]
+        self._saturated = [0, 0]  # roll, pitch: +1 / -1 while the actuator is at its limit
         self._slider = 0.0
         self._vane_push: tuple[float, float] | None = None  # (y, x) body-frame side forces, N
         self.torque_demand = (0.0, 0.0, 0.0)
@@ -135,10 +137,11 @@ class AttitudeController:
         self.targets_rad = (roll_t, pitch_t)
         wa = gains.attitude_radps
         e_att = (roll_t - roll, pitch_t - pitch)
-        ia = self._int_att
-        ia[0] = max(-0.5, min(0.5, ia[0] + e_att[0] * dt))
-        ia[1] = max(-0.5, min(0.5, ia[1] + e_att[1] * dt))
-        ki = gains.integral_per_s * 4.0
+        ia, held = self._int_att, self._saturated
+        for n in range(2):  # no integration into a saturated actuator (anti-windup)
+            if held[n] == 0 or (held[n] > 0) != (e_att[n] > 0):
+                ia[n] = max(-0.5, min(0.5, ia[n] + e_att[n] * dt))
+        ki = gains.attitude_integral_per_s
         roll_acc = wa * wa * (e_att[0] + ki * self._int_att[0]) - 2 * zeta * wa * wx
         pitch_acc = wa * wa * (e_att[1] + ki * self._int_att[1]) - 2 * zeta * wa * (-wy)
         wyaw = gains.yaw_radps
@@ -157,8 +160,9 @@ class AttitudeController:
                 lever = part.below_centre_m  # from the torso origin, where the torque demand acts
                 per_rad = vanes.gain_per_rad * thrust_now * lever
                 lim = vanes.limit_rad
-                out.vanes = (max(-lim, min(lim, tau[0] / per_rad)),
-                             max(-lim, min(lim, tau[1] / per_rad)))
+                want = (tau[0] / per_rad, tau[1] / per_rad)
+                out.vanes = (max(-lim, min(lim, want[0])), max(-lim, min(lim, want[1])))
+                self._saturated = [0 if abs(w) <= lim else (1 if w > 0 else -1) for w in want]
                 k_t = vanes.gain_per_rad * thrust_now
                 a = dt / PUSH_FILTER_S
                 old = self._vane_push or (0.0, 0.0)
