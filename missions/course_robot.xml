@@ -5,7 +5,10 @@
      distance to the first world surface, or -1 when nothing is hit within reach; it never sees
      the torso (the mounts' own body) and the rays run between the legs. They run at their own
      rate: interval 0.02 s (50 Hz), nsample 1 (MuJoCo only skips steps with nsample >= 1; with
-     interval alone it still casts every step). -->
+     interval alone it still casts every step). A periodic sensor's value in sensordata is that
+     of its last computation, which can be one step short of a period old: rf_body_pos and
+     rf_body_quat take the body's pose at the same instants as the rays, so a scan is put into
+     the world with the pose it was taken from. -->
 <mujoco model="rhex with rangefinders">
   <include file="../assets/rhex.xml"/>
   <!-- MuJoCo resolves an included file's meshdir against the top file's folder: re-point it. -->
@@ -27,6 +30,8 @@
   </worldbody>
 
   <sensor>
+    <framepos name="rf_body_pos" objtype="body" objname="torso" interval="0.02" nsample="1"/>
+    <framequat name="rf_body_quat" objtype="body" objname="torso" interval="0.02" nsample="1"/>
     <rangefinder name="rf_range_up30" site="range_up30" interval="0.02" nsample="1"/>
     <rangefinder name="rf_range_up10" site="range_up10" interval="0.02" nsample="1"/>
     <rangefinder name="rf_range_level" site="range_level" interval="0.02" nsample="1"/>

@@ -510,8 +510,8 @@ class CoursePilot(FlightPilot):
 class CourseSuccess(FlightSuccess):
     """``[success]`` of the course: reach the finish line upright, dry, not stuck."""
 
-    max_abs_pitch_deg: float = number(45.0, "beyond this the robot fell (the walkable limits were"
-                                      " measured against the same figure)", gt=0)
+    max_abs_pitch_deg: float = number(60.0, "beyond this the robot fell (the walkable limits were"
+                                      " measured 15 deg inside it, at 45)", gt=0)
     stuck_s: float = number(6.0, "on the ground and not this much further on in this long: stuck",
                             gt=0)
     stuck_m: float = number(0.3, "... (the progress that counts)", gt=0)

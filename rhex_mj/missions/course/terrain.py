@@ -3,7 +3,7 @@
 ``generate(seed, difficulty, length_m)`` lays a course from the start (x = 0, ground at z = 0)
 to the finish line (x = ``length_m``): flat runs between features, each feature one of
 
-- ``rough``: a patch of low bumps the legs walk over;
+- ``rough``: a patch of low rounded bumps (cylinder caps) the legs walk over;
 - ``slope``: a ramp up or down (the ground level changes);
 - ``step``: a step up (height > 0) or down (< 0);
 - ``gap``: a slot in the ground down to the course's floor (narrow ones the legs span);
@@ -18,7 +18,7 @@ walkable is decided against ``WALKABLE``, the limits measured with the open-loop
 (``tests/test_course.py`` re-measures each on both sides of its limit).
 
 Why boxes and not a heightfield: every feature here is a flat-topped box (a ramp is one tilted
-box), so boxes are exact (a step's edge is a true edge, not a slope between two grid samples),
+box, a bump one cylinder), so boxes are exact (a step's edge is a true edge, not a slope between two grid samples),
 cheap (neighbouring columns of one height are merged; MuJoCo's broad phase only pairs the
 robot with boxes near it, so a 40-box course costs about what 20 box steps cost) and the
 obstacle records below are the geometry itself, not a reading of it.
@@ -93,7 +93,8 @@ BEYOND = {"step_up_m": 0.08, "step_down_m": 0.20, "gap_m": 0.15, "bump_m": 0.05,
 """Sizes just past each limit at which the measurement failed (some or all starts)."""
 
 UPRIGHT_DEG = 45.0
-"""Pitch beyond this is a fall, for the walkability measurement and the course's judge."""
+"""Pitch beyond this fails a walkability measurement: 15 deg inside the course judge's fall
+(``success.max_abs_pitch_deg`` = 60), so a feature called walkable is walked with a margin."""
 
 
 WALKABLE = Walkable()
@@ -133,8 +134,10 @@ class CourseObstacle:
 
 @dataclass(frozen=True)
 class Box:
-    """One world box: its x extent, its top at x0 and at x1 (equal for a flat box, a ramp's
-    ends otherwise) and its bottom (the course floor, or the ground a bump or wall stands on)."""
+    """One world shape: its x extent, its top at x0 and at x1 (equal for a flat box, a ramp's
+    ends otherwise) and its bottom (the course floor, or the ground a bump or wall stands on).
+    ``rounded``: a bump, the cap of a cylinder lying across the path (axis y) that rises from
+    the ground at x0 and x1 to ``top0`` in the middle: no edge for a C-leg to hook on."""
 
     name: str
     x0: float
@@ -144,8 +147,22 @@ class Box:
     bottom: float
     material: str
     collides: bool = True
+    rounded: bool = False
+
+    def _circle(self) -> tuple[float, float, float]:
+        """A bump's cylinder: (centre x, centre z, radius) from its chord and height."""
+        w, h = self.x1 - self.x0, self.top0 - self.bottom
+        radius = (w * w / 4 + h * h) / (2 * h)
+        return (self.x0 + self.x1) / 2, self.top0 - radius, radius
+
+    @property
+    def mj_type(self) -> mujoco.mjtGeom:
+        return mujoco.mjtGeom.mjGEOM_CYLINDER if self.rounded else mujoco.mjtGeom.mjGEOM_BOX
 
     def top_at(self, x: np.ndarray) -> np.ndarray:
+        if self.rounded:
+            xc, zc, r = self._circle()
+            return zc + np.sqrt(np.clip(r * r - (x - xc) ** 2, 0.0, None))
         if self.top0 == self.top1:
             return np.full_like(x, self.top0, dtype=float)
         return self.top0 + (self.top1 - self.top0) * (x - self.x0) / (self.x1 - self.x0)
@@ -155,6 +172,9 @@ class Box:
         box tilted so its top face joins (x0, top0) to (x1, top1), thick enough to reach below
         the lower end's top, standing on a flat box (``Course`` adds it) under it."""
         half_y = HALF_WIDTH_M
+        if self.rounded:  # a cylinder (radius, half length) turned so its axis is y
+            xc, zc, r = self._circle()
+            return [xc, 0.0, zc], [r, half_y, 0.0], [math.sqrt(0.5), -math.sqrt(0.5), 0.0, 0.0]
         if self.top0 == self.top1:
             return ([(self.x0 + self.x1) / 2, 0.0, (self.bottom + self.top0) / 2],
                     [(self.x1 - self.x0) / 2, half_y, (self.top0 - self.bottom) / 2],
@@ -236,7 +256,7 @@ class Course:
         for b in self.boxes:
             pos, size, quat = b.placement()
             kw = {} if b.collides else {"contype": 0, "conaffinity": 0}
-            world.add_geom(name=b.name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos, size=size,
+            world.add_geom(name=b.name, type=b.mj_type, pos=pos, size=size,
                            quat=quat, material=f"course_{b.material}", **kw)
 
     def apply(self, mjspec: mujoco.MjSpec) -> None:
@@ -274,7 +294,8 @@ class Course:
             pos, size, quat = b.placement()
             extra = "" if b.collides else ' contype="0" conaffinity="0"'
             rot = "" if quat[0] == 1.0 else f' quat="{_xyz(quat)}"'
-            lines.append(f'    <geom name="{b.name}" type="box" pos="{_xyz(pos)}"'
+            shape, size = ("cylinder", size[:2]) if b.rounded else ("box", size)
+            lines.append(f'    <geom name="{b.name}" type="{shape}" pos="{_xyz(pos)}"'
                          f' size="{_xyz(size)}"{rot} material="course_{b.material}"{extra}/>')
         lines += ["  </worldbody>", "</mujoco>", ""]
         atomic_write_text(path, "\n".join(lines))
@@ -432,10 +453,10 @@ def _lay_feature(lay: _Layer, kind: str, dims: dict[str, float], n: int, walk: W
     if kind == "rough":
         x = x0
         while x < x0 + width - 0.3:
-            w = float(rng.uniform(0.08, 0.25))
+            w = float(rng.uniform(0.15, 0.35))
             bump = h * float(rng.uniform(0.6, 1.0))
             lay.extra.append(Box(f"{name}_{len(lay.extra):03d}", x, x + w, level + bump,
-                                 level + bump, level, "rough"))
+                                 level + bump, level, "rough", rounded=True))
             x += w + float(rng.uniform(0.15, 0.4))
         lay.ground(x0 + width)
         lay.obstacles.append(CourseObstacle("rough", x0, x0 + width, h, h <= walk.bump_m, level,

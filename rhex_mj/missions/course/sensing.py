@@ -1,0 +1,263 @@
+"""What the robot's own sensors say about the course ahead (issue 12, "Sensing and deciding").
+
+The course robot (``missions/course_robot.xml``) carries seven rangefinders on its centre line:
+six on the front face tilted +30, +10, 0, -10, -20, -35 degrees from the body's x axis and one
+under the front pointing down, each casting along its mount's +z at 50 Hz (``interval`` 0.02 s
+with ``nsample`` 1). A planner that senses sees only a ``SensorView``: a read-only copy of
+``data.sensordata`` taken at one instant, the names and addresses of the sensors in it, and the
+rangefinders' mount points and directions in the body frame (the robot's own build, fixed). It
+holds no ``MjModel``, ``MjData``, simulation or course: ``tests/test_sensing.py`` walks every
+object reachable from a view and finds none.
+
+From a view alone:
+
+- ``SensorView.pose()``: the body's x, z and pitch (the ``body_pos`` and ``body_quat`` sensors);
+- ``SensorView.hits()``: each ray's hit point in the world's x-z plane (ray origin and direction
+  turned by the body's orientation, times the measured distance), rays that hit nothing or
+  beyond ``MAX_RANGE_M`` left out;
+- ``TerrainMap``: hit points gathered view after view into ``BIN_M`` bins along x (the highest
+  point seen in each: a ray from above sees a top, a ray from the front a face, never above its
+  top);
+- ``detect_ahead(map, pose)``: the first place ahead where the ground leaves the level the robot
+  stands on by more than ``DETECT_M``, sized: its distance from the body centre, its height (up,
+  > 0) or depth (down, < 0) and its width along x, with whether each figure is complete or a
+  bound (a wall taller than any ray reaches, a gap whose far side is not seen yet).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+RANGEFINDERS = ("rf_range_up30", "rf_range_up10", "rf_range_level", "rf_range_down10",
+                "rf_range_down20", "rf_range_down35", "rf_range_down")
+"""The course robot's rangefinders (``missions/course_robot.xml``), top to bottom."""
+POSE_SENSORS = ("body_pos", "body_quat")
+SCAN_POSE_SENSORS = ("rf_body_pos", "rf_body_quat")
+"""The body's pose taken at the rays' instants (same interval): what a scan is placed with."""
+MAX_RANGE_M = 4.0
+"""Beyond this a reading counts as nothing hit: the reach of a small time-of-flight lidar
+(e.g. 4 m for ST's VL53L1X in the dark, the class of sensor a 3 kg robot carries)."""
+BIN_M = 0.02
+"""The terrain map's resolution along x (the robot moves about 1.6 cm between two scans)."""
+DETECT_M = 0.03
+"""Ground this much above or below the level the robot stands on is an obstacle."""
+MAP_BEHIND_M = 1.0
+"""The map keeps this much behind the body centre."""
+
+
+@dataclass(frozen=True)
+class Mount:
+    """A rangefinder's place on the body: origin and unit direction in the body frame."""
+
+    sensor: str
+    origin: tuple[float, float, float]
+    direction: tuple[float, float, float]
+
+
+class SensorRig:
+    """Where the course robot's sensors sit in ``sensordata`` and on the body, read once from
+    the compiled model by the mission (the robot's own build: what a real robot's firmware
+    knows). Keeps numbers only, no reference to the model; makes ``SensorView``s."""
+
+    def __init__(self, model: mujoco.MjModel):
+        self.slices: dict[str, tuple[int, int]] = {}
+        for name in (*POSE_SENSORS, *SCAN_POSE_SENSORS, *RANGEFINDERS):
+            s = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+            if s < 0:
+                raise ValueError(f"the model has no sensor {name!r} (is it a course world?)")
+            adr, dim = int(model.sensor_adr[s]), int(model.sensor_dim[s])
+            self.slices[name] = (adr, adr + dim)
+        mounts = []
+        for name in RANGEFINDERS:
+            s = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+            site = int(model.sensor_objid[s])
+            rot = np.zeros(9)
+            mujoco.mju_quat2Mat(rot, model.site_quat[site])
+            z_axis = rot.reshape(3, 3)[:, 2]
+            mounts.append(Mount(name, tuple(float(v) for v in model.site_pos[site]),
+                                tuple(float(v) for v in z_axis)))
+        self.mounts: tuple[Mount, ...] = tuple(mounts)
+        self.interval_s = float(max(model.sensor_interval[
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, RANGEFINDERS[0])][0], 0.0))
+        self.timestep_s = float(model.opt.timestep)
+
+    def view(self, sensordata: np.ndarray, time_s: float) -> "SensorView":
+        """A read-only snapshot of ``sensordata`` (a copy: later steps do not change it)."""
+        copy = np.array(sensordata, dtype=float, copy=True)
+        copy.setflags(write=False)
+        return SensorView(copy, self.slices, self.mounts, time_s)
+
+    @property
+    def every_steps(self) -> int:
+        """Physics steps between two scans (the rangefinders' interval)."""
+        return max(1, round(self.interval_s / self.timestep_s)) if self.interval_s > 0 else 1
+
+
+class SensorView:
+    """What a sensing planner may read (module doc): a frozen ``sensordata`` copy, the time,
+    and the rig's tables. ``reading(name)``, ``pose()``, ``hits()``."""
+
+    __slots__ = ("_data", "_slices", "_mounts", "time_s")
+
+    def __init__(self, data: np.ndarray, slices: dict[str, tuple[int, int]],
+                 mounts: tuple[Mount, ...], time_s: float):
+        self._data = data
+        self._slices = dict(slices)
+        self._mounts = mounts
+        self.time_s = float(time_s)
+
+    def reading(self, name: str) -> np.ndarray:
+        lo, hi = self._slices[name]
+        return self._data[lo:hi]
+
+    def _rotation(self, sensor: str = "body_quat") -> np.ndarray:
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, np.asarray(self.reading(sensor), dtype=float))
+        return rot.reshape(3, 3)
+
+    def pose(self) -> tuple[float, float, float]:
+        """(x, z, pitch): the body centre in the world (m) and its pitch, nose up positive (rad)."""
+        pos = self.reading("body_pos")
+        x_axis = self._rotation()[:, 0]
+        return float(pos[0]), float(pos[2]), math.atan2(x_axis[2], math.hypot(x_axis[0], x_axis[1]))
+
+    def hits(self) -> list[tuple[str, float, float]]:
+        """(sensor, x, z) of every ray that hit something within ``MAX_RANGE_M``, placed with
+        the pose taken at the rays' instant (``SCAN_POSE_SENSORS``)."""
+        rot = self._rotation("rf_body_quat")
+        pos = np.asarray(self.reading("rf_body_pos"), dtype=float)
+        out = []
+        for m in self._mounts:
+            dist = float(self.reading(m.sensor)[0])
+            if not 0.0 <= dist <= MAX_RANGE_M:
+                continue
+            point = pos + rot @ np.asarray(m.origin) + dist * (rot @ np.asarray(m.direction))
+            out.append((m.sensor, float(point[0]), float(point[2])))
+        return out
+
+
+class TerrainMap:
+    """Hit points gathered along x in ``BIN_M`` bins: per bin the highest point seen
+    (``height``, NaN unseen), the x of that point, and the x extent of the hits in it."""
+
+    def __init__(self, x_start_m: float, length_m: float):
+        self.x0 = x_start_m
+        n = int(math.ceil(length_m / BIN_M)) + 1
+        self.height = np.full(n, np.nan)
+        self.x_at_top = np.full(n, np.nan)
+        self.x_lo = np.full(n, np.inf)
+        self.x_hi = np.full(n, -np.inf)
+
+    def bin_of(self, x: float) -> int:
+        return int(math.floor((x - self.x0) / BIN_M))
+
+    def add(self, view: SensorView) -> None:
+        for _, x, z in view.hits():
+            i = self.bin_of(x)
+            if not 0 <= i < len(self.height):
+                continue
+            if np.isnan(self.height[i]) or z > self.height[i]:
+                self.height[i], self.x_at_top[i] = z, x
+            self.x_lo[i] = min(self.x_lo[i], x)
+            self.x_hi[i] = max(self.x_hi[i], x)
+
+
+@dataclass(frozen=True)
+class Detection:
+    """An obstacle sensed ahead: where it begins, how high (> 0) or deep (< 0), how wide.
+
+    ``height_complete``: False where the figure is only a bound (a face whose top no ray has
+    reached; a hole whose bottom no ray has seen, or seen only on its far face); ``width_m``
+    None until the far side is seen (the ground back at the level the robot stands on)."""
+
+    distance_m: float  # from the body centre to the near edge
+    x0_m: float
+    height_m: float
+    height_complete: bool
+    width_m: float | None
+
+    @property
+    def up(self) -> bool:
+        return self.height_m > 0
+
+
+HOLE_BINS = 3
+"""Unseen bins in a row, with seen ground beyond them, that make a hole (a gap too narrow or
+too deep for any ray to reach its bottom): 6 cm. Flat ground the robot walks toward is seen
+bin by bin (a scan every 1.6 cm of travel, the rays' hit points swept by the body's pitch)."""
+
+
+def ground_level(tmap: TerrainMap, x: float, half_length_m: float = 0.15) -> float | None:
+    """The level the robot stands on: the median of the map under its body (None: unseen)."""
+    lo, hi = tmap.bin_of(x - half_length_m), tmap.bin_of(x + half_length_m)
+    seen = tmap.height[max(lo, 0):max(hi, 0) + 1]
+    seen = seen[~np.isnan(seen)]
+    return float(np.median(seen)) if seen.size else None
+
+
+def detect_ahead(tmap: TerrainMap, pose: tuple[float, float, float], level: float | None = None,
+                 ahead_m: float = MAX_RANGE_M) -> Detection | None:
+    """The first obstacle ahead of the body centre in the map, or None (module doc).
+
+    Each bin ahead is level (seen within ``DETECT_M`` of the level the robot stands on: the
+    ground under it, ``ground_level``, unless given), high, low or unseen. The obstacle is the
+    first high or low bin, or the first ``HOLE_BINS`` unseen bins with seen ground beyond, and
+    runs until the ground is seen at the level again (its width; None while it is not). Up: the
+    near edge is the highest hit of its first bin (a face), the height the highest point seen
+    (complete once two neighbouring bins show the same top: a top seen from above). Down: the
+    near edge is the last ground hit before it, the depth the lowest point seen inside it
+    (complete once a floor, two neighbouring bins at one height, is seen)."""
+    x = pose[0]
+    if level is None:
+        level = ground_level(tmap, x)
+        if level is None:
+            return None
+    h = tmap.height
+    start = max(tmap.bin_of(x + 0.15), 0)
+    stop = min(tmap.bin_of(x + ahead_m), len(h) - 1)
+    seen = ~np.isnan(h[start:stop + 1])
+    if not seen.any():
+        return None
+    rel = np.where(seen, h[start:stop + 1] - level, 0.0)
+    off = seen & (np.abs(rel) > DETECT_M)
+    last_seen = int(np.flatnonzero(seen)[-1])
+    first = None
+    i = 0
+    while i <= last_seen:
+        if off[i]:
+            first = i
+            break
+        if not seen[i]:
+            j = i
+            while j <= last_seen and not seen[j]:
+                j += 1
+            if j - i >= HOLE_BINS and j <= last_seen:
+                first = i
+                break
+            i = j
+            continue
+        i += 1
+    if first is None:
+        return None
+    level_after = [k for k in range(first + 1, last_seen + 1) if seen[k] and not off[k]]
+    back = level_after[0] if level_after else None
+    inside = np.arange(first, (back if back is not None else last_seen + 1))
+    heights = rel[inside][seen[inside]]
+    b0 = start + first
+    up = bool(off[first] and rel[first] > 0)
+    if up:
+        x0 = float(tmap.x_at_top[b0])
+        height = float(heights.max())
+        complete = int(np.sum(np.abs(heights - height) < 0.005)) >= 2
+    else:
+        before = [k for k in range(first - 1, -1, -1) if seen[k]]
+        x0 = float(tmap.x_hi[start + before[0]]) if before else tmap.x0 + b0 * BIN_M
+        low = heights[heights < -DETECT_M] if heights.size else heights
+        height = float(low.min()) if low.size else -DETECT_M
+        complete = low.size >= 2 and int(np.sum(np.abs(low - height) < 0.005)) >= 2
+    width = float(tmap.x_lo[start + back]) - x0 if back is not None else None
+    return Detection(x0 - x, x0, height, bool(complete), width)
