@@ -205,6 +205,12 @@ class Simulation:
         """The body centre's world z, m."""
         return self._qpos[self._qz] + self._z_off
 
+    def body_state(self) -> tuple[float, float, float, float]:
+        """The body centre's (x, z, v_x, v_z) in one read (m, m/s): what a control event needs."""
+        qpos, qvel = self._qpos, self._qvel
+        return (qpos[self._qx] + self._x_off, qpos[self._qz] + self._z_off,
+                qvel[self._vx], qvel[self._vz])
+
     def body_velocity(self) -> tuple[float, float]:
         """The body centre's (v_x, v_z), m/s."""
         qvel = self._qvel

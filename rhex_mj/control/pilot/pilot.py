@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from functools import partial
 
 from rhex_mj.control.gait import TWO_PI, BuehlerClock, Gait, nearest_turn
 from rhex_mj.control.pilot import preflight
@@ -98,6 +99,7 @@ class Pilot:
         self.ctrl_dt = 0.0
         self._every = 1
         self._bodies = None  # the robot's bodies, a slice of body ids (for its angular momentum)
+        self._momentum = None  # () -> the robot's angular momentum now (``angular_momentum_y``)
         self._torso = 0
         self._next = 0
         self._out = Command()  # this event's command, being filled
@@ -141,12 +143,9 @@ class Pilot:
 
     def next_phase(self, sim) -> str:
         """Skip ahead now (the live viewer's 'next phase' key); returns the phase's label.
-
-        Walking or standing before the flight: take off here, without walking on to the planned
-        point or waiting out the settle time (the legs still trim first). Climbing: cruise at
-        this height (on toward the landing point: in front of a wall that means into it).
-        Cruising: descend here. Descent and landing finish by themselves.
-        """
+        Before the flight: take off here, trimmed, without walking on or settling. Climbing:
+        cruise at this height (in front of a wall: into it). Cruising: descend here. Descent
+        and landing finish by themselves."""
         phase = self.phase
         if phase in (Phase.WALK, Phase.STAND) and self.touchdown is None and self.refusal is None:
             self._skip_wait = True
@@ -166,6 +165,7 @@ class Pilot:
         self.ctrl_dt = self._every * sim.dt
         self._torso = sim.index.torso
         self._bodies = as_slice(robot_bodies(sim.model, self._torso))
+        self._momentum = partial(angular_momentum_y, sim.model, sim.data, self._bodies, self._torso)
         self._airborne_events = 0
         self._a_z_trim = 0.0
         self._last_battery_t = sim.time
@@ -293,7 +293,7 @@ class Pilot:
         """Thrust ramps up to take the weight off the legs; lift-off once the robot is clear of
         the ground for ``liftoff_events`` events in a row (then climbing, at once)."""
         g = self.gains
-        x, z = sim.body_x(), sim.body_height()
+        x, z, vx, vz = sim.body_state()
         clear = not sim.in_contact() and z > self.plan.surface(x) + self.air.reach_m + g.liftoff_height_m
         self._airborne_events = self._airborne_events + 1 if clear else 0
         if self._airborne_events >= g.liftoff_events:
@@ -307,9 +307,8 @@ class Pilot:
             self._set_throttle(out, 0.0)
             self._finish(sim, Phase.FAILED)
             return
-        vx = sim.body_velocity()[0]
-        self._thrust(sim, out, self._height_rate(sim), ramp=True)
-        self._steer(sim, out, vx)  # keep the speed there is
+        self._thrust(sim, out, self._height_rate(z), vz, ramp=True)
+        self._steer(sim, out, vx, vx)  # keep the speed there is
 
     def _climb(self, sim, out: Command, watch: bool = True) -> None:
         """Up to the safe height (then cruising), holding x (standing take-off) or the speed
@@ -317,38 +316,38 @@ class Pilot:
         if watch:
             self._watch_for_collision(sim)
         plan, g = self.plan, self.gains
-        self._thrust(sim, out, self._height_rate(sim))
+        x, z, vx, vz = sim.body_state()
+        self._thrust(sim, out, self._height_rate(z), vz)
         vx_cmd = (self._vx_takeoff if plan.takeoff == "walk"
-                  else g.position_gain_per_s * (self._takeoff_x - sim.body_x()))
-        if sim.body_height() >= plan.safe_z_m:
+                  else g.position_gain_per_s * (self._takeoff_x - x))
+        if z >= plan.safe_z_m:
             self._set_phase(sim, Phase.CRUISE)
-        self._steer(sim, out, vx_cmd)
+        self._steer(sim, out, vx_cmd, vx)
 
     def _cruise(self, sim, out: Command) -> None:
         """At cruise height to the landing point: hover over it (then descending), or, with a
         landing speed, descend once past it."""
         self._watch_for_collision(sim)
         plan, g = self.plan, self.gains
-        self._thrust(sim, out, self._height_rate(sim))
-        x = sim.body_x()
+        x, z, vx, vz = sim.body_state()
+        self._thrust(sim, out, self._height_rate(z), vz)
         if plan.landing_speed_mps <= 0.0:
             err = plan.descent_x_m - x
             vx_cmd = max(-g.cruise_speed_mps, min(g.cruise_speed_mps, g.position_gain_per_s * err))
-            if abs(err) < g.hover_tolerance_m and abs(sim.body_velocity()[0]) < g.hover_speed_tolerance_mps:
+            if abs(err) < g.hover_tolerance_m and abs(vx) < g.hover_speed_tolerance_mps:
                 self._set_phase(sim, Phase.DESCEND)
         else:
             vx_cmd = g.cruise_speed_mps
             if x >= plan.descent_x_m:
                 self._set_phase(sim, Phase.DESCEND)
-        self._steer(sim, out, vx_cmd)
+        self._steer(sim, out, vx_cmd, vx)
 
     def _descend(self, sim, out: Command) -> None:
         """Sink to the ground, slower the nearer it is; the first contact is the touchdown
         (then landing, at once)."""
         plan, g = self.plan, self.gains
-        x, z = sim.body_x(), sim.body_height()
+        x, z, vx, vz = sim.body_state()
         if sim.in_contact():
-            vx, vz = sim.body_velocity()
             self.touchdown = {"t": sim.time, "x": x, "z": z, "vz": vz, "vx": vx,
                               "pitch_deg": math.degrees(sim.pitch),
                               "legs": tuple(leg for leg, on in zip(LEGS, sim.legs_in_contact()) if on)}
@@ -364,10 +363,11 @@ class Pilot:
         # never sink faster than the planned share of the spare thrust can brake to the
         # touchdown rate by the ground
         v_td = g.touchdown_rate_mps
-        self._thrust(sim, out, -min(sink, math.sqrt(v_td * v_td + 2.0 * self._brake_mps2 * h)))
+        v_cmd = -min(sink, math.sqrt(v_td * v_td + 2.0 * self._brake_mps2 * h))
+        self._thrust(sim, out, v_cmd, vz)
         vx_cmd = (g.position_gain_per_s * (plan.descent_x_m - x) if plan.landing_speed_mps <= 0.0
                   else plan.landing_speed_mps)
-        self._steer(sim, out, vx_cmd)
+        self._steer(sim, out, vx_cmd, vx)
 
     def _land(self, sim, out: Command) -> None:
         """Thrust down while the legs stand up; then walk on or stay standing."""
@@ -393,17 +393,17 @@ class Pilot:
                               "phase": self.phase.label}
 
     # -- the flight laws ------------------------------------------------------------------------
-    def _height_rate(self, sim) -> float:
-        """Climb-rate command toward the cruise height, m/s."""
+    def _height_rate(self, z: float) -> float:
+        """Climb-rate command from height ``z`` toward the cruise height, m/s."""
         g = self.gains
         return max(-g.descent_rate_mps,
-                   min(g.climb_rate_mps, g.altitude_gain_per_s * (self.plan.cruise_z_m - sim.body_height())))
+                   min(g.climb_rate_mps, g.altitude_gain_per_s * (self.plan.cruise_z_m - z)))
 
-    def _thrust(self, sim, out: Command, v_cmd: float, ramp: bool = False) -> None:
-        """Vertical: climb-rate command -> acceleration -> throttle. ``ramp`` (take-off): the
-        weight comes off the legs slowly (module doc: yaw); otherwise the integral learns."""
+    def _thrust(self, sim, out: Command, v_cmd: float, vz: float, ramp: bool = False) -> None:
+        """Vertical: climb-rate command (``vz`` the climb rate now) -> acceleration -> throttle.
+        ``ramp`` (take-off): the weight comes off the legs slowly (module doc: yaw); otherwise
+        the integral learns."""
         g, air = self.gains, self.air
-        vz = sim.body_velocity()[1]
         err = v_cmd - vz
         a_z = g.climb_rate_gain_per_s * err + self._a_z_trim
         thrust = ((air.mass_kg * (GRAVITY_MPS2 + a_z) + air.drag_k * vz * abs(vz))
@@ -416,10 +416,11 @@ class Pilot:
             self._a_z_trim = max(-self._a_z_trim_max, min(self._a_z_trim_max, trim))
         self._set_throttle(out, min(1.0, max(0.0, u)))
 
-    def _steer(self, sim, out: Command, vx_cmd: float) -> None:
-        """Horizontal: speed command -> acceleration -> pitch target; then the legs hold it."""
+    def _steer(self, sim, out: Command, vx_cmd: float, vx: float) -> None:
+        """Horizontal: speed command (``vx`` the speed now) -> acceleration -> pitch target;
+        then the legs hold it."""
         g = self.gains
-        a_x = g.speed_gain_per_s * (vx_cmd - sim.body_velocity()[0])
+        a_x = g.speed_gain_per_s * (vx_cmd - vx)
         limit = self._pitch_limit
         self.pitch_target = max(-limit, min(limit, -math.atan(a_x / GRAVITY_MPS2)))
         legs = self._legs
@@ -433,8 +434,7 @@ class Pilot:
         the legs (``legs.FlightLegs``)."""
         tau = self.kp * (self.pitch_target - sim.pitch) - self.kd * sim.pitch_rate()
         w = legs.event(out, sim.time, self.ctrl_dt, tau, sim.yaw,
-                       self.throttle * self.air.max_thrust_n,
-                       lambda: angular_momentum_y(sim.model, sim.data, self._bodies, self._torso))
+                       self.throttle * self.air.max_thrust_n, self._momentum)
         if abs(w) > self.max_leg_speed:
             self.max_leg_speed = abs(w)
         if legs.momentum is not None:
@@ -478,7 +478,7 @@ class Pilot:
         if walking:
             self._gait.stop()
             self._gait = None
-        self.momentum = h0 = angular_momentum_y(sim.model, sim.data, self._bodies, self._torso)
+        self.momentum = h0 = self._momentum()
         self._legs = legs = FlightLegs(sim.time, self._set_angles(sim), walking, self.air,
                                        self.gains, h0)
         self.flywheel_speed, self.trim_residual_m = legs.flywheel_speed, legs.trim_residual_m
