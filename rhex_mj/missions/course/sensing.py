@@ -45,8 +45,9 @@ BIN_M = 0.02
 """The terrain map's resolution along x (the robot moves about 1.6 cm between two scans)."""
 DETECT_M = 0.03
 """Ground this much above or below the level the robot stands on is an obstacle."""
-MAP_BEHIND_M = 1.0
-"""The map keeps this much behind the body centre."""
+HOLE_M = 0.01
+"""A bin no ray hit, but one passed over this far below the level, has no ground at the level:
+a hole (the rays are exact: ground there would have stopped the ray)."""
 
 
 @dataclass(frozen=True)
@@ -128,6 +129,10 @@ class SensorView:
     def hits(self) -> list[tuple[str, float, float]]:
         """(sensor, x, z) of every ray that hit something within ``MAX_RANGE_M``, placed with
         the pose taken at the rays' instant (``SCAN_POSE_SENSORS``)."""
+        return [(name, x, z) for name, _, _, x, z in self.rays()]
+
+    def rays(self) -> list[tuple[str, float, float, float, float]]:
+        """(sensor, origin x, origin z, hit x, hit z) of every ray that hit within reach."""
         rot = self._rotation("rf_body_quat")
         pos = np.asarray(self.reading("rf_body_pos"), dtype=float)
         out = []
@@ -135,14 +140,19 @@ class SensorView:
             dist = float(self.reading(m.sensor)[0])
             if not 0.0 <= dist <= MAX_RANGE_M:
                 continue
-            point = pos + rot @ np.asarray(m.origin) + dist * (rot @ np.asarray(m.direction))
-            out.append((m.sensor, float(point[0]), float(point[2])))
+            origin = pos + rot @ np.asarray(m.origin)
+            point = origin + dist * (rot @ np.asarray(m.direction))
+            out.append((m.sensor, float(origin[0]), float(origin[2]), float(point[0]),
+                        float(point[2])))
         return out
 
 
 class TerrainMap:
     """Hit points gathered along x in ``BIN_M`` bins: per bin the highest point seen
-    (``height``, NaN unseen), the x of that point, and the x extent of the hits in it."""
+    (``height``, NaN unseen), the x of that point, the x extent of the hits in it, and the
+    ``ceiling``: the lowest height at which a ray passed over the bin on its way to a hit
+    further on (free space: the ground there is at most that high; +inf where none did). A bin
+    no ray hit but one passed over low is a hole's evidence."""
 
     def __init__(self, x_start_m: float, length_m: float):
         self.x0 = x_start_m
@@ -151,12 +161,19 @@ class TerrainMap:
         self.x_at_top = np.full(n, np.nan)
         self.x_lo = np.full(n, np.inf)
         self.x_hi = np.full(n, -np.inf)
+        self.ceiling = np.full(n, np.inf)
 
     def bin_of(self, x: float) -> int:
         return int(math.floor((x - self.x0) / BIN_M))
 
     def add(self, view: SensorView) -> None:
-        for _, x, z in view.hits():
+        for _, ox, oz, x, z in view.rays():
+            lo, hi = self.bin_of(min(ox, x)), self.bin_of(max(ox, x))
+            lo, hi = max(lo, 0), min(hi, len(self.height)) - (1 if x > ox else 0)
+            if hi > lo and abs(x - ox) > 1e-9:  # the bins the ray crossed before its hit
+                centres = self.x0 + (np.arange(lo, hi) + 0.5) * BIN_M
+                z_ray = oz + (z - oz) * (centres - ox) / (x - ox)
+                self.ceiling[lo:hi] = np.minimum(self.ceiling[lo:hi], z_ray)
             i = self.bin_of(x)
             if not 0 <= i < len(self.height):
                 continue
@@ -185,12 +202,6 @@ class Detection:
         return self.height_m > 0
 
 
-HOLE_BINS = 3
-"""Unseen bins in a row, with seen ground beyond them, that make a hole (a gap too narrow or
-too deep for any ray to reach its bottom): 6 cm. Flat ground the robot walks toward is seen
-bin by bin (a scan every 1.6 cm of travel, the rays' hit points swept by the body's pitch)."""
-
-
 def ground_level(tmap: TerrainMap, x: float, half_length_m: float = 0.15) -> float | None:
     """The level the robot stands on: the median of the map under its body (None: unseen)."""
     lo, hi = tmap.bin_of(x - half_length_m), tmap.bin_of(x + half_length_m)
@@ -204,60 +215,52 @@ def detect_ahead(tmap: TerrainMap, pose: tuple[float, float, float], level: floa
     """The first obstacle ahead of the body centre in the map, or None (module doc).
 
     Each bin ahead is level (seen within ``DETECT_M`` of the level the robot stands on: the
-    ground under it, ``ground_level``, unless given), high, low or unseen. The obstacle is the
-    first high or low bin, or the first ``HOLE_BINS`` unseen bins with seen ground beyond, and
-    runs until the ground is seen at the level again (its width; None while it is not). Up: the
-    near edge is the highest hit of its first bin (a face), the height the highest point seen
-    (complete once two neighbouring bins show the same top: a top seen from above). Down: the
-    near edge is the last ground hit before it, the depth the lowest point seen inside it
-    (complete once a floor, two neighbouring bins at one height, is seen)."""
+    ground under it, ``ground_level``, unless given), high, low (seen below, or unseen with a
+    ray passed over it more than ``HOLE_M`` below the level: a hole) or unknown. The obstacle
+    is the first high or low bin and runs until the ground is seen at the level again (its
+    width; None while it is not). Up: the near edge is the highest hit of its first bin (a
+    face), the height the highest point seen (complete once two neighbouring bins show the same
+    top: a top seen from above). Down: the near edge is the last ground hit before it, the depth
+    the lowest point seen or passed over inside it (complete once a floor, two bins at one
+    height, is seen)."""
     x = pose[0]
     if level is None:
         level = ground_level(tmap, x)
         if level is None:
             return None
-    h = tmap.height
+    h, ceiling = tmap.height, tmap.ceiling
     start = max(tmap.bin_of(x + 0.15), 0)
     stop = min(tmap.bin_of(x + ahead_m), len(h) - 1)
+    if stop < start:
+        return None
     seen = ~np.isnan(h[start:stop + 1])
-    if not seen.any():
+    rel = np.where(seen, h[start:stop + 1] - level, np.nan)
+    hole = ~seen & (ceiling[start:stop + 1] - level < -HOLE_M)
+    high = seen & (rel > DETECT_M)
+    low = (seen & (rel < -DETECT_M)) | hole
+    flat = seen & ~high & ~low
+    off = np.flatnonzero(high | low)
+    if off.size == 0:
         return None
-    rel = np.where(seen, h[start:stop + 1] - level, 0.0)
-    off = seen & (np.abs(rel) > DETECT_M)
-    last_seen = int(np.flatnonzero(seen)[-1])
-    first = None
-    i = 0
-    while i <= last_seen:
-        if off[i]:
-            first = i
-            break
-        if not seen[i]:
-            j = i
-            while j <= last_seen and not seen[j]:
-                j += 1
-            if j - i >= HOLE_BINS and j <= last_seen:
-                first = i
-                break
-            i = j
-            continue
-        i += 1
-    if first is None:
-        return None
-    level_after = [k for k in range(first + 1, last_seen + 1) if seen[k] and not off[k]]
-    back = level_after[0] if level_after else None
-    inside = np.arange(first, (back if back is not None else last_seen + 1))
-    heights = rel[inside][seen[inside]]
+    first = int(off[0])
+    after = np.flatnonzero(flat[first + 1:])
+    back = first + 1 + int(after[0]) if after.size else None
+    end = back if back is not None else len(seen)
     b0 = start + first
-    up = bool(off[first] and rel[first] > 0)
-    if up:
+    if high[first]:
         x0 = float(tmap.x_at_top[b0])
-        height = float(heights.max())
-        complete = int(np.sum(np.abs(heights - height) < 0.005)) >= 2
+        tops = rel[first:end][seen[first:end]]
+        height = float(tops.max())
+        complete = int(np.sum(np.abs(tops - height) < 0.005)) >= 2
     else:
-        before = [k for k in range(first - 1, -1, -1) if seen[k]]
-        x0 = float(tmap.x_hi[start + before[0]]) if before else tmap.x0 + b0 * BIN_M
-        low = heights[heights < -DETECT_M] if heights.size else heights
-        height = float(low.min()) if low.size else -DETECT_M
-        complete = low.size >= 2 and int(np.sum(np.abs(low - height) < 0.005)) >= 2
+        before = np.flatnonzero(seen[:first])
+        x0 = float(tmap.x_hi[start + before[-1]]) if before.size else tmap.x0 + b0 * BIN_M
+        region = slice(first, end)
+        depths = rel[region][seen[region] & low[region]]
+        bounds = ceiling[start + first:start + end][hole[region]] - level
+        lowest = np.concatenate([depths, bounds])
+        height = float(lowest.min())
+        complete = depths.size >= 2 and int(np.sum(np.abs(depths - depths.min()) < 0.005)) >= 2 \
+            and float(depths.min()) <= height + 1e-9
     width = float(tmap.x_lo[start + back]) - x0 if back is not None else None
     return Detection(x0 - x, x0, height, bool(complete), width)

@@ -1,0 +1,215 @@
+"""The course robot's rangefinders: read through sensordata, placed in the world exactly, sizing
+the obstacle ahead against the generator's records, and a view a planner cannot reach the
+course's geometry through."""
+
+from __future__ import annotations
+
+import gc
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from rhex_mj.control.gait import Gait
+from rhex_mj.missions import hybrid
+from rhex_mj.missions.course import sensing, terrain, walkability
+from rhex_mj.paths import MISSIONS_DIR
+from rhex_mj.physics.sim import Simulation
+
+WORLD = MISSIONS_DIR / "course.xml"
+
+
+def _walker(course: terrain.Course):
+    model = hybrid.compiled_world(WORLD, walkability.course_design(), course)
+    gait = Gait(walkability.CLOCK)
+    sim = Simulation(model, controllers=[gait])
+    gait.start(sim)
+    return sim, sensing.SensorRig(model)
+
+
+def test_the_course_robot_has_its_rangefinders_at_their_own_rate():
+    model = mujoco.MjModel.from_xml_path(str(WORLD))
+    rig = sensing.SensorRig(model)
+    assert [m.sensor for m in rig.mounts] == list(sensing.RANGEFINDERS)
+    assert rig.every_steps == 20  # 50 Hz at the 1 ms step
+    d = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, d, 0)
+    lo, _ = rig.slices["rf_range_down"]
+    values = []
+    for _ in range(60):
+        mujoco.mj_step(model, d)
+        values.append(float(d.sensordata[lo]))
+    # the downward ray reads the height of its mount above the floor (body 0.108 m, mount 0.036
+    # below the centre) and the reading changes only every 20 steps: cast at its own rate
+    assert values[-1] == pytest.approx(0.108 - 0.036, abs=0.002)
+    d.qpos[1] = 0.05  # lift the body: the ray sees it only at its next cast
+    before = float(d.sensordata[lo])
+    changes = 0
+    for _ in range(40):
+        mujoco.mj_step(model, d)
+        changes += float(d.sensordata[lo]) != before
+        before = float(d.sensordata[lo])
+    assert 1 <= changes <= 3  # 40 steps, two casts (not 40)
+
+
+def test_hits_are_on_the_ground_the_generator_laid():
+    """Each ray's hit, placed with the pose taken at the ray's instant, lies on the course's
+    surface (the generator's geometry), read at any phase of the scan."""
+    course = terrain.custom([("step", {"height": 0.07, "width": 0.0}),
+                             ("slope", {"height": 0.3, "width": 2.5})], run_m=2.0)
+    sim, rig = _walker(course)
+    errors = []
+    for _ in range(700):
+        sim.advance(7)  # 7 is prime to the scan's 20 steps: every phase of it
+        for _, x, z in rig.view(sim.data.sensordata, sim.time).hits():
+            if min(abs(x - ob.x0_m) for ob in course.obstacles) > 0.01:  # not on an edge's face
+                errors.append(abs(z - course.surface(x)))
+    assert len(errors) > 1000
+    assert max(errors) < 1e-6
+
+
+def _check_edge(det: sensing.Detection, true_distance_m: float) -> None:
+    """An edge up is seen on its face (within 2.5 cm); an edge down is the last ground seen
+    before it: never beyond the true edge, at most 5 cm short of it."""
+    if det.up:
+        assert det.distance_m == pytest.approx(true_distance_m, abs=0.025)
+    else:
+        assert true_distance_m - 0.05 <= det.distance_m <= true_distance_m + 0.005
+
+
+CASES = [  # (kind, dims, what the rays can size of it)
+    ("step", {"height": 0.07, "width": 0.0}, "height"),
+    ("step", {"height": -0.12, "width": 0.0}, "height"),
+    ("gap", {"height": -1.0, "width": 0.12}, "width"),  # the widest the legs cross
+    ("gap", {"height": -1.0, "width": 0.6}, "width"),
+    ("pond", {"height": -1.0, "width": 2.0}, "water"),
+    ("wall", {"height": 0.6, "width": 0.3}, "face"),
+    ("cliff", {"height": 0.5, "width": 0.0}, "face"),
+    ("cliff", {"height": -0.6, "width": 0.0}, "height"),
+]
+
+
+@pytest.mark.parametrize("kind, dims, sized", CASES, ids=lambda c: str(c))
+def test_detect_ahead_sizes_the_obstacle_the_generator_recorded(kind, dims, sized):
+    course = terrain.custom([(kind, dims)], run_m=3.0)
+    ob = course.obstacles[0]
+    sim, rig = _walker(course)
+    tmap = sensing.TerrainMap(-terrain.BEHIND_START_M, course.length_m + 5)
+    seen = None
+    while sim.time < 12:
+        sim.advance(rig.every_steps)
+        view = rig.view(sim.data.sensordata, sim.time)
+        tmap.add(view)
+        if ob.x0_m - view.pose()[0] <= 0.4:
+            seen = (view.pose(), sensing.detect_ahead(tmap, view.pose()))
+            break
+    assert seen is not None, "the robot never came within 0.4 m"
+    (x, _, _), det = seen
+    assert det is not None
+    _check_edge(det, ob.x0_m - x)
+    assert det.up == (ob.height_m > 0)
+    if sized == "height":
+        assert det.height_complete and det.height_m == pytest.approx(ob.height_m, abs=0.005)
+    elif sized == "width":  # a gap's bottom is out of sight; its far side is not
+        assert det.width_m == pytest.approx(ob.width_m, abs=0.025)
+        assert not det.height_complete and det.height_m <= -sensing.HOLE_M
+    elif sized == "water":  # the rays see the water's surface (drawn, so visible to them)
+        assert det.height_complete
+        assert det.height_m == pytest.approx(-terrain.WATER_BELOW_M, abs=0.005)
+        assert det.width_m == pytest.approx(ob.width_m, abs=0.025)
+    else:  # a face seen from the front: a bound no higher than the top, flagged as a bound
+        assert not det.height_complete
+        assert 0.3 < det.height_m <= ob.height_m + 1e-6
+
+
+def test_detections_on_generated_courses_match_the_records():
+    """On generated courses, the detection of each obstacle's near edge when the robot is first
+    0.3-0.5 m from it, walking open loop: the edge (``_check_edge``); a step's height, a pond's
+    water within 5 mm. Gaps the legs cross anyway (narrower than ``WALKABLE.gap_m``) are not
+    asked for: a ray 10 cm up barely dips into them. Checked until the robot stops (walking open
+    loop, it may fall at a feature beyond the legs)."""
+    checked = 0
+    for seed in (1, 4, 7):
+        course = terrain.generate(seed, 0.3, 25.0)
+        sim, rig = _walker(course)
+        tmap = sensing.TerrainMap(-terrain.BEHIND_START_M, course.length_m + 5)
+        pending = [ob for ob in course.obstacles  # what a planner must see (a narrower gap
+                   if ob.kind in ("step", "pond", "wall", "cliff")  # the legs cross anyway)
+                   or (ob.kind == "gap" and ob.width_m >= terrain.WALKABLE.gap_m)]
+        while pending and sim.time < 30:
+            sim.advance(rig.every_steps)
+            view = rig.view(sim.data.sensordata, sim.time)
+            tmap.add(view)
+            x = view.pose()[0]
+            ob = pending[0]
+            if ob.x0_m - x < 0.3:
+                pending.pop(0)  # passed without a look (too close already)
+                continue
+            if ob.x0_m - x > 0.5:
+                continue
+            behind = [o for o in course.obstacles if o.x1_m < x]
+            if behind and x - behind[-1].x1_m < 0.5:
+                pending.pop(0)  # the ground under the robot is not one level yet
+                continue
+            det = sensing.detect_ahead(tmap, view.pose())
+            if ob.kind == "step" and abs(ob.height_m) <= sensing.DETECT_M:
+                pending.pop(0)
+                continue
+            assert det is not None, f"seed {seed}: nothing seen {ob.x0_m - x:.2f} m before {ob}"
+            _check_edge(det, ob.x0_m - x)
+            if ob.kind == "step" and det.height_complete:
+                assert det.height_m == pytest.approx(ob.height_m, abs=0.005), (seed, ob)
+            if ob.kind == "pond":
+                assert det.height_m == pytest.approx(-terrain.WATER_BELOW_M, abs=0.005)
+            checked += 1
+            pending.pop(0)
+    assert checked >= 3, f"only {checked} obstacles were looked at"
+
+
+# -- what a sensing planner can reach ----------------------------------------------------------
+
+FORBIDDEN = (mujoco.MjModel, mujoco.MjData, mujoco.MjSpec, Simulation, terrain.Course,
+             terrain.CourseObstacle, terrain.Box)
+
+
+def _reachable(root, limit: int = 10000) -> list:
+    """Every object reachable from ``root`` through references (gc's referents)."""
+    seen, todo, out = set(), [root], []
+    while todo and len(out) < limit:
+        obj = todo.pop()
+        if id(obj) in seen or isinstance(obj, type):
+            continue
+        seen.add(id(obj))
+        out.append(obj)
+        todo.extend(gc.get_referents(obj))
+    return out
+
+
+def test_a_planner_given_the_sensor_view_cannot_reach_the_course_geometry():
+    course = terrain.generate(7, 0.6, 30.0)
+    sim, rig = _walker(course)
+    sim.advance(500)
+    view = rig.view(sim.data.sensordata, sim.time)
+    # nothing of the model, the data, the simulation or the course is reachable from the view
+    # (or from the rig a planner might be handed with it)
+    for root in (view, rig):
+        found = [type(o).__name__ for o in _reachable(root) if isinstance(o, FORBIDDEN)]
+        assert not found, f"{type(root).__name__} reaches {found}"
+    # its numbers are a frozen copy: not MuJoCo's buffer, not writable, unchanged by stepping
+    data = view.reading("body_pos")
+    assert not np.shares_memory(data, sim.data.sensordata)
+    with pytest.raises(ValueError):
+        data[0] = 0.0
+    before = data.copy()
+    sim.advance(200)
+    np.testing.assert_array_equal(view.reading("body_pos"), before)
+    # and what it says is the robot's own state
+    x, z, pitch = view.pose()
+    assert x == pytest.approx(float(before[0]))
+    assert math.isfinite(z) and abs(pitch) < math.pi
+
+
+def test_the_view_refuses_a_model_without_the_rangefinders():
+    with pytest.raises(ValueError, match="no sensor 'rf_body_pos'"):
+        sensing.SensorRig(mujoco.MjModel.from_xml_path(str(MISSIONS_DIR / "pond.xml")))
