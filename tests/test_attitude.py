@@ -144,3 +144,16 @@ def test_without_roll_control_the_same_flight_rolls_over_at_once():
     sim, pilot, log, _ = wall_like_flight("none", 0.002, Wind(), seconds=2.0)
     assert np.abs(log["roll_deg"]).max() > 90.0
     assert log["z"].max() < 1.0
+
+
+def test_allocate_turns_a_torque_into_vane_deflections_and_a_yaw_split():
+    model, built = build_model3d(selected_design(), RollDesign("vanes"), ROBOT_XML)
+    sim = Simulation3D(model, forces_of(model, built))
+    ctrl = AttitudeController(sim, built, target=(0.0, 0.0, 1.0))
+    thrust = 40.0
+    out = ctrl.allocate((0.05, -0.02, 0.01), thrust, Command3D())
+    per_rad = built.vanes.gain_per_rad * thrust * built.part.below_centre_m
+    assert out.vanes == pytest.approx((0.05 / per_rad, -0.02 / per_rad))
+    assert out.yaw_split == pytest.approx(0.01 / (built.yaw_pairs[0] * thrust))
+    big = ctrl.allocate((5.0, 0.0, 0.0), thrust, Command3D())
+    assert big.vanes[0] == pytest.approx(built.vanes.limit_rad)

@@ -150,32 +150,43 @@ class AttitudeController:
         tau = (self.inertia[0] * roll_acc, self.inertia[1] * pitch_acc, self.inertia[2] * yaw_acc)
         self.torque_demand = tau
         out = Command3D(throttle=throttle)
-        thrust_now = throttle * full
-        if thrust_now > 0 and self._yaw_k > 0:
-            out.yaw_split = max(-1.0, min(1.0, tau[2] / (self._yaw_k * thrust_now)))
+        self.allocate(tau, throttle * full, out)
+        return out
+
+    def allocate(self, torque_nm: tuple[float, float, float], thrust_n: float,
+                 out: Command3D) -> Command3D:
+        """Turn a body torque demand (roll, pitch nose up, yaw; N m) at ``thrust_n`` into the
+        design's actuator commands, written into ``out``: the yaw split of the contra-rotating
+        pair, and the vanes' deflections or the slider's set-point (nothing for "none"). A
+        pilot with its own attitude laws (the planar pilot's pitch through the legs, say) can
+        call this alone for the roll it cannot make."""
+        dt = self.dt
+        if thrust_n > 0 and self._yaw_k > 0:
+            out.yaw_split = max(-1.0, min(1.0, torque_nm[2] / (self._yaw_k * thrust_n)))
         part = self.part
-        if part is not None and thrust_now > 0:
-            if part.kind == "vanes":
-                vanes = self.built.vanes
-                lever = part.below_centre_m  # from the torso origin, where the torque demand acts
-                per_rad = vanes.gain_per_rad * thrust_now * lever
-                lim = vanes.limit_rad
-                want = (tau[0] / per_rad, tau[1] / per_rad)
-                out.vanes = (max(-lim, min(lim, want[0])), max(-lim, min(lim, want[1])))
-                self._saturated = [0 if abs(w) <= lim else (1 if w > 0 else -1) for w in want]
-                k_t = vanes.gain_per_rad * thrust_now
-                a = dt / PUSH_FILTER_S
-                old = self._vane_push or (0.0, 0.0)
-                self._vane_push = (old[0] + a * (k_t * out.vanes[0] - old[0]),
-                                   old[1] + a * (k_t * out.vanes[1] - old[1]))
-            elif part.kind == "slider":
-                travel = part.travel_mm / 1000.0
-                # a positive roll torque wants the centre of mass toward -y: the packs to -y
-                want = -tau[0] * self.mass_kg / (thrust_now * self._packs_kg)
-                step_m = part.speed_mmps / 1000.0 * dt
-                self._slider += max(-step_m, min(step_m, want - self._slider))
-                self._slider = max(-travel, min(travel, self._slider))
-                out.slider_m = self._slider
+        if part is None or thrust_n <= 0:
+            return out
+        if part.kind == "vanes":
+            vanes = self.built.vanes
+            lever = part.below_centre_m  # from the torso origin, where the torque demand acts
+            per_rad = vanes.gain_per_rad * thrust_n * lever
+            lim = vanes.limit_rad
+            want = (torque_nm[0] / per_rad, torque_nm[1] / per_rad)
+            out.vanes = (max(-lim, min(lim, want[0])), max(-lim, min(lim, want[1])))
+            self._saturated = [0 if abs(w) <= lim else (1 if w > 0 else -1) for w in want]
+            k_t = vanes.gain_per_rad * thrust_n
+            a = dt / PUSH_FILTER_S
+            old = self._vane_push or (0.0, 0.0)
+            self._vane_push = (old[0] + a * (k_t * out.vanes[0] - old[0]),
+                               old[1] + a * (k_t * out.vanes[1] - old[1]))
+        elif part.kind == "slider":
+            travel = part.travel_mm / 1000.0
+            # a positive roll torque wants the centre of mass toward -y: the packs to -y
+            want = -torque_nm[0] * self.mass_kg / (thrust_n * self._packs_kg)
+            step_m = part.speed_mmps / 1000.0 * dt
+            self._slider += max(-step_m, min(step_m, want - self._slider))
+            self._slider = max(-travel, min(travel, self._slider))
+            out.slider_m = self._slider
         return out
 
 
