@@ -239,11 +239,6 @@ class CourseWatch:
                 break
             r.crossed_by = "fly" if self.sequence.flying else "walk"
             self._next_record += 1
-        pitch = math.degrees(float(sim.data.qpos[sim.index.qpos_pitch]))  # nose up +
-        if abs(pitch) > self.ok.max_abs_pitch_deg:
-            self._fail(sim, f"fell over (pitch {pitch:+.0f} deg at t = {t:.1f} s, x = {x:.2f} m)",
-                       self.near(x))
-            return
         for r in self._ponds:  # the water: any robot point below its surface over the pond
             ob = r.obstacle
             if ob.x0_m - self.reach <= x <= ob.x1_m + self.reach:
@@ -258,6 +253,12 @@ class CourseWatch:
             if z < min(here.ground_before_m, here.ground_after_m) - self.ok.fall_below_m:
                 self._fail(sim, f"fell in (t = {t:.1f} s, body {z:.2f} m up)", here)
                 return
+        # tipping comes after the water and the gaps: falling into one tips the robot too
+        pitch = math.degrees(float(sim.data.qpos[sim.index.qpos_pitch]))  # nose up +
+        if abs(pitch) > self.ok.max_abs_pitch_deg:
+            self._fail(sim, f"fell over (pitch {pitch:+.0f} deg at t = {t:.1f} s, x = {x:.2f} m)",
+                       self.near(x))
+            return
         pilot = self.sequence.pilot
         if pilot is not None and (pilot.failure or pilot.refusal):
             flight_first = self.course.next_obstacle(pilot.plan.takeoff_x_m)

@@ -60,6 +60,9 @@ BEHIND_START_M = 2.0
 """Ground behind the start."""
 FLOOR_DEPTH_M = 1.0
 """Gaps, ponds and ravines go this far below the ground around them."""
+MIN_THICKNESS_M = 0.3
+"""Ground boxes reach at least this far down (below the floor plane if need be): a leg pressed
+a centimetre into a box a few centimetres thick is pushed out of its bottom, and sticks."""
 WATER_BELOW_M = 0.3
 """A pond's water surface is this far below its banks."""
 
@@ -83,12 +86,12 @@ class Walkable:
     step_up_m: float = 0.07  # 0.08: two starts in five pitch past 45 deg
     step_down_m: float = 0.15  # 0.20: four in five pitch past 45 deg going down
     gap_m: float = 0.12  # 0.15: two in five drop a leg pair in and tumble
-    bump_m: float = 0.04  # a rough patch of bumps this high (0.6-1 of it); 0.05 stops one start
+    bump_m: float = 0.07  # rounded bumps this high (0.6-1 of it); 0.08 tumbles one start
     slope_up_deg: float = 10.0  # 13 deg: the feet slip, too little progress
     slope_down_deg: float = 15.0  # 18 deg: the body yaws round (the planar model's yaw)
 
 
-BEYOND = {"step_up_m": 0.08, "step_down_m": 0.20, "gap_m": 0.15, "bump_m": 0.05,
+BEYOND = {"step_up_m": 0.08, "step_down_m": 0.20, "gap_m": 0.15, "bump_m": 0.08,
           "slope_up_deg": 13.0, "slope_down_deg": 18.0}
 """Sizes just past each limit at which the measurement failed (some or all starts)."""
 
@@ -335,7 +338,7 @@ def feature_dims(kind: str, size: float, up: bool, rng: np.random.Generator) -> 
     leg; ranges after legged_gym's (step 0.05 + 0.18 d, gap up to 1 m at d = 1)."""
     sign = 1.0 if up else -1.0
     if kind == "rough":
-        return {"height": 0.01 + 0.06 * size, "width": float(rng.uniform(1.5, 3.0))}
+        return {"height": 0.01 + 0.10 * size, "width": float(rng.uniform(1.5, 3.0))}
     if kind == "slope":
         run = float(rng.uniform(1.5, 3.0))
         return {"height": sign * min(0.8, run * math.tan(math.radians(3.0 + 20.0 * size))),
@@ -381,10 +384,12 @@ class _Layer:
         floor = min(c[2] for c in self.columns)
         if any(ob.kind in ("gap", "ravine", "pond") for ob in self.obstacles):
             floor = min(floor, min(ob.ground_before_m for ob in self.obstacles) - FLOOR_DEPTH_M)
-        boxes = [Box(f"course_{i:02d}", c[0], c[1], c[2], c[2], floor, "ground")
+        boxes = [Box(f"course_{i:02d}", c[0], c[1], c[2], c[2],
+                     min(floor, c[2] - MIN_THICKNESS_M), "ground")
                  for i, c in enumerate(self.columns) if c[2] > floor]
-        extra = [Box(b.name, b.x0, b.x1, b.top0, b.top1, max(floor, b.bottom), b.material,
-                     b.collides) for b in self.extra]
+        extra = [Box(b.name, b.x0, b.x1, b.top0, b.top1,
+                     max(floor, b.bottom) if b.bottom > -math.inf else floor, b.material,
+                     b.collides, b.rounded) for b in self.extra]
         return Course(seed, difficulty, length_m, tuple(boxes + extra), tuple(self.obstacles),
                       floor, walkable)
 
@@ -423,8 +428,10 @@ def generate(seed: int, difficulty: float, length_m: float,
     return lay.course(seed, d, length_m, walkable)
 
 
-MIN_RUN_M = 1.5
-"""The shortest flat run between two features (at difficulty 1): room to land and take off."""
+MIN_RUN_M = 2.0
+"""The flat run between two features at difficulty 1 is 0.8-1.4 times this (at 0, two metres
+more): about half the runs leave room to land and take off again (``pilot.min_flat_between_m``
+= 2 m), so a hard course is several flights, not one."""
 
 
 def custom(features, length_m: float | None = None, run_m: float = 3.0,

@@ -1,0 +1,286 @@
+"""The seeded obstacle course (issue 12): generation, its geometry in MuJoCo and as a written
+world XML, the walkable limits re-measured, the course mission, and the hips' draw on the charge."""
+
+from __future__ import annotations
+
+import math
+import os
+import xml.etree.ElementTree as ET
+
+import mujoco
+import numpy as np
+import pytest
+
+from rhex_mj.control.gait import Gait
+from rhex_mj.errors import run_cli
+from rhex_mj.hardware.charge import (HIP_DRIVE_EFFICIENCY, Charge, HipMeter, hip_power_w,
+                                     pack_energy_j)
+from rhex_mj.missions import hybrid
+from rhex_mj.missions.course import mission as course_mission
+from rhex_mj.missions.course import terrain, walkability
+from rhex_mj.missions.registry import run_mission
+from rhex_mj.missions.spec import MissionSpec
+from rhex_mj.paths import MISSIONS_DIR, SCENE_XML
+from rhex_mj.physics.forces import GRAVITY_MPS2
+from rhex_mj.physics.model import load_model, robot_mass
+from rhex_mj.physics.sim import Simulation
+
+WORLD = MISSIONS_DIR / "course.xml"
+
+
+# -- generation --------------------------------------------------------------------------------
+
+def test_a_seed_lays_the_same_course_and_another_seed_another():
+    a, b = terrain.generate(7, 0.6, 40.0), terrain.generate(7, 0.6, 40.0)
+    assert a == b
+    assert terrain.generate(8, 0.6, 40.0).obstacles != a.obstacles
+
+
+@pytest.mark.parametrize("difficulty", [0.0, 0.3, 0.6, 1.0])
+def test_a_course_starts_and_ends_on_flat_ground_with_its_features_in_order(difficulty):
+    for seed in range(5):
+        c = terrain.generate(seed, difficulty, 40.0)
+        assert c.obstacles, "a course has features"
+        assert c.obstacles[0].x0_m >= terrain.START_FLAT_M - 1e-9
+        assert c.obstacles[-1].x1_m <= c.length_m - terrain.FINISH_FLAT_M + 1e-9
+        assert c.surface(0.0) == 0.0
+        xs = np.linspace(c.obstacles[-1].x1_m + 0.05, c.length_m + 1.0, 50)
+        assert np.ptp(c.surface(xs)) == 0.0  # flat to the finish and beyond
+        for before, after in zip(c.obstacles, c.obstacles[1:]):
+            assert before.x1_m <= after.x0_m
+            assert after.ground_before_m == pytest.approx(before.ground_after_m)
+        for ob in c.obstacles:  # each record says the ground the course has
+            assert c.surface(ob.x0_m - 0.01) == pytest.approx(ob.ground_before_m)
+            assert c.surface(ob.x1_m + 0.01) == pytest.approx(ob.ground_after_m)
+
+
+def test_difficulty_scales_how_much_must_be_flown():
+    """Over 20 seeds of 40 m: at 0 the legs cross everything; the share beyond the legs grows
+    with difficulty; at 1 a course needs several flights of the oracle."""
+    share, flights = [], []
+    for d in (0.0, 0.3, 0.6, 1.0):
+        courses = [terrain.generate(s, d, 40.0) for s in range(20)]
+        n = sum(len(c.obstacles) for c in courses)
+        share.append(sum(c.flights_needed for c in courses) / n)
+        flights.append(np.mean([len(course_mission.oracle_flights(c, 2.0)) for c in courses]))
+    assert share[0] == 0.0 and flights[0] == 0.0
+    assert share == sorted(share) and share[-1] > 0.5
+    assert flights[-1] >= 3.0
+
+
+def test_records_say_walkable_by_the_measured_limits():
+    w = terrain.WALKABLE
+    c = terrain.custom([("step", {"height": w.step_up_m, "width": 0}),
+                        ("step", {"height": terrain.BEYOND["step_up_m"], "width": 0}),
+                        ("gap", {"height": -1.0, "width": w.gap_m}),
+                        ("gap", {"height": -1.0, "width": terrain.BEYOND["gap_m"]}),
+                        ("pond", {"height": -1.0, "width": 1.0}),
+                        ("wall", {"height": 0.3, "width": 0.3})])
+    assert [ob.walkable_by_legs for ob in c.obstacles] == [True, False, True, False, False, False]
+
+
+# -- in MuJoCo -----------------------------------------------------------------------------------
+
+def _model(course):
+    spec = mujoco.MjSpec.from_file(str(WORLD))
+    course.add_to(spec)
+    return spec.compile()
+
+
+def test_the_compiled_course_is_the_ground_the_records_describe():
+    """Rays cast straight down in the compiled world land on ``Course.surface``: boxes, ramps,
+    rounded bumps and the floor where each was laid (the water lets rays through to the pond
+    floor for collision, so it is drawn only and skipped here)."""
+    course = terrain.custom([("rough", {"height": 0.04, "width": 2.0}),
+                             ("slope", {"height": 0.5, "width": 2.5}),
+                             ("gap", {"height": -1.0, "width": 0.4}),
+                             ("pond", {"height": -1.0, "width": 1.5}),
+                             ("wall", {"height": 0.8, "width": 0.3}),
+                             ("slope", {"height": -0.4, "width": 2.0}),
+                             ("cliff", {"height": -0.5, "width": 0.0})])
+    m = _model(course)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    water = [i for i in range(m.ngeom) if m.geom(i).name.endswith("_water")]
+    group = np.ones(6, np.uint8)
+    worst = 0.0
+    for x in np.linspace(-1.0, course.length_m, 2000):
+        if min(abs(x - b) for ob in course.obstacles for b in (ob.x0_m, ob.x1_m)) < 0.003:
+            continue  # on an edge
+        geom = np.zeros(1, np.int32)
+        # from high above, ignoring the robot (its body) and the drawn water
+        dist = mujoco.mj_ray(m, d, np.array([x, 0.5, 5.0]), np.array([0, 0, -1.0]), group, 1,
+                             -1, geom)
+        if geom[0] in water:
+            continue
+        worst = max(worst, abs((5.0 - dist) - course.surface(x)))
+    assert worst < 1e-6
+
+
+def test_a_course_written_as_a_world_xml_opens_from_another_folder(tmp_path, monkeypatch):
+    course = terrain.generate(7, 0.6, 40.0)
+    path = course.world_xml(tmp_path / "worlds" / "seed7.xml")
+    text = path.read_text()
+    root = ET.fromstring(text)  # strict XML (dm_control's reader refuses a comment with --)
+    assert root.tag == "mujoco" and "--" not in "".join(
+        c.text or "" for c in ET.fromstring(text).iter() if c.tag is ET.Comment)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    written = mujoco.MjModel.from_xml_path(os.path.relpath(path))  # as mujoco.viewer opens it
+    built = _model(course)
+    assert written.ngeom == built.ngeom and written.nsensor == built.nsensor
+    np.testing.assert_allclose(written.geom_size, built.geom_size, atol=1e-8)
+    np.testing.assert_allclose(written.geom_pos, built.geom_pos, atol=1e-8)
+    np.testing.assert_allclose(written.geom_quat, built.geom_quat, atol=1e-8)
+    d = mujoco.MjData(written)
+    mujoco.mj_resetDataKeyframe(written, d, 0)
+    mujoco.mj_step(written, d, 200)
+    assert np.isfinite(d.qpos).all()
+
+
+def test_a_course_costs_little_more_a_step_than_flat_ground():
+    """Steps per wall second on a 40 m course at difficulty 1 against the flat scene, walking
+    (the same gait): the boxes only cost where the robot is near them."""
+    def steps_per_s(model):
+        gait = Gait(walkability.CLOCK)
+        sim = Simulation(model, controllers=[gait])
+        gait.start(sim)
+        import time
+        t0 = time.perf_counter()
+        sim.advance(4000)
+        return 4000 / (time.perf_counter() - t0)
+    course = terrain.generate(3, 1.0, 40.0)
+    flat = max(steps_per_s(load_model(SCENE_XML)) for _ in range(2))
+    on_course = max(steps_per_s(_model(course)) for _ in range(2))
+    assert on_course > 0.4 * flat, f"{1e6 / on_course:.1f} us a step against {1e6 / flat:.1f}"
+
+
+# -- the walkable limits ---------------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_the_walkable_limits_hold_and_the_next_size_fails():
+    """Each ``Walkable`` figure: every one of five starts crosses at it; at ``BEYOND`` at least
+    one does not (about 11 s: 60 walks of 10 s)."""
+    result = walkability.measure()
+    assert result == {k: (True, True) for k in terrain.BEYOND}, result
+
+
+# -- the mission -------------------------------------------------------------------------------
+
+def test_the_course_mission_walks_an_easy_course_and_names_every_obstacle():
+    summary, log, sim = run_mission("course", {"course.seed": 2, "course.difficulty": 0.0})
+    assert summary["success"], summary["failure_reason"]
+    assert summary["flights"] == 0 and summary["planner"] == "oracle"
+    assert summary["course_length_m"] == 40.0
+    assert summary["distance_m"] >= 40.0
+    assert summary["obstacles"] and all(o["ok"] and o["crossed_by"] == "walk"
+                                        for o in summary["obstacles"])
+    assert set(summary["obstacles"][0]) >= {"kind", "x0_m", "x1_m", "height_m", "crossed_by", "ok"}
+    # the charge paid for the walk only: the hips' energy over the packs' usable energy
+    ms = sim.mission
+    assert summary["battery_used_fraction"] == pytest.approx(
+        summary["walking_energy_j"] / pack_energy_j(ms.design), rel=1e-9)
+
+
+def test_the_oracle_flies_what_the_legs_cannot_and_walk_fails_at_it():
+    flown, _, _ = run_mission("course", {"course.seed": 0, "course.difficulty": 1.0})
+    assert flown["success"], flown["failure_reason"]
+    assert flown["flights"] == flown["flights_planned"] >= 1
+    for o in flown["obstacles"]:
+        assert o["ok"]
+        if not o["walkable_by_legs"]:
+            assert o["crossed_by"] == "fly", o
+    walked, _, _ = run_mission("course", {"course.seed": 0, "course.difficulty": 1.0,
+                                          "pilot.planner": "walk"})
+    assert not walked["success"] and walked["flights"] == 0
+    first = next(o for o in walked["obstacles"] if not o["walkable_by_legs"])
+    name = terrain.CourseObstacle(first["kind"], first["x0_m"], first["x1_m"], first["height_m"],
+                                  False).describe()
+    assert name in walked["failure_reason"]
+    assert walked["distance_m"] < first["x1_m"]
+    # flying costs charge: the fans' share dwarfs the hips'
+    assert flown["battery_used_fraction"] > 10 * walked["battery_used_fraction"]
+
+
+def test_the_command_runs_a_course_and_refuses_a_typo(tmp_path, capsys):
+    from rhex_mj.mission import main
+
+    out = tmp_path / "c.json"
+    assert run_cli(main, ["course", "--set", "course.seed=7", "--set", "course.difficulty=0.3",
+                          "--quiet", "--json", str(out), "--seconds", "5"]) == 0
+    assert out.is_file()
+    assert run_cli(main, ["course", "--set", "course.sed=7"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "did you mean course.seed?" in err
+    assert run_cli(main, ["course", "--set", "course.difficulty=1.5"]) == 2
+    assert "course.difficulty must be between 0 and 1" in capsys.readouterr().err
+
+
+def test_oracle_flights_join_obstacles_without_room_to_land_between():
+    c = terrain.custom([("pond", {"height": -1.0, "width": 1.0}),
+                        ("step", {"height": 0.03, "width": 0.0}),
+                        ("wall", {"height": 0.8, "width": 0.3})], run_m=1.0)
+    assert course_mission.oracle_flights(c, 2.0) == [course_mission.Flight(0, 2)]
+    spread = terrain.custom([("pond", {"height": -1.0, "width": 1.0}),
+                             ("step", {"height": 0.03, "width": 0.0}),
+                             ("wall", {"height": 0.8, "width": 0.3})], run_m=3.0)
+    assert course_mission.oracle_flights(spread, 2.0) == [course_mission.Flight(0, 0),
+                                                          course_mission.Flight(2, 2)]
+    spec = MissionSpec.load("course")
+    plan = course_mission.flight_plan(c, course_mission.Flight(0, 2), spec, 0.2)
+    assert plan.takeoff_x_m == pytest.approx(c.obstacles[0].x0_m - spec.pilot.takeoff_before_edge_m)
+    assert plan.descent_x_m == pytest.approx(c.obstacles[2].x1_m + spec.pilot.land_beyond_edge_m)
+    top = 0.8 + 0.03  # the wall on the stepped-up ground
+    assert plan.cruise_z_m == pytest.approx(top + 0.2 + spec.pilot.cruise_height_m)
+
+
+# -- the hips' draw ----------------------------------------------------------------------------
+
+def test_hip_power_counts_driving_only_over_the_efficiency():
+    assert hip_power_w([1.0, -1.0, 2.0], [3.0, 3.0, -1.0]) == pytest.approx(3.0 / HIP_DRIVE_EFFICIENCY)
+    assert hip_power_w([0.5], [4.0], efficiency=1.0) == pytest.approx(2.0)
+
+
+def test_the_hip_meter_integrates_tau_omega_and_the_charge_pays_it():
+    """The meter at 250 Hz against the same power summed at every 1 ms step (from
+    qfrc_actuator and qvel, independently): within 1 %; the charge goes down by energy over
+    the packs' usable energy; the walk's cost of transport is the figure reported."""
+    model = load_model(SCENE_XML)
+    gait = Gait(walkability.CLOCK)
+    charge = Charge(60.0, usable_energy_j=1.0e5)
+    meter = HipMeter(charge)
+    sim = Simulation(model, controllers=[gait, meter])
+    gait.start(sim)
+    meter.start(sim)
+    exact = 0.0
+    dof = sim.index.hip_dof
+    for _ in range(5000):
+        sim.advance(1)
+        tau, omega = sim.data.qfrc_actuator[dof], sim.data.qvel[dof]
+        exact += float(np.clip(tau * omega, 0, None).sum()) / HIP_DRIVE_EFFICIENCY * sim.dt
+    assert meter.energy_j == pytest.approx(exact, rel=0.01)
+    assert charge.used == pytest.approx(meter.energy_j / 1.0e5, rel=1e-12)
+    speed = sim.body_x() / sim.time
+    cot = meter.energy_j / sim.time / (robot_mass(model, sim.index) * GRAVITY_MPS2 * speed)
+    assert 0.3 < cot < 5.0, cot  # legged robots of this size: about 1-3 (RHex ~2.5)
+
+
+def test_the_charge_runs_out_walking_and_says_when():
+    charge = Charge(60.0, usable_energy_j=100.0)
+    assert charge.draw_energy(60.0, now_s=1.0)
+    assert not charge.draw_energy(60.0, now_s=2.0)
+    assert charge.exhausted and charge.exhausted_at_s == 2.0
+    with pytest.raises(Exception, match="usable_energy_j"):
+        Charge(60.0).draw_energy(1.0)
+
+
+def test_pack_energy_is_capacity_voltage_and_the_usable_share():
+    spec = MissionSpec.load("course")
+    design = hybrid.design_from(spec)
+    from rhex_mj.hardware.parts import resolve
+
+    pack = resolve(design).battery
+    assert pack_energy_j(design) == pytest.approx(
+        design.batteries * pack.capacity_mah * 3.6 * pack.voltage_v * 0.8)
+    assert math.isfinite(pack_energy_j(design))
