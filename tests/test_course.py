@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 import xml.etree.ElementTree as ET
 
 import mujoco
@@ -146,7 +147,6 @@ def test_a_course_costs_little_more_a_step_than_flat_ground():
         gait = Gait(walkability.CLOCK)
         sim = Simulation(model, controllers=[gait])
         gait.start(sim)
-        import time
         t0 = time.perf_counter()
         sim.advance(4000)
         return 4000 / (time.perf_counter() - t0)
