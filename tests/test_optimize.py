@@ -31,7 +31,7 @@ from rhex_mj.missions import registry
 from rhex_mj.optimize import main
 from rhex_mj.studies.optimize import hypervolume, load_study, non_dominated, optimize
 from rhex_mj.studies.optimize.engine import lhs_spec
-from rhex_mj.studies.sweep.plan import _sample_points
+from rhex_mj.studies.sweep.plan import sample_points
 
 ROOT = Path(__file__).resolve().parents[1]
 MIN_SPEED = 0.5
@@ -70,6 +70,11 @@ def study_file(tmp_path: Path, text: str = GROUND_STUDY, name: str = "study.toml
 def read_csv(path: Path) -> list[dict]:
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))
+
+
+def spec_names(path: Path) -> set[str]:
+    """The study's variables: the parameters every whole design has."""
+    return set(load_study(path, check_fields=False).distributions)
 
 
 def load(out: Path, name: str = "ground_test") -> optuna.Study:
@@ -111,7 +116,7 @@ def test_two_objective_study_writes_outputs_and_a_feasible_front(tmp_path):
 
     # the comparison flew the sweep engine's Latin hypercube of the same budget
     lhs = read_csv(out / "lhs.csv")
-    points = _sample_points(lhs_spec(spec, 10, spec.seed))
+    points = sample_points(lhs_spec(spec, 10, spec.seed))
     assert len(lhs) == 10 == len(points)
     assert [float(r["gait.period_s"]) for r in lhs] == [p["gait.period_s"] for p in points]
     hv = result.comparison.hypervolume
@@ -172,14 +177,14 @@ def test_interrupted_study_keeps_finished_trials(tmp_path, sig, rc):
     seen = 0
     deadline = time.monotonic() + 60
     try:
-        while time.monotonic() < deadline and seen < 4:
+        # Watch the runs' table, not the study: a reader polling the SQLite file can hold the
+        # lock the study's writer waits for. Each trial here is one run (one mission).
+        runs = out / "runs.jsonl"
+        while time.monotonic() < deadline and seen < 4 and proc.poll() is None:
             time.sleep(0.2)
-            if (out / "study.db").exists():
-                try:
-                    seen = len(load(out).get_trials(states=(optuna.trial.TrialState.COMPLETE,)))
-                except Exception:  # noqa: BLE001 - the study is still being made
-                    seen = 0
-        assert seen >= 4, "the study did not get going"
+            if runs.exists():
+                seen = sum(1 for line in runs.read_text().splitlines() if line.endswith("}"))
+        assert seen >= 4, f"the study did not get going: {proc.poll()=}"
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=30)
     finally:
@@ -189,22 +194,25 @@ def test_interrupted_study_keeps_finished_trials(tmp_path, sig, rc):
     study = load(out)
     states = [t.state for t in study.trials]
     complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
-    assert len(complete) >= seen and optuna.trial.TrialState.RUNNING not in states
+    # a run's row is written before its trial is told: at most one batch (2) of rows ahead
+    assert len(complete) >= seen - 2 and optuna.trial.TrialState.RUNNING not in states
     cut = [t for t in study.trials if t.user_attrs.get("interrupted")]
     waiting = [t for t in study.trials if t.state == optuna.trial.TrialState.WAITING]
-    assert all(t.state == optuna.trial.TrialState.FAIL for t in cut)
-    assert [t.system_attrs["fixed_params"] for t in waiting] == [t.params for t in cut]  # queued again
+    assert all(t.state == optuna.trial.TrialState.FAIL for t in cut)  # none if it came between batches
+    whole = [t.params for t in cut if set(t.params) == set(spec_names(path))]  # cut inside ask(): no design
+    assert [t.system_attrs["fixed_params"] for t in waiting] == whole  # queued again
     kept = trial_rows(study)[:len(complete)]
 
     # continued: the finished trials unchanged, the cut-off designs run first
     counted = len(complete)
-    assert run_cli(main, [str(path), "--trials", str(counted + 2), "--workers", "2", "--out",
+    more = max(2, len(waiting))
+    assert run_cli(main, [str(path), "--trials", str(counted + more), "--workers", "2", "--out",
                           str(out), "--quiet"]) == 0
     study = load(out)
     assert trial_rows(study)[:len(complete)] == kept
     done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
-    assert len(done) == counted + 2
-    assert {repr(t.params) for t in cut} <= {repr(t.params) for t in done}
+    assert len(done) == counted + more
+    assert {repr(p) for p in whole} <= {repr(t.params) for t in done}
     assert len(read_csv(out / "trials.csv")) == len(study.trials)
 
 

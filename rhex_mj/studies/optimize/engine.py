@@ -52,7 +52,7 @@ from rhex_mj.studies.optimize.report import write_report
 from rhex_mj.studies.optimize.results import Comparison, StudyResult, TrialRecord
 from rhex_mj.studies.optimize.spec import StudySpec
 from rhex_mj.studies.sweep.backends import run_dask, run_local
-from rhex_mj.studies.sweep.plan import _sample_points as sample_points  # the sweep's LHS points
+from rhex_mj.studies.sweep.plan import sample_points  # the sweep's LHS points
 from rhex_mj.studies.sweep.plan import run_id
 from rhex_mj.studies.sweep.spec import SweepSpec, Variable
 from rhex_mj.studies.sweep.table import TABLE_NAME, FolderLock, TableWriter, read_table
@@ -116,22 +116,25 @@ def open_study(spec: StudySpec, url: str, seed: int) -> optuna.Study:
     return study
 
 
-def _requeue(study: optuna.Study, trial_id: int, number: int, params: Mapping[str, Any]) -> None:
+def _requeue(study: optuna.Study, trial_id: int, number: int, params: Mapping[str, Any],
+             names: frozenset[str] | None = None) -> None:
     """A trial cut off by an interrupt: failed and marked ``interrupted``, its design queued
-    (nothing, if the interrupt came just after the trial was told)."""
+    (nothing, if the interrupt came just after the trial was told). A trial cut inside ``ask``
+    has no whole design (``names``: the study's variables): it is failed, not queued."""
     if study.get_trials(deepcopy=False)[number].state != TrialState.RUNNING:
         return
     optuna.trial.Trial(study, trial_id).set_user_attr("interrupted", True)
     study.tell(number, state=TrialState.FAIL, skip_if_finished=True)
-    study.enqueue_trial(dict(params), user_attrs={"requeued_from": number})
+    if names is None or set(params) == names:
+        study.enqueue_trial(dict(params), user_attrs={"requeued_from": number})
 
 
-def recover(study: optuna.Study) -> int:
+def recover(study: optuna.Study, names: frozenset[str] | None = None) -> int:
     """Trials a killed run left RUNNING (the folder lock says no one else runs them): failed as
-    ``interrupted``, their designs queued again. The number recovered."""
+    ``interrupted``, their designs (where whole) queued again. The number recovered."""
     stale = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
     for t in stale:
-        _requeue(study, t._trial_id, t.number, t.params)
+        _requeue(study, t._trial_id, t.number, t.params, names)
     return len(stale)
 
 
@@ -232,21 +235,27 @@ def _tell(study: optuna.Study, trial: optuna.Trial, spec: StudySpec, overrides: 
 
 def _run_batch(study: optuna.Study, spec: StudySpec, runner: Runner, size: int,
                bar: tqdm) -> int:
+    """Ask ``size`` trials, run their designs, tell each as it finishes (an interrupt is
+    recovered by ``optimize``: what is left RUNNING is failed and requeued)."""
     trials = [study.ask(spec.distributions) for _ in range(size)]
     designs = [overrides_of(spec, t.params) for t in trials]
-    told: set[int] = set()
-    try:
-        for i, rows in runner.run(designs):
-            _tell(study, trials[i], spec, designs[i], rows)
-            told.add(i)
-            bar.update(1)
-    except BaseException:
-        with signals_held():  # a second Ctrl-C must not cut this short
-            for i, t in enumerate(trials):
-                if i not in told:
-                    _requeue(study, t._trial_id, t.number, t.params)
-        raise
-    return len(told)
+    told = 0
+    for i, rows in runner.run(designs):
+        _tell(study, trials[i], spec, designs[i], rows)
+        told += 1
+        bar.update(1)
+    return told
+
+
+def _release(study: optuna.Study) -> None:
+    """Close the study's database session and connections. An interrupt that lands inside one
+    of optuna's commits leaves the session unusable and may hold SQLite's write lock; recovery
+    then goes through a fresh connection (optuna has no public call for this)."""
+    backend = getattr(study._storage, "_backend", study._storage)
+    for close in (getattr(getattr(backend, "scoped_session", None), "remove", None),
+                  getattr(getattr(backend, "engine", None), "dispose", None)):
+        if close is not None:
+            close()
 
 
 def optimize(spec: StudySpec, out: Path, *, trials: int, workers: int | None = None,
@@ -272,10 +281,19 @@ def optimize(spec: StudySpec, out: Path, *, trials: int, workers: int | None = N
         ran = 0
         with tqdm(total=trials, initial=min(done, trials), unit="trial", desc=spec.name,
                   disable=not progress, file=sys.stderr) as bar:
-            while done < trials:
-                study.sampler = make_sampler(spec, _batch_seed(seed, len(study.trials)))
-                ran += _run_batch(study, spec, runner, min(workers, trials - done), bar)
-                done = counted(study)
+            try:
+                while done < trials:
+                    study.sampler = make_sampler(spec, _batch_seed(seed, len(study.trials)))
+                    ran += _run_batch(study, spec, runner, min(workers, trials - done), bar)
+                    done = counted(study)
+            except BaseException:
+                with signals_held():  # a second Ctrl-C must not cut this short
+                    # The folder lock says no one else runs trials here: whatever is RUNNING was
+                    # cut off by this interrupt (inside ask, a run or tell). Fail it, requeue it.
+                    _release(study)
+                    recover(optuna.load_study(study_name=study.study_name, storage=url),
+                            frozenset(spec.distributions))
+                raise
         wall = time.perf_counter() - t0
         result = StudyResult(spec, out, url, type(study.sampler).__name__, records(study, spec),
                              ran, wall, seed, workers)

@@ -49,8 +49,8 @@ from rhex_mj.missions.spec import Check, MissionSpec
 from rhex_mj.studies.margins import parse_margin
 from rhex_mj.studies.sweep.spec import Range, SweepSpec, Variable, check_variable_names
 # The sweep file's own readers of a variable and of the missions list (one reading of the forms).
-from rhex_mj.studies.sweep.spec import _missions as read_missions
-from rhex_mj.studies.sweep.spec import _variable as read_variable
+from rhex_mj.studies.sweep.spec import read_missions
+from rhex_mj.studies.sweep.spec import read_variable
 from rhex_mj.studies.sweep.worker import design_facts
 
 SECTIONS = {

@@ -90,7 +90,7 @@ def check_size(spec: SweepSpec, max_runs: int = DEFAULT_MAX_RUNS) -> int:
     return n
 
 
-def _sample_points(spec: SweepSpec) -> list[dict]:
+def sample_points(spec: SweepSpec) -> list[dict]:
     sampled = [v for v in spec.variables if v.sampled]
     if not sampled:
         return [{}]
@@ -170,7 +170,7 @@ def _strides(sizes: list[int]) -> list[int]:
 def iter_tasks(spec: SweepSpec) -> Iterator[dict]:
     """Every run of the sweep, one at a time, each id once (see the module for a task's keys)."""
     grid = [v for v in spec.variables if not v.sampled]
-    samples = _sample_points(spec)
+    samples = sample_points(spec)
     by_name = {v.name: v for v in spec.variables}
     mc = spec.monte_carlo
     draws = [(i, mc.draw(i)) for i in range(mc.runs)] if mc.active else [(None, None)]

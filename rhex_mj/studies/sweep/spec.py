@@ -172,7 +172,7 @@ def _range_values(path: Path, key: str, spec: dict) -> Range:
     return Range(start, stop, count, step, integer=integer, linspace=False)
 
 
-def _variable(path: Path, name: str, spec: Any, missions: list[str]) -> Variable:
+def read_variable(path: Path, name: str, spec: Any, missions: list[str]) -> Variable:
     key = f"variables.{name!r}" if "." in name else f"variables.{name}"
     if "." not in name:
         raise _err(path, key, "must be a dotted mission-file name such as \"gait.period_s\"")
@@ -238,7 +238,7 @@ def _name(path: Path, head: dict) -> str:
     return name
 
 
-def _missions(path: Path, head: dict) -> list[str]:
+def read_missions(path: Path, head: dict) -> list[str]:
     missions = head.get("missions", ["ground"])
     if isinstance(missions, str):
         missions = [missions]
@@ -341,8 +341,8 @@ def load_sweep(path: str | Path) -> SweepSpec:
         raise _err(path, f"[{sorted(unknown)[0]}]", "is not a sweep section"
                    " (sweep, variables, monte_carlo, report)")
     head = data.get("sweep", {})
-    missions = _missions(path, head)
-    variables = [_variable(path, k, v, missions) for k, v in data.get("variables", {}).items()]
+    missions = read_missions(path, head)
+    variables = [read_variable(path, k, v, missions) for k, v in data.get("variables", {}).items()]
     spec = SweepSpec(path=path, name=_name(path, head), missions=missions, variables=variables)
     if "seconds" in head:
         spec.seconds = float(_checked(path, "sweep.seconds", head["seconds"], POSITIVE))
