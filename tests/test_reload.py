@@ -11,6 +11,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from rhex_mj.physics.sim import Command
+
 from rhex_mj.errors import RhexError
 from rhex_mj.paths import ASSETS_DIR, MISSIONS_DIR
 from rhex_mj.live.reload import Reloader, Source, xml_files
@@ -207,8 +209,8 @@ def test_session_thrust_override_pause_reset_and_phases(assets):
             return self._next
 
         def update(self, sim, step):
-            sim.forces.throttle[:] = 0.3
             self._next = step + 10
+            return Command(throttle=0.3)
 
         def next_phase(self):
             self.asked += 1
@@ -244,9 +246,10 @@ def test_session_thrust_override_pause_reset_and_phases(assets):
     now[0] += 5.0  # a stall: at most max_lag_s of simulated time is made up
     assert s.tick() == round(s.max_lag_s / sim.dt)
 
+    s.set_thrust("off")
     s.reset()
     assert s.sim is not sim and s.sim.step == 0
-    assert all(hasattr(c, "inner") for c in s.sim.controllers)
+    assert s.sim.throttle_override == 0.0  # the override carries over to the rebuilt simulation
 
 
 def test_session_without_thrusters_says_so():

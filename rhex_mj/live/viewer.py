@@ -18,7 +18,6 @@ from __future__ import annotations
 import inspect
 import time
 from collections.abc import Callable
-from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -44,31 +43,9 @@ ARROW_M_PER_N = 0.01  # thrust arrows: 1 cm per newton
 
 
 # -- the headless core ---------------------------------------------------------------------
-class _ThrottleGuard:
-    """Wraps a controller so that the user's thrust override wins over what it sets.
-
-    Runs only where the controller runs (its events), so overriding costs no per-step Python.
-    Everything else (``phase``, ``next_phase``, ``start`` ...) is the wrapped controller's.
-    """
-
-    def __init__(self, inner, session: "Session"):
-        self.inner = inner
-        self._session = session
-
-    def next_event(self, step: int):
-        return self.inner.next_event(step)
-
-    def update(self, sim, step: int) -> None:
-        self.inner.update(sim, step)
-        self._session._after_controllers(sim)
-
-    def __getattr__(self, name):
-        return getattr(self.inner, name)
-
-
 def phase_name(sim: Simulation) -> str | None:
     """The pilot's phase by name (``rhex_mj.media.frames.phase_of``, read through our guards)."""
-    return phase_of(SimpleNamespace(controllers=[getattr(c, "inner", c) for c in sim.controllers]))
+    return phase_of(sim)
 
 
 class Session:
@@ -105,25 +82,14 @@ class Session:
         if sim is self._sim:
             return
         self._sim = sim
-        sim.controllers = [c if isinstance(c, _ThrottleGuard) else _ThrottleGuard(c, self)
-                           for c in sim.controllers]
-        self._pilot_throttle = sim.forces.throttle.copy()
         self._apply_thrust(sim)
         self._last = self.clock()
         self._owed_s = 0.0
 
     # -- thrust override ---------------------------------------------------------------------
-    def _after_controllers(self, sim) -> None:
-        if self.thrust != "pilot":
-            self._pilot_throttle[:] = sim.forces.throttle
-            self._apply_thrust(sim)
-
     def _apply_thrust(self, sim) -> None:
-        throttle = sim.forces.throttle
-        if self.thrust == "off":
-            throttle[:] = 0.0
-        elif self.thrust == "full":
-            throttle[:] = 1.0
+        """The override as the simulation's: it applies it over every controller's command."""
+        sim.override_throttle({"pilot": None, "off": 0.0, "full": 1.0}[self.thrust])
 
     def set_thrust(self, mode: str) -> None:
         if mode not in THRUST_MODES:
@@ -132,11 +98,7 @@ class Session:
         if not len(sim.forces.throttle):
             self.say("thrust: this model has no thrusters")
             return
-        if self.thrust == "pilot":
-            self._pilot_throttle[:] = sim.forces.throttle
         self.thrust = mode
-        if mode == "pilot":
-            sim.forces.throttle[:] = self._pilot_throttle
         self._apply_thrust(sim)
         self.say(f"thrust: {mode}")
 
@@ -158,7 +120,6 @@ class Session:
         self.reloader.restart()
         self.diverged = False
         if self.sim is before:  # reset in place (the files are broken): restart the clock
-            self._pilot_throttle[:] = 0.0
             self._apply_thrust(self.sim)
             self._last, self._owed_s = self.clock(), 0.0
         else:
