@@ -284,3 +284,72 @@ def test_pack_energy_is_capacity_voltage_and_the_usable_share():
     assert pack_energy_j(design) == pytest.approx(
         design.batteries * pack.capacity_mah * 3.6 * pack.voltage_v * 0.8)
     assert math.isfinite(pack_energy_j(design))
+
+
+# -- the sensing planners -------------------------------------------------------------------------
+
+def test_auto_walks_an_easy_course_on_its_sensors_alone():
+    summary, _, sim = run_mission("course", {"course.seed": 2, "course.difficulty": 0.0,
+                                             "pilot.planner": "auto"})
+    assert summary["success"], summary["failure_reason"]
+    assert summary["flights"] == 0 and summary["planner"] == "auto"
+    assert summary["decisions"] and all(d.endswith(": walk") for d in summary["decisions"])
+
+
+def test_auto_flies_what_it_senses_it_cannot_walk_and_says_so():
+    """A hard course: every obstacle beyond the legs is flown, on what the rangefinders showed;
+    each flight is announced in words ("gap 1.42 m 1.1 m ahead: fly")."""
+    summary, _, sim = run_mission("course", {"course.seed": 0, "course.difficulty": 1.0,
+                                             "pilot.planner": "auto"})
+    assert summary["success"], summary["failure_reason"]
+    for o in summary["obstacles"]:
+        if not o["walkable_by_legs"]:
+            assert o["crossed_by"] == "fly", o
+    flies = [d for d in summary["decisions"] if d.endswith(": fly")]
+    assert len(flies) == summary["flights_planned"] >= summary["flights"] >= 3
+    assert all(" m ahead: " in d for d in flies)
+
+
+def test_fly_flies_every_obstacle_it_sees_and_pays_for_it():
+    walkable_course = {"course.seed": 2, "course.difficulty": 0.0}
+    auto, _, _ = run_mission("course", {**walkable_course, "pilot.planner": "auto"})
+    fly, _, _ = run_mission("course", {**walkable_course, "pilot.planner": "fly"})
+    assert fly["success"], fly["failure_reason"]
+    assert fly["flights"] >= 1 and auto["flights"] == 0
+    assert fly["battery_used_fraction"] > 5 * auto["battery_used_fraction"]
+
+
+def test_the_sensing_planner_reaches_no_course_geometry():
+    """What ``auto`` decides with: its map, its limits, its keys, the views it is handed. From
+    its state no model, data, simulation, course, obstacle record or world box is reachable.
+    The pilots it makes are the actuators (they read the simulation, as every pilot does) and
+    are not followed; they fly on its map (``MapSurface``), not on ``Course.surface``."""
+    import gc
+    import types
+
+    from rhex_mj.control.pilot import Pilot
+    from rhex_mj.missions.course.planner import MapSurface, SensingPlanner
+
+    sim = course_mission.build(MissionSpec.load("course", {"course.seed": 0,
+                                                           "course.difficulty": 1.0,
+                                                           "pilot.planner": "auto"}))
+    sim.advance(20000)  # past the first flight's take-off
+    planner = sim.mission.sequence
+    assert isinstance(planner, SensingPlanner) and planner.pilots
+    assert isinstance(planner.pilots[0].plan.surface, MapSurface)
+    forbidden = (mujoco.MjModel, mujoco.MjData, Simulation, terrain.Course,
+                 terrain.CourseObstacle, terrain.Box)
+    seen, todo, looked = set(), [planner], 0
+    while todo:
+        obj = todo.pop()
+        if id(obj) in seen or isinstance(obj, (type, types.ModuleType, Pilot, Gait)):
+            continue
+        if isinstance(obj, types.FunctionType):  # a function's code, not its module's globals
+            todo.extend(c.cell_contents for c in obj.__closure__ or ())
+            seen.add(id(obj))
+            continue
+        seen.add(id(obj))
+        looked += 1
+        assert not isinstance(obj, forbidden), f"the planner reaches a {type(obj).__name__}"
+        todo.extend(gc.get_referents(obj))
+    assert looked > 50

@@ -471,10 +471,10 @@ class WallSuccess(FlightSuccess):
                                 " past the face (the face watch stops)", ge=0)
 
 
-PLANNERS = ("oracle", "walk")
+PLANNERS = ("oracle", "walk", "auto", "fly")
 """``pilot.planner`` of the course: oracle (knows the course's records: flies every obstacle the
-legs cannot cross, the yardstick), walk (never flies). The sensing planners (auto, fly) are the
-next step of issue 12."""
+legs cannot cross, the yardstick), walk (never flies), auto (from the rangefinders: walks what
+it senses within the walkable limits, flies the rest), fly (flies everything it senses)."""
 
 
 @dataclass(frozen=True)
@@ -494,7 +494,9 @@ class CoursePilot(FlightPilot):
     takeoff: str = choice("halt", TAKEOFFS, "halt: walk to the take-off point, stop, take off"
                           " standing; walk: fans on while walking")
     planner: str = choice("oracle", PLANNERS, "oracle: fly what the course's records say the legs"
-                          " cannot cross (the yardstick); walk: never fly")
+                          " cannot cross (the yardstick); walk: never fly; auto: from the"
+                          " rangefinders, walk what is within the walkable limits, fly the rest;"
+                          " fly: fly everything the rangefinders show")
     takeoff_before_edge_m: float = number(0.6, "stop (or switch the fans on) this far before an"
                                           " obstacle the route flies", ge=0)
     land_beyond_edge_m: float = number(0.8, "touch down this far past the far edge of the"

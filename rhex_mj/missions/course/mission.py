@@ -38,6 +38,8 @@ from rhex_mj.hardware.charge import Charge, HipMeter, pack_energy_j
 from rhex_mj.hardware.fit import design_fit
 from rhex_mj.missions import hybrid
 from rhex_mj.missions.course import terrain
+from rhex_mj.missions.course.planner import SensingPlanner
+from rhex_mj.missions.course.sensing import SensorRig
 from rhex_mj.missions.course.terrain import Course, CourseObstacle
 from rhex_mj.missions.ground import gait_from
 from rhex_mj.missions.obstacles import robot_reach
@@ -145,6 +147,10 @@ class FlightSequence:
     @property
     def flying(self) -> bool:
         return not self.phase.on_ground
+
+    @property
+    def planned(self) -> int:
+        return len(self.pilots)
 
     def start(self, sim) -> None:
         (self.pilot or self.gait).start(sim)
@@ -296,7 +302,7 @@ class CourseMission:
     design_fits: bool
     design_fit_reasons: tuple[str, ...]
     airframe: Airframe
-    sequence: FlightSequence
+    sequence: "FlightSequence | SensingPlanner"
     watch: CourseWatch
     meter: HipMeter
     battery: Charge
@@ -330,11 +336,21 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     battery = Charge(endurance_s, used=spec.battery.used_fraction,
                      usable_energy_j=pack_energy_j(design))
     gait = gait_from(spec)
-    flights = PLANNERS[spec.pilot.planner](course, spec.pilot)
     gains = hybrid.gains_from(spec)
-    pilots = [Pilot(flight_plan(course, f, spec, air.reach_m), gains, air, battery, gait.clock,
-                    ramp_s=gait.ramp_s) for f in flights]
-    sequence = FlightSequence(pilots, gait)
+
+    def make_pilot(plan: FlightPlan) -> Pilot:
+        return Pilot(plan, gains, air, battery, gait.clock, ramp_s=gait.ramp_s)
+
+    planner = spec.pilot.planner
+    if planner in PLANNERS:  # told the course: the flights are planned before the start
+        flights = PLANNERS[planner](course, spec.pilot)
+        sequence = FlightSequence([make_pilot(flight_plan(course, f, spec, air.reach_m))
+                                   for f in flights], gait)
+    else:  # sensing: flights are decided on the way, from the rangefinders
+        flights = []
+        sequence = SensingPlanner(planner, SensorRig(model), gait, make_pilot, spec.pilot,
+                                  course.walkable, air.reach_m, -terrain.BEHIND_START_M,
+                                  course.length_m + terrain.RUN_OUT_M + terrain.BEHIND_START_M)
     meter = HipMeter(battery)
     columns = [("phase", lambda: float(sequence.phase)),
                ("throttle", lambda: sequence.throttle),
@@ -361,9 +377,11 @@ def time_cap_s(ms: CourseMission, seconds: float | None = None) -> tuple[float, 
     if spec.mission.seconds is not None:
         return float(spec.mission.seconds), "mission.seconds"
     walk = (ms.course.length_m - spec.start.x_m) / spec.mission.slowest_walk_mps
-    cap = walk + FLIGHT_ALLOWANCE_S * len(ms.flights) + spec.success.hold_s
+    # a sensing planner's flights are not known before: allow one for every obstacle
+    n = len(ms.flights) if isinstance(ms.sequence, FlightSequence) else len(ms.course.obstacles)
+    cap = walk + FLIGHT_ALLOWANCE_S * n + spec.success.hold_s
     return cap, (f"derived: {walk:.0f} s of walking at {spec.mission.slowest_walk_mps:g} m/s and"
-                 f" {FLIGHT_ALLOWANCE_S:g} s for each of {len(ms.flights)} flights")
+                 f" {FLIGHT_ALLOWANCE_S:g} s for each of {n} flights")
 
 
 def run(spec, *, seconds: float | None = None, progress: bool = False, on_sample=None,
@@ -437,13 +455,15 @@ def summary_of(ms: CourseMission, sim: Simulation, log) -> dict:
         "course_length_m": ms.course.length_m,
         "distance_m": x_end - float(log["x"][0]),
         "final_x_m": x_end,
-        "flights_planned": len(ms.flights),
+        "flights_planned": ms.sequence.planned,
         "flights": flights_flown,
         "battery_used_fraction": ms.battery.used,
         "energy_j": used * energy,
         "walking_energy_j": ms.meter.energy_j,
         "mean_hip_power_w": ms.meter.energy_j / walking_s,
         "obstacles": [r.summary() for r in watch.records],
+        "decisions": [f"t = {d.t_s:.1f} s, x = {d.x_m:.1f} m: {d.text}"
+                      for d in getattr(ms.sequence, "decisions", [])],
         "sim_time_s": round(sim.time, 6),
         "steps": sim.step,
         "time_cap_s": ms.time_cap_s,

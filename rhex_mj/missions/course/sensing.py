@@ -196,6 +196,7 @@ class Detection:
     height_m: float
     height_complete: bool
     width_m: float | None
+    holes: int = 0  # bins inside it no ray hit but one passed under the ground beside: a hole
 
     @property
     def up(self) -> bool:
@@ -216,7 +217,8 @@ def detect_ahead(tmap: TerrainMap, pose: tuple[float, float, float], level: floa
 
     Each bin ahead is level (seen within ``DETECT_M`` of the level the robot stands on: the
     ground under it, ``ground_level``, unless given), high, low (seen below, or unseen with a
-    ray passed over it more than ``HOLE_M`` below the level: a hole) or unknown. The obstacle
+    ray passed over it more than ``HOLE_M`` below the ground seen on either side: a hole) or
+    unknown. The obstacle
     is the first high or low bin and runs until the ground is seen at the level again (its
     width; None while it is not). Up: the near edge is the highest hit of its first bin (a
     face), the height the highest point seen (complete once two neighbouring bins show the same
@@ -235,7 +237,16 @@ def detect_ahead(tmap: TerrainMap, pose: tuple[float, float, float], level: floa
         return None
     seen = ~np.isnan(h[start:stop + 1])
     rel = np.where(seen, h[start:stop + 1] - level, np.nan)
-    hole = ~seen & (ceiling[start:stop + 1] - level < -HOLE_M)
+    # a hole: unseen, and a ray passed under the ground seen on both sides of it (not merely
+    # under the level: beside a ramp going down, a skimming ray passes under the level too)
+    hs = h[start:stop + 1]
+    idx = np.arange(len(hs))
+    prev_i = np.maximum.accumulate(np.where(seen, idx, -1))
+    next_i = np.minimum.accumulate(np.where(seen, idx, len(hs))[::-1])[::-1]
+    prev_h = np.where(prev_i >= 0, hs[np.clip(prev_i, 0, None)], level)
+    next_h = np.where(next_i < len(hs), hs[np.clip(next_i, None, len(hs) - 1)], level)
+    beside = np.minimum(np.minimum(prev_h, next_h), level)
+    hole = ~seen & (ceiling[start:stop + 1] < beside - HOLE_M)
     high = seen & (rel > DETECT_M)
     low = (seen & (rel < -DETECT_M)) | hole
     flat = seen & ~high & ~low
@@ -263,4 +274,5 @@ def detect_ahead(tmap: TerrainMap, pose: tuple[float, float, float], level: floa
         complete = depths.size >= 2 and int(np.sum(np.abs(depths - depths.min()) < 0.005)) >= 2 \
             and float(depths.min()) <= height + 1e-9
     width = float(tmap.x_lo[start + back]) - x0 if back is not None else None
-    return Detection(x0 - x, x0, height, bool(complete), width)
+    holes = int(np.count_nonzero(hole[first:back if back is not None else len(seen)]))
+    return Detection(x0 - x, x0, height, bool(complete), width, holes)
