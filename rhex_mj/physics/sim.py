@@ -33,8 +33,10 @@ from rhex_mj.physics.model import LEGS, RobotIndex
 from rhex_mj.physics.touchdown import Touchdown, TouchdownRecorder
 
 LOG_COLUMNS = ("t", "x", "z", "pitch_deg", "yaw_deg", "vx", "vz", "thrust_n", "drag_n",
-               "ground_contact")
-"""The base columns of every log (SI units; x, z: world position of the body centre)."""
+               "ground_contact", "y", "vy", "roll_deg")
+"""The base columns of every log (SI units; x, y, z: world position of the body centre). The
+planar robot cannot leave y = 0 or roll: its ``y``, ``vy`` and ``roll_deg`` are zeros, so a
+planar and a 3D log (``physics.sim3d``) have the same columns."""
 
 _WARNING_WORDS = {
     "mjWARN_BADQACC": "NaN or huge acceleration",
@@ -94,24 +96,33 @@ class Simulation:
 
     ``mission`` is whatever the mission that built this simulation keeps beside it for running
     and judging it (``missions.hybrid.Mission``: obstacle, design, airframe, pilot, monitor,
-    endurance); None for a bare simulation (a flight test, the viewer on an XML)."""
+    endurance); None for a bare simulation (a flight test, the viewer on an XML).
+
+    ``index`` is the robot's addresses (``RobotIndex.of(model)`` when not given); a subclass
+    for another robot (``physics.sim3d``) passes its own, with its own ``base_columns``,
+    ``touchdown_recorder`` and default force model (``default_forces``)."""
+
+    base_columns: tuple[str, ...] = LOG_COLUMNS
+    touchdown_recorder: type[TouchdownRecorder] = TouchdownRecorder
+    default_forces: type[ForceModel] = ForceModel
 
     def __init__(self, model: mujoco.MjModel, forces: ForceModel | None = None,
                  controllers: Sequence = (), log_hz: float = 100.0, keyframe: str | None = "stand",
                  extra_columns: Sequence[tuple[str, Callable[[], float]]] = (),
-                 start_x_m: float = 0.0, start_dz_m: float = 0.0):
+                 start_x_m: float = 0.0, start_dz_m: float = 0.0,
+                 index: RobotIndex | None = None):
         self.model = model
         self.data = mujoco.MjData(model)
-        self.index = RobotIndex.of(model)
-        self.forces = forces or ForceModel(model)
+        self.index = index if index is not None else RobotIndex.of(model)
+        self.forces = forces or self.default_forces(model)
         if self.forces.model is not model:
-            raise ValueError("the ForceModel was made for another model")
+            raise ValueError(f"the {type(self.forces).__name__} was made for another model")
         self.controllers = list(controllers)
         self.dt = float(model.opt.timestep)
         self.log_every = max(1, round(1.0 / (log_hz * self.dt)))
         self.keyframe = keyframe
         self.extra_columns = list(extra_columns)
-        self.columns = LOG_COLUMNS + tuple(name for name, _ in self.extra_columns)
+        self.columns = self.base_columns + tuple(name for name, _ in self.extra_columns)
         self.start_x_m, self.start_dz_m = start_x_m, start_dz_m
         self.mission: Any = None
         self.touchdowns: list[Touchdown] = []
@@ -121,7 +132,8 @@ class Simulation:
         (the viewer's thrust key); ``override_throttle`` sets it."""
         self.commanded_throttle = np.zeros(len(self.forces.thrusters))
         """What the controllers last asked for, per thruster (applied unless overridden)."""
-        self.forces.on_contact_begin = TouchdownRecorder(model, self.data, self.index, self.touchdowns)
+        self.forces.on_contact_begin = self.touchdown_recorder(model, self.data, self.index,
+                                                               self.touchdowns)
         self._bind_views()
         self.step = 0
         self.reset()
@@ -315,7 +327,7 @@ class Simulation:
         f, qpos, qvel, xpos, j = self.forces, self._qpos, self._qvel, self._xpos, self._torso_x
         row = (self.step * self.dt, xpos[j], xpos[j + 2], math.degrees(qpos[self._qpitch]),
                math.degrees(qpos[self._qyaw]), qvel[self._vx], qvel[self._vz],
-               f.thrust_n, f.drag_n, 1.0 if f.ground_contact else 0.0)
+               f.thrust_n, f.drag_n, 1.0 if f.ground_contact else 0.0, 0.0, 0.0, 0.0)
         if self.extra_columns:
             row += tuple(fn() for _, fn in self.extra_columns)
         self._rows.append(row)

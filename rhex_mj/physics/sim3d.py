@@ -5,14 +5,14 @@ a ``ForceModel3D``. What differs:
 
 - angles come from the free joint's quaternion: ``roll``, ``pitch`` (nose up), ``yaw``, and
   ``pitch_rate`` / ``roll_rate`` / ``yaw_rate`` from the body-frame angular velocity;
-- the log has ``y``, ``vy`` and ``roll_deg`` after the planar columns;
+- the log's ``y``, ``vy`` and ``roll_deg`` (zeros in planar) are the body's;
 - ``reset`` can start the body rolled (``start_roll_deg``);
 - a controller may return a ``Command3D``: the planar command plus the exit vanes' deflection
   commands, the contra-rotating pair's thrust split (yaw) and the battery slider's set-point;
 - touchdowns record the quaternion's pitch.
 
-Until ``Simulation.__init__`` takes the robot index as a parameter, ``__init__`` here repeats its
-few lines of set-up with ``RobotIndex3D`` (the rest of the loop is inherited unchanged).
+``Simulation.__init__`` does the set-up with ``RobotIndex3D``, this class's log columns,
+touchdown recorder and default force model (the rest of the loop is inherited unchanged).
 """
 
 from __future__ import annotations
@@ -21,19 +21,17 @@ import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import mujoco
-import numpy as np
 
 from rhex_mj.physics.forces import installed
 from rhex_mj.physics.forces3d import ForceModel3D
 from rhex_mj.physics.model3d import SLIDER_ACTUATOR, RobotIndex3D, euler_from_quat, quat_from_euler
 from rhex_mj.physics.sim import LOG_COLUMNS, Command, Simulation
-from rhex_mj.physics.touchdown import Touchdown, TouchdownRecorder
+from rhex_mj.physics.touchdown import TouchdownRecorder
 
-LOG_COLUMNS_3D = LOG_COLUMNS + ("y", "vy", "roll_deg")
-"""The 3D log's base columns: the planar ones, then the lateral position, speed and roll."""
+LOG_COLUMNS_3D = LOG_COLUMNS
+"""The 3D log's base columns: the planar ones (whose ``y``, ``vy``, ``roll_deg`` are real here)."""
 
 
 @dataclass(slots=True)
@@ -66,35 +64,18 @@ class TouchdownRecorder3D(TouchdownRecorder):
 class Simulation3D(Simulation):
     """``Simulation`` on the free-joint robot (module docstring)."""
 
+    base_columns = LOG_COLUMNS_3D
+    touchdown_recorder = TouchdownRecorder3D
+    default_forces = ForceModel3D
+
     def __init__(self, model: mujoco.MjModel, forces: ForceModel3D | None = None,
                  controllers: Sequence = (), log_hz: float = 100.0, keyframe: str | None = "stand",
                  extra_columns: Sequence[tuple[str, Callable[[], float]]] = (),
                  start_x_m: float = 0.0, start_dz_m: float = 0.0, start_roll_deg: float = 0.0):
-        # Simulation.__init__'s set-up, with the 3D index (see the module docstring)
-        self.model = model
-        self.data = mujoco.MjData(model)
-        self.index = RobotIndex3D.of(model)
-        self.forces = forces or ForceModel3D(model)
-        if self.forces.model is not model:
-            raise ValueError("the ForceModel3D was made for another model")
-        self.controllers = list(controllers)
-        self.dt = float(model.opt.timestep)
-        self.log_every = max(1, round(1.0 / (log_hz * self.dt)))
-        self.keyframe = keyframe
-        self.extra_columns = list(extra_columns)
-        self.columns = LOG_COLUMNS_3D + tuple(name for name, _ in self.extra_columns)
-        self.start_x_m, self.start_dz_m = start_x_m, start_dz_m
-        self.start_roll_deg = start_roll_deg
-        self.mission: Any = None
-        self.touchdowns: list[Touchdown] = []
-        self.throttle_override: float | None = None
-        self.commanded_throttle = np.zeros(len(self.forces.thrusters))
-        self.forces.on_contact_begin = TouchdownRecorder3D(model, self.data, self.index,
-                                                           self.touchdowns)
+        self.start_roll_deg = start_roll_deg  # read by reset, which __init__ calls
         self._slider_ctrl = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, SLIDER_ACTUATOR)
-        self._bind_views()
-        self.step = 0
-        self.reset()
+        super().__init__(model, forces, controllers, log_hz, keyframe, extra_columns, start_x_m,
+                         start_dz_m, index=RobotIndex3D.of(model))
 
     def reset(self) -> None:
         super().reset()
