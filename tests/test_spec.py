@@ -246,7 +246,7 @@ def test_unknown_missions_and_kinds(tmp_path):
     assert "ground, pond, wall" in text
     assert _error(lambda: MissionSpec.load(tmp_path / "none.toml")).endswith("no such mission file")
     path = _copy(tmp_path, "wall", replace={"name": 'name = "walll"'})
-    assert "mission.name must be one of ground, pond, wall (got 'walll'" in _error(
+    assert "mission.name must be one of ground, pond, wall, course (got 'walll'" in _error(
         lambda: MissionSpec.load(path))
     mine = _copy(tmp_path, "pond", name="my_crossing.toml")  # a user's own file: its name says the kind
     assert MissionSpec.load(mine).kind == "pond"

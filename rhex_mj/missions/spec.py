@@ -308,6 +308,42 @@ class DesignSection(Section):
     payload_kg: float = number(0.0, "extra mass at the body centre", ge=0)
 
 
+ROBOT_MODELS = ("planar", "3d")
+ROLL_CONTROLS = ("none", "vanes", "slider")
+
+
+@dataclass(frozen=True)
+class HybridDesign(DesignSection):
+    """``[design]`` of the pond and the wall: the catalog design, and what only the 3D robot
+    (``robot.model = "3d"``) feels: its roll actuator and a lateral centre-of-mass error (the
+    planar robot cannot roll: it ignores both)."""
+
+    roll_control: str = choice("vanes", ROLL_CONTROLS, "3D only: the roll actuator"
+                               " (hardware.roll: exit vanes, a battery slider, or none)")
+    com_offset_y_m: float = number(0.0, "3D only: lateral centre-of-mass error (a misplaced"
+                                   " battery)", ge=-0.05, le=0.05)
+
+
+@dataclass(frozen=True)
+class RobotSection(Section):
+    """``[robot]``: which model of the robot runs the mission."""
+
+    model: str = choice("planar", ROBOT_MODELS, "planar: x, z, pitch, yaw (the thesis's model, the"
+                        " regression reference); 3d: a free joint (roll and sideways drift)")
+
+
+@dataclass(frozen=True)
+class WindSection(Section):
+    """``[wind]``: a steady wind with gusts (``physics.aero.Wind``); the planar model feels its
+    x part."""
+
+    speed_mps: float = number(0.0, "steady wind speed", ge=0)
+    direction_deg: float = number(0.0, "the direction it blows toward, world xy (0 = +x, 90 = +y)")
+    gust_mps: float = number(0.0, "gust amplitude on top of the steady speed", ge=0)
+    gust_period_s: float = number(2.0, "typical gust period", gt=0)
+    seed: int = integer(0, "seed of the gusts' random phases", ge=0)
+
+
 @dataclass(frozen=True)
 class BatterySection(Section):
     """``[battery]``: where the endurance figure comes from, the charge at the start, the reserve."""
@@ -428,6 +464,9 @@ class WallPilot(FlightPilot):
                                     " edges", ge=0)
 
 
+ROLL_LIMIT_DOC = "3D: |roll| in flight beyond this fails (the vanes' tilt stays within 10 deg)"
+
+
 @dataclass(frozen=True)
 class GroundSuccess(Section):
     """``[success]`` of the ground mission."""
@@ -436,6 +475,8 @@ class GroundSuccess(Section):
     min_mean_speed_mps: float = number(0.0, "slower than this over the window fails", ge=0)
     max_abs_pitch_deg: float = number(30.0, "beyond this the robot is reported as tipping", gt=0)
     max_abs_yaw_deg: float = number(30.0, "a planar walker should not turn", gt=0)
+    max_abs_roll_deg: float = number(30.0, "3D: beyond this the robot is reported as tipping"
+                                     " sideways", gt=0)
     flip_pitch_deg: float = number(90.0, "past this |pitch| it is called flipped, not tipped",
                                    gt=0, le=180)
 
@@ -459,10 +500,12 @@ class FlightSuccess(Section):
 @dataclass(frozen=True)
 class PondSuccess(FlightSuccess):
     walk_on_m: float = number(1.0, "distance walked on the far bank after touchdown", ge=0)
+    max_abs_roll_in_flight_deg: float = number(15.0, ROLL_LIMIT_DOC, gt=0)
 
 
 @dataclass(frozen=True)
 class WallSuccess(FlightSuccess):
+    max_abs_roll_in_flight_deg: float = number(15.0, ROLL_LIMIT_DOC, gt=0)
     landing_height_tolerance_m: float = number(0.1, "the robot's lowest point at touchdown within"
                                                " this below the top", ge=0)
     face_contact_below_top_m: float = number(0.01, "a wall contact this far below the top is a"
@@ -570,10 +613,12 @@ _FLYING = {"mission": FlyingMission, "start": Start, "design": DesignSection,
 
 KINDS: dict[str, Kind] = {
     "ground": Kind({"mission": GroundMission, "start": Start, "gait": Gait,
-                    "success": GroundSuccess}),
-    "pond": Kind({**_FLYING, "world": PondWorld, "pilot": PondPilot, "success": PondSuccess},
+                    "success": GroundSuccess, "robot": RobotSection, "wind": WindSection}),
+    "pond": Kind({**_FLYING, "design": HybridDesign, "world": PondWorld, "pilot": PondPilot,
+                  "success": PondSuccess, "robot": RobotSection, "wind": WindSection},
                  (_pond_route,)),
-    "wall": Kind({**_FLYING, "world": WallWorld, "pilot": WallPilot, "success": WallSuccess},
+    "wall": Kind({**_FLYING, "design": HybridDesign, "world": WallWorld, "pilot": WallPilot,
+                  "success": WallSuccess, "robot": RobotSection, "wind": WindSection},
                  (_wall_route,)),
     "course": Kind({**_FLYING, "course": CourseSection, "pilot": CoursePilot,
                     "success": CourseSuccess}),
@@ -815,11 +860,23 @@ def _unknown_section(where: str, section: str, kind_name: str, kind: Kind) -> No
     raise RhexError(f"{where}: unknown section [{section}] ({hint})")
 
 
+_KNOWN_KEYS: dict[str, tuple[Kind, frozenset[str], list[str]]] = {}
+"""Mission kind -> (its Kind, its dotted keys as a set and in order): made once per kind."""
+
+
+def _known_keys(kind_name: str, kind: Kind) -> tuple[frozenset[str], list[str]]:
+    cached = _KNOWN_KEYS.get(kind_name)
+    if cached is None or cached[0] is not kind:
+        known = [f"{s}.{f.name}" for s, cls in kind.sections.items() for f in cls.keys()]
+        cached = _KNOWN_KEYS[kind_name] = (kind, frozenset(known), known)
+    return cached[1], cached[2]
+
+
 def _known(where: str, dotted: str, kind_name: str, kind: Kind) -> None:
     """Raise the did-you-mean error unless ``dotted`` is a key of the kind."""
     section, _, key = dotted.partition(".")
-    known = [f"{s}.{f.name}" for s, cls in kind.sections.items() for f in cls.keys()]
-    if dotted in known:
+    known_set, known = _known_keys(kind_name, kind)
+    if dotted in known_set:
         return
     if section in kind.sections and not key:
         raise RhexError(f"{where}: {dotted} names a section, not a key (e.g. {section}."
