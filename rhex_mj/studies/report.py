@@ -4,6 +4,8 @@
 table, the missions) and writes ``renders/REPORT.md`` with its plots under ``renders/report/``.
 The command is ``python -m rhex_mj.report`` (``rhex_mj/report.py``). The design pictures are
 ``rhex_mj.media``'s stills (offscreen GL chosen there, no environment variable set here).
+The 3D sections at the end (what the planar model hides, the 3D wall's Monte Carlo) are
+``rhex_mj.studies.report3d``'s.
 
 The comparison table is a list of rows built by the functions in ``ROW_BUILDERS``, each taking
 the shared ``Context`` (which runs and caches the simulations) and returning ``Row`` objects.
@@ -31,6 +33,7 @@ from rhex_mj.output import atomic_write_text
 from rhex_mj.paths import RENDERS_DIR, SCENE_XML
 from rhex_mj.physics.model import compile_spec
 from rhex_mj.physics.sim import Simulation
+from rhex_mj.studies.report3d import planar_hides_section, robustness_section
 
 Value = float | int | str | bool | None
 
@@ -311,8 +314,11 @@ def flight_table(ctx: Context) -> str:
 
 def build_report(out_dir: str | Path = RENDERS_DIR,
                  builders: Sequence[Callable[[Context], list[Row]]] | None = None,
-                 pictures: bool = True) -> Path:
-    """Run everything, write ``out_dir/REPORT.md`` and its PNGs; returns the report's path."""
+                 pictures: bool = True, sections_3d: bool = True) -> Path:
+    """Run everything, write ``out_dir/REPORT.md`` and its PNGs; returns the report's path.
+
+    ``sections_3d``: append ``studies.report3d``'s sections (what the planar model hides, the 3D
+    wall's Monte-Carlo rates as last measured under ``out_dir``)."""
     out_dir = Path(out_dir)
     fig_dir = out_dir / "report"
     fig_dir.mkdir(parents=True, exist_ok=True)  # an unwritable folder fails now, not after the runs
@@ -372,4 +378,6 @@ def build_report(out_dir: str | Path = RENDERS_DIR,
            "life = capacity / I x 0.8) gives about 1.44 times each Table 3.14 figure; no single "
            f"factor reproduces all four exactly (a factor ln 2 matches {hits} of {len(factors)} "
            "after rounding: a guess, not the thesis's stated method). We report both.", ""]
+    if sections_3d:
+        md += [planar_hides_section(), robustness_section(out_dir)]
     return atomic_write_text(out_dir / "REPORT.md", "\n".join(md))
