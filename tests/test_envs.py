@@ -248,3 +248,23 @@ def test_a_diverged_simulation_ends_the_episode_in_bounds():
     assert info["failure_reason"].startswith("simulation diverged at t = ")
     assert reward == -base.referee.start_distance
     assert env.observation_space.contains(obs)
+
+
+def test_the_observed_robot_answers_everything_the_pilot_asks_the_simulation():
+    """PilotPolicy runs the real pilot on an ObservedRobot: every accessor the pilot and the gait
+    call on their ``sim`` must exist there too (found in their source, so a new one cannot slip by)."""
+    import re
+    from pathlib import Path
+
+    from rhex_mj.envs import PilotPolicy
+
+    env = gymnasium.make("rhex_mj/Pond-v0")
+    robot = PilotPolicy(env).robot
+    root = Path(__file__).resolve().parents[1] / "rhex_mj" / "control"
+    used = set()
+    for path in [*root.glob("pilot/*.py"), root / "gait.py"]:
+        used |= set(re.findall(r"\bsim\.([a-z]\w*)", path.read_text()))
+    assert used, "no sim accessors found: the pattern no longer matches the pilot's code"
+    missing = sorted(name for name in used if not (hasattr(type(robot), name) or name in vars(robot)))
+    env.close()
+    assert not missing, f"ObservedRobot lacks what the pilot reads from the simulation: {missing}"

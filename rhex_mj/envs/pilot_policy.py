@@ -98,6 +98,9 @@ class ObservedRobot:
     def body_velocity(self) -> tuple[float, float]:
         return self.state.vx, self.state.vz
 
+    def body_state(self) -> tuple[float, float, float, float]:
+        return self.state.x, self.state.z, self.state.vx, self.state.vz
+
     @property
     def pitch(self) -> float:
         return self.state.pitch
