@@ -173,14 +173,16 @@ def iter_tasks(spec: SweepSpec) -> Iterator[dict]:
     samples = sample_points(spec)
     by_name = {v.name: v for v in spec.variables}
     mc = spec.monte_carlo
-    draws = [(i, mc.draw(i)) for i in range(mc.runs)] if mc.active else [(None, None)]
+    no_draw = [(None, None)]
+    draws = [[(i, mc.draw(i)) for i in mc.draw_indices(j)] if mc.active else no_draw
+             for j in range(len(samples) if mc.per_sample else 1)]
     seen: set[str] = set()
     for mission in spec.missions:
         for combo in _grid_points(grid):
-            for sample in samples:
+            for j, sample in enumerate(samples):
                 overrides = {k: x for k, x in combo if by_name[k].applies(mission)}
                 overrides.update({k: x for k, x in sample.items() if by_name[k].applies(mission)})
-                for seed, disturbance in draws:
+                for seed, disturbance in draws[j if mc.per_sample else 0]:
                     rid = run_id(mission, overrides, spec.seconds, disturbance)
                     if rid in seen:  # a variable that does not apply to this mission
                         continue

@@ -3,7 +3,7 @@
 Sections: ``[sweep]`` (name, missions, seconds, samples, seed, run_timeout_s), ``[variables]``
 (dotted mission-file names, each a list, a range ``{start, stop, step|num}``, a Latin-hypercube
 sample ``{low, high}`` / ``{choices}``, optionally ``missions = [...]``), ``[monte_carlo]`` (runs,
-seed and the ``rhex_mj.physics.disturbances.DisturbanceRanges``) and ``[report]``. Every mistake
+seed, ``per_sample`` and the ``rhex_mj.physics.disturbances.DisturbanceRanges``) and ``[report]``. Every mistake
 is one line naming the sweep file and the key. A variable must name a key of its missions'
 spec (``rhex_mj.missions.spec``): a typo is refused with the nearest known key, not run as a
 sweep over nothing. Ranges stay lazy (``Range``), so a ten-million-point range costs nothing
@@ -84,11 +84,22 @@ class Variable:
 
 @dataclass
 class MonteCarlo:
-    """``runs`` seeded disturbances per design point (the same draws for every point)."""
+    """``runs`` seeded disturbances per design point (the same draws for every point), or with
+    ``per_sample`` draws of its own for each Latin-hypercube sample point (draw
+    ``sample * runs + r``; every grid point, a design say, still meets the same draws at the
+    same sample point), so that a disturbance scatters along with the sampled variables
+    instead of repeating the same ``runs`` draws at every sample."""
 
     runs: int = 0
     seed: int = 0
     ranges: DisturbanceRanges = field(default_factory=DisturbanceRanges)
+    per_sample: bool = False
+
+    def draw_indices(self, sample: int) -> range:
+        """The draws sample point ``sample`` meets."""
+        if self.per_sample:
+            return range(sample * self.runs, (sample + 1) * self.runs)
+        return range(self.runs)
 
     @property
     def active(self) -> bool:
@@ -262,7 +273,7 @@ def read_missions(path: Path, head: dict) -> list[str]:
 
 def _monte_carlo(path: Path, mc: dict) -> MonteCarlo:
     known = {"runs", "seed", "thrust_sigma", "mass_sigma", "gust_speed_mps",
-             "gust_duration_s", "gust_start_s"}
+             "gust_duration_s", "gust_start_s", "per_sample"}
     if set(mc) - known:
         raise _err(path, f"monte_carlo.{sorted(set(mc) - known)[0]}", "is not a Monte-Carlo setting")
     ranges = DisturbanceRanges(
@@ -273,9 +284,12 @@ def _monte_carlo(path: Path, mc: dict) -> MonteCarlo:
         gust_start_s=_pair(path, "monte_carlo.gust_start_s", mc.get("gust_start_s", 0.0)))
     for name, what in ranges.problems():
         raise _err(path, f"monte_carlo.{name}", what)
+    per_sample = mc.get("per_sample", False)
+    if not isinstance(per_sample, bool):
+        raise _err(path, "monte_carlo.per_sample", f"must be true or false (got {per_sample!r})")
     return MonteCarlo(runs=_checked(path, "monte_carlo.runs", mc.get("runs", 0), POSITIVE_WHOLE),
                       seed=_checked(path, "monte_carlo.seed", mc.get("seed", 0), WHOLE),
-                      ranges=ranges)
+                      ranges=ranges, per_sample=per_sample)
 
 
 def _names(path: Path, rep: dict, key: str, what: str) -> list[str]:
