@@ -51,6 +51,12 @@ CHANGED_ON_PURPOSE: dict[str, str] = {
     "touchdown_margin_mps": "issue 9 §1: the sweeps' derived 1.5 - touchdown_speed_mps (the speed now read at contact)",
     "battery_used_fraction": "issue 12: the hips draw on the charge too (tau omega / 0.5 while driving): pond +0.0020, wall +0.00003",
     "battery_used": "issue 12: the log's charge column, with the hips' draw (as battery_used_fraction)",
+    "model": "issue 11: new, the robot model flown (planar / 3d)",
+    "max_abs_roll_deg": "issue 11: new, |roll| over the run (0 in planar)",
+    "max_abs_roll_in_flight_deg": "issue 11: new, |roll| from lift-off to touchdown (0 in planar)",
+    "final_y_m": "issue 11: new, lateral position at the end (0 in planar)",
+    "max_lateral_m": "issue 11: new, largest |y| (0 in planar)",
+    "heading_error_deg": "issue 11: new, final yaw less the start's (planar: its yaw hinge's)",
 }
 """Field -> why it may differ from the recording (the issue that changed it)."""
 

@@ -25,6 +25,12 @@ controller (``next_event`` / ``update`` returning a ``physics.sim3d.Command3D``)
 
 Pitch with "none" or the slider is left to the legs (the planar pilot's job, not done here).
 
+``RollKeeper`` is the same cascade's roll, yaw and lateral part alone, for a pilot that flies
+x, z and pitch itself (the planar ``control.pilot.Pilot`` on the 3D robot, in the pond and wall
+missions): it runs beside that pilot as a second controller, never touches the throttle or the
+legs, and commands only the roll vanes (or the slider) and the yaw split, while the robot is in
+the air with thrust on.
+
 On the ground, ``SteeredGait`` holds the heading and the line by RHex's own means: a different
 stance sweep on the left and right legs.
 """
@@ -190,6 +196,55 @@ class AttitudeController:
         return out
 
 
+class RollKeeper(AttitudeController):
+    """Roll level (tilted to hold the line ``line_y_m`` against the wind), heading held by the
+    pair's split; x, z and pitch are another pilot's (module docstring). On the ground or with
+    no thrust it commands the vanes straight and the split even, and forgets its integrals."""
+
+    def __init__(self, sim, built: Build3D, line_y_m: float = 0.0, heading: float = 0.0,
+                 gains: AttitudeGains | None = None):
+        super().__init__(sim, built, target=(0.0, line_y_m, 0.0), heading=heading, gains=gains)
+        self.line_y_m = line_y_m
+
+    def update(self, sim, step: int) -> Command3D:
+        self._next = step + self.every
+        thrust = sim.forces.thrust_n
+        if thrust <= 0.0 or sim.in_contact():
+            self._int_pos[1] = 0.0
+            self._int_att[0] = 0.0
+            self._vane_push = None
+            self.torque_demand = (0.0, 0.0, 0.0)
+            return Command3D(vanes=(0.0, 0.0), yaw_split=0.0)
+        g, dt, gains = GRAVITY_MPS2, self.dt, self.gains
+        zeta, wp = gains.damping, gains.position_radps
+        y = float(sim.body_pos()[1])
+        _, vy, _ = sim.body_velocity3()
+        roll, _, yaw = sim.attitude()
+        wx, _, wz = sim.body_rates()
+        e = self.line_y_m - y
+        self._int_pos[1] = max(-2.0, min(2.0, self._int_pos[1] + e * dt))
+        a_y = wp * wp * e - 2 * zeta * wp * vy + gains.integral_per_s * wp * wp * self._int_pos[1]
+        ay_h = math.cos(yaw) * a_y  # the heading frame's y (x is the other pilot's)
+        if self._vane_push:
+            ay_h -= self._vane_push[0] / self.mass_kg
+        tilt = math.radians(gains.max_tilt_deg)
+        roll_t = max(-tilt, min(tilt, math.atan2(-ay_h, g)))
+        self.targets_rad = (roll_t, 0.0)
+        wa = gains.attitude_radps
+        e_roll = roll_t - roll
+        held = self._saturated[0]
+        if held == 0 or (held > 0) != (e_roll > 0):
+            self._int_att[0] = max(-0.5, min(0.5, self._int_att[0] + e_roll * dt))
+        roll_acc = (wa * wa * (e_roll + gains.attitude_integral_per_s * self._int_att[0])
+                    - 2 * zeta * wa * wx)
+        wyaw = gains.yaw_radps
+        e_yaw = math.remainder(self.heading - yaw, 2 * math.pi)
+        yaw_acc = wyaw * wyaw * e_yaw - 2 * zeta * wyaw * wz
+        tau = (self.inertia[0] * roll_acc, 0.0, self.inertia[2] * yaw_acc)
+        self.torque_demand = tau
+        return self.allocate(tau, thrust, Command3D())
+
+
 @dataclass(frozen=True)
 class SteeringGains:
     """Heading and line keeping on the ground: sweep difference per radian of heading error, the
@@ -210,19 +265,32 @@ class SteeredGait:
     (delta > 0 turns it left, toward +yaw). delta = k_psi (psi* - psi) (within its limit),
     psi* = psi_0 - k_y (y - y*) (within its limit): the
     heading is held and the line y* kept. delta changes only at the clock's segment boundaries
-    (where the gait commands anyway). A ``Simulation3D`` controller; ``start(sim)`` arms it."""
+    (where the gait commands anyway). A ``Simulation3D`` controller; ``start(sim)`` arms it.
+
+    It has ``control.gait.Gait``'s interface too (``start``, ``stop``, ``next_event``,
+    ``command(sim, step, out)``), so a pilot that drives a ``Gait`` itself can drive this one
+    instead (the pond and wall missions on the 3D robot: ``missions.hybrid``)."""
 
     def __init__(self, clock: BuehlerClock | None = None, line_y_m: float = 0.0,
-                 heading: float = 0.0, gains: SteeringGains | None = None):
+                 heading: float = 0.0, gains: SteeringGains | None = None,
+                 ramp_s: float = 0.3):
         self.clock = clock or BuehlerClock()
         self.gains = gains or SteeringGains()
         self.line_y_m, self.heading = line_y_m, heading
-        self.left, self.right = Gait(self.clock), Gait(self.clock)
+        self.left, self.right = Gait(self.clock, ramp_s), Gait(self.clock, ramp_s)
         self.sweep_difference = 0.0
+
+    @property
+    def active(self) -> bool:
+        return self.left.active or self.right.active
 
     def start(self, sim) -> None:
         self.left.start(sim)
         self.right.start(sim)
+
+    def stop(self) -> None:
+        self.left.stop()
+        self.right.stop()
 
     def next_event(self, step: int) -> int | None:
         events = [e for e in (self.left.next_event(step), self.right.next_event(step))
@@ -230,6 +298,12 @@ class SteeredGait:
         return min(events) if events else None
 
     def update(self, sim, step: int) -> Command3D | None:
+        out = Command3D()
+        self.command(sim, step, out)
+        return out if out.hips else None
+
+    def command(self, sim, step: int, out) -> None:
+        """This event's leg commands, steered, into ``out`` (as ``Gait.command``)."""
         g = self.gains
         wanted = -g.heading_per_m * (sim.body_y() - self.line_y_m)
         wanted = self.heading + max(-g.max_heading_rad, min(g.max_heading_rad, wanted))
@@ -240,14 +314,13 @@ class SteeredGait:
         s = self.clock.sweep_rad
         self.left.clock = dataclasses.replace(self.clock, sweep_rad=s - delta)
         self.right.clock = dataclasses.replace(self.clock, sweep_rad=s + delta)
-        out, left, right = Command3D(), Command3D(), Command3D()
+        left, right = Command3D(), Command3D()
         self.left.command(sim, step, left)
         self.right.command(sim, step, right)
         for leg, name in enumerate(LEGS):
             source = left if name.endswith("l") else right
             if leg in source.hips:
                 out.hips[leg] = source.hips[leg]
-        return out if out.hips else None
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,13 @@ parses them once into typed sections and this module turns those into the object
 - the battery (``[battery]``), the pilot's gains and route (``[pilot]``, mapped onto the pilot's
   typed ``Gains`` and ``FlightPlan``), and the obstacle's watch.
 
+``robot.model = "3d"`` flies the same mission on the free-joint robot (``hardware.design3d``:
+the design with its ``design.roll_control`` actuator and ``design.com_offset_y_m``): the same
+obstacle, pilot, watch and judge, the pilot's ``Airframe`` measured on the planar model of the
+same design (its mass and pitch inertia taken from the 3D one), and a ``control.attitude.
+RollKeeper`` beside the pilot for roll, heading and the line y = start. ``[wind]`` blows on both
+models (the planar one feels its x part: ``physics.aero.PlanarWindForces``).
+
 A mission lasts as long as its job (``judge.Progress``): it ends when its success criteria have
 held for ``success.hold_s`` or its failure is certain, within a time cap derived from the
 battery (``time_cap_s``); ``mission.seconds`` or ``--seconds`` set the cap explicitly. The verdict
@@ -25,19 +32,26 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
+from rhex_mj.control.attitude import RollKeeper, SteeredGait
 from rhex_mj.control.pilot import Airframe, FlightPlan, Gains, Pilot
 from rhex_mj.hardware import design as design_mod
 from rhex_mj.hardware import endurance
 from rhex_mj.hardware.charge import Charge, current_share
+from rhex_mj.hardware.design3d import build3d, forces_of
 from rhex_mj.hardware.fit import design_fit
+from rhex_mj.hardware.roll import RollDesign
 from rhex_mj.missions import judge as judge_mod
 from rhex_mj.missions.ground import gait_from
 from rhex_mj.missions.obstacles import Obstacle, Watch, box_extent, obstacle_of, robot_reach
 from rhex_mj.missions.spec import MissionSpec, as_spec
+from rhex_mj.physics.aero import PlanarWindForces, Wind
 from rhex_mj.physics.forces import ForceModel
 from rhex_mj.physics.model import cached_model, compile_spec, included_files, robot_mass
 from rhex_mj.physics.sim import Simulation
+from rhex_mj.physics.model3d import RobotIndex3D
+from rhex_mj.physics.sim3d import Simulation3D
 
 __all__ = ["Mission", "build", "run", "judge", "design_from", "endurance_of", "gains_from",
            "plan_from", "time_cap_s", "compiled_world", "box_extent", "robot_reach", "obstacle_of"]
@@ -150,15 +164,73 @@ def compiled_world(world: Path, design: design_mod.Design, obstacle: Obstacle) -
     return cached_model(("mission world", str(world), stamp, design, obstacle), make)
 
 
+def wind_of(spec) -> Wind:
+    """``[wind]`` as a ``physics.aero.Wind`` (calm for a mission kind without the section)."""
+    w = getattr(as_spec(spec), "wind", None)
+    if w is None:
+        return Wind()
+    return Wind(w.speed_mps, w.direction_deg, w.gust_mps, w.gust_period_s, w.seed)
+
+
+def roll_design_of(spec) -> RollDesign:
+    """``design.roll_control`` and ``design.com_offset_y_m`` (the 3D robot's)."""
+    d = as_spec(spec).design
+    return RollDesign(d.roll_control, d.com_offset_y_m)
+
+
+def compiled_world3d(world: Path, design: design_mod.Design, roll: RollDesign,
+                     obstacle: Obstacle):
+    """``compiled_world`` for the 3D robot: (model, ``design3d.Build3D``), the model cached as
+    the planar one (the build is cheap beside the compile and is made afresh)."""
+    built = build3d(design, roll, world)
+    obstacle.apply(built.spec)
+    stamp = tuple(p.stat().st_mtime_ns for p in (world, *included_files(world)))
+    model = cached_model(("mission world 3d", str(world), stamp, design, roll, obstacle),
+                         lambda: compile_spec(built.spec, str(world)))
+    return model, built
+
+
+def airframe3d(spec, design: design_mod.Design, obstacle: Obstacle, model3d,
+               forces3d) -> Airframe:
+    """The pilot's ``Airframe`` of the 3D robot: measured on the planar model of the same design
+    (``Airframe.of`` reads the planar root), with the 3D model's mass, pitch inertia (vanes or
+    slider and the centre-of-mass error included) and full thrust."""
+    planar = compiled_world(as_spec(spec).mission.world, design, obstacle)
+    air = Airframe.of(planar, ForceModel(planar, design_mod.thrusters_of(design)))
+    d = mujoco.MjData(model3d)
+    key = mujoco.mj_name2id(model3d, mujoco.mjtObj.mjOBJ_KEY, "stand")
+    if key >= 0:
+        mujoco.mj_resetDataKeyframe(model3d, d, key)
+    mujoco.mj_forward(model3d, d)
+    full = np.zeros((model3d.nv, model3d.nv))
+    mujoco.mj_fullM(model3d, d, full)
+    index = RobotIndex3D.of(model3d)
+    return dataclasses.replace(air, mass_kg=robot_mass(model3d, index),
+                               pitch_inertia=float(full[index.dof_pitch, index.dof_pitch]),
+                               max_thrust_n=forces3d.max_thrust_n)
+
+
 def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simulation:
     """The mission's simulation, at its start, pilot started (``sim.mission`` holds the rest)."""
     spec = as_spec(spec)
     obstacle = obstacle_of(spec)
     design = design_from(spec)
     fits, reasons = design_fit(design)
-    model = compiled_world(spec.mission.world, design, obstacle)
-    forces = ForceModel(model, design_mod.thrusters_of(design))
-    air = Airframe.of(model, forces)
+    three_d = spec.robot.model == "3d"
+    wind = wind_of(spec)
+    built = None
+    if three_d:
+        model, built = compiled_world3d(spec.mission.world, design, roll_design_of(spec),
+                                        obstacle)
+        forces = forces_of(model, built, wind)
+        air = airframe3d(spec, design, obstacle, model, forces)
+    else:
+        model = compiled_world(spec.mission.world, design, obstacle)
+        if wind.calm:
+            forces = ForceModel(model, design_mod.thrusters_of(design))
+        else:
+            forces = PlanarWindForces(model, design_mod.thrusters_of(design), wind=wind)
+        air = Airframe.of(model, forces)
     endurance_s, source = endurance_of(spec, design)
     battery = Charge(endurance_s, used=spec.battery.used_fraction)
     plan = plan_from(spec, obstacle, air)
@@ -170,14 +242,27 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
         ("battery_used", lambda: battery.used),
         ("pitch_target_deg", lambda: math.degrees(pilot.pitch_target)),
     ]
-    sim = Simulation(model, forces, log_hz=log_hz, extra_columns=columns, start_x_m=spec.start.x_m,
-                     start_dz_m=spec.start.z_m)
+    simulation = Simulation3D if three_d else Simulation
+    sim = simulation(model, forces, log_hz=log_hz, extra_columns=columns,
+                     start_x_m=spec.start.x_m, start_dz_m=spec.start.z_m)
     watch = obstacle.watch(model, sim.index, spec)
     sim.controllers = [pilot, watch]
+    keeper = None
+    if three_d:
+        line_y, heading = float(sim.body_pos()[1]), sim.yaw
+        keeper = RollKeeper(sim, built, line_y_m=line_y, heading=heading)
+        sim.controllers = [pilot, keeper, watch]
+        # on the ground the pilot drives a gait itself: the steered one (RHex's left/right
+        # sweep difference) keeps its heading and line; it has Gait's interface
+        pilot._walk = SteeredGait(gait.clock, line_y_m=line_y, heading=heading,
+                                  ramp_s=gait.ramp_s)
     pilot.start(sim)
     watch.start(sim)
     ms = Mission(spec, spec.kind, obstacle, design, fits, tuple(reasons), air, pilot, watch,
                  endurance_s, source, robot_mass(model, sim.index))
+    ms.extras["model"] = spec.robot.model
+    if keeper is not None:
+        ms.extras["roll_keeper"] = keeper
     ms.time_cap_s, ms.time_cap_source = time_cap_s(ms, seconds)
     sim.mission = ms
     return sim

@@ -12,6 +12,11 @@ Every threshold is a key of the mission file's ``[success]`` section.
   what was hit and how fast, and says it tumbled if |pitch| went past ``success.flip_pitch_deg``
   before the impact.
 - After landing the obstacle says what the job still needs (walk on; stand on the top).
+- On the 3D robot (``robot.model = "3d"``) a roll past ``success.max_abs_roll_in_flight_deg``
+  between lift-off and the first touchdown fails the mission (the reason says roll), and a roll
+  past ``success.flip_pitch_deg`` at any time is a roll-over. The summary says the model and
+  the lateral figures (roll, final and largest y, the heading's error from the start's); the
+  planar robot's are zeros (its log's y and roll are).
 
 ``Progress`` is the same verdict watched while the mission runs, so that a mission ends when its
 job is done (the success criteria have held for ``success.hold_s``) or its failure is certain
@@ -34,7 +39,45 @@ def first_contact_after(sim, t0: float | None) -> Touchdown | None:
     robot-world contact began) after ``t0`` (lift-off), or None."""
     if t0 is None:
         return None
-    return next((r for r in sim.touchdowns if r.t_s > t0), None)
+    return sim.touchdown_after(t0)
+
+
+def roll_failure(log, liftoff: float | None, touchdown_s: float | None, ok) -> str | None:
+    """A reason in words if the body rolled past the in-flight limit (between lift-off and the
+    first touchdown) or rolled over (past ``flip_pitch_deg``, at any time); None if not (always
+    None for the planar robot, whose roll is 0)."""
+    t, roll = log["t"], log["roll_deg"]
+    if liftoff is not None:
+        flying = (t >= liftoff) & (t <= (touchdown_s if touchdown_s is not None else math.inf))
+        over = np.flatnonzero(flying & (np.abs(roll) > ok.max_abs_roll_in_flight_deg))
+        if over.size:
+            i = over[0]
+            worst = float(np.abs(roll[flying]).max())
+            return (f"rolled past the limit in flight: roll {roll[i]:+.0f} deg at t = {t[i]:.2f} s"
+                    f" (limit {ok.max_abs_roll_in_flight_deg:g} deg; {worst:.0f} deg at worst)")
+    over = np.flatnonzero(np.abs(roll) > ok.flip_pitch_deg)
+    if over.size:
+        i = over[0]
+        return f"rolled over: roll reached {roll[i]:+.0f} deg at t = {t[i]:.2f} s"
+    return None
+
+
+def lateral_figures(log, model: str, roll_limit_air: tuple[float | None, float | None]) -> dict:
+    """The summary's 3D fields (zeros for the planar robot, except its yaw hinge's heading)."""
+    t, roll, y = log["t"], log["roll_deg"], log["y"]
+    liftoff, touchdown = roll_limit_air
+    flying = np.zeros_like(t, bool)
+    if liftoff is not None:
+        flying = (t >= liftoff) & (t <= (touchdown if touchdown is not None else math.inf))
+    y0 = float(y[0])
+    return {
+        "model": model,
+        "max_abs_roll_deg": float(np.abs(roll).max()),
+        "max_abs_roll_in_flight_deg": float(np.abs(roll[flying]).max()) if flying.any() else None,
+        "final_y_m": float(y[-1] - y0),
+        "max_lateral_m": float(np.abs(y - y0).max()),
+        "heading_error_deg": float(math.remainder(log["yaw_deg"][-1] - log["yaw_deg"][0], 360.0)),
+    }
 
 
 def _hit_what(contact: Touchdown) -> str:
@@ -97,7 +140,11 @@ def verdict(ms, sim, log) -> tuple[str | None, Landing | None]:
     t, x, z, pitch = log["t"], log["x"], log["z"], log["pitch_deg"]
     landing = landing_of(sim)
 
-    reason = pilot.refusal or pilot.failure
+    reason = pilot.refusal
+    if reason is None and ms.extras.get("model") == "3d":
+        td = landing.contact.t_s if landing else None
+        reason = roll_failure(log, pilot.liftoff_t, td, ok)
+    reason = reason or pilot.failure
     if reason is None and watch.breach is not None:
         reason = watch.breach.reason
     if reason is None and landing is not None and landing.crash:
@@ -174,6 +221,8 @@ def summary_of(ms, sim, log) -> dict:
         "endurance_source": ms.endurance_source,
         "final_phase": pilot.phase.label,
         **ob.summary(),
+        **lateral_figures(log, ms.extras.get("model", "planar"),
+                          (liftoff, td.t_s if td else None)),
     }
 
 
@@ -190,6 +239,7 @@ class Progress:
     met_since: float | None = None
     failed_at: float | None = None
     flipped_at: float | None = None
+    rolled_at: float | None = None  # 3D: past the in-flight roll limit, or rolled over
     end_s: float | None = None
     why: str = field(default="")
 
@@ -205,13 +255,21 @@ class Progress:
         if phase == Phase.REFUSED and pilot.done_at is not None:
             certain = pilot.done_at
         elif phase == Phase.FAILED and pilot.done_at is not None:
-            if sim.forces.ground_contact:  # down (a robot without thrust falls till it lands)
+            if sim.in_contact():  # down (a robot without thrust falls till it lands)
                 certain = pilot.done_at
         if ms.watch.breach is not None:
             certain = _earliest(certain, ms.watch.breach.t_s)
+        c = first_contact_after(sim, pilot.liftoff_t)
+        roll = getattr(sim, "roll", None)
+        if roll is not None and self.rolled_at is None:
+            limit = (ok.max_abs_roll_in_flight_deg if pilot.liftoff_t is not None and c is None
+                     else ok.flip_pitch_deg)
+            if abs(math.degrees(roll)) > limit:
+                self.rolled_at = t
         if self.flipped_at is not None:
             certain = _earliest(certain, self.flipped_at)
-        c = first_contact_after(sim, pilot.liftoff_t)
+        if self.rolled_at is not None:
+            certain = _earliest(certain, self.rolled_at)
         if c is not None:
             x_td, z_td = c.x_m, c.z_m
             descend = descent_start(pilot)

@@ -23,18 +23,24 @@ Every air force acts on the air velocity v - w relative to the wind w. ``Wind`` 
 steady ``speed_mps`` blowing toward ``direction_deg`` (world xy, 0 = +x, 90 = +y) plus gusts along
 the same direction: a smooth random gust speed within +/-``gust_mps``, a new random value every
 ``gust_period_s`` with half-cosine blending in between, deterministic for a ``seed``.
+
+``PlanarWindForces`` is the planar ``ForceModel`` plus the wind's x part: the frontal plate's
+drag on v_x - w_x along world x (the planar body cannot roll or yaw far, so its x is its front).
+It is composed over ``ForceModel`` (called first, unchanged) rather than written into it, and
+a mission uses it only when the wind is not calm, so a calm planar run is the thesis's.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 
 from rhex_mj.errors import RhexError
-from rhex_mj.physics.forces import (AIR_DENSITY_KGPM3, PLATE_DRAG_COEFFICIENT, ground_resistance_n,
-                                    vertical_drag_n)
+from rhex_mj.physics.forces import (AIR_DENSITY_KGPM3, PLATE_DRAG_COEFFICIENT, ForceModel,
+                                    ground_resistance_n, vertical_drag_n)
 
 BODY_SIDE_M2 = 0.25 * 0.07
 """The body box's side (length x height, Table 3.2): the plate a lateral air flow sees."""
@@ -113,3 +119,28 @@ class Wind:
         s = self.speed_mps + self.gust_mps_at(t_s)
         ux, uy = self._unit
         return s * ux, s * uy
+
+
+@dataclass
+class PlanarWindForces(ForceModel):
+    """``ForceModel`` plus the wind's x part on the planar robot (module docstring): after the
+    planar forces, F_x = -1/2 rho C_d A_front (v_x - w_x)|v_x - w_x| at the root's x slide.
+    ``front_drag_n`` reads the last step's force back."""
+
+    wind: Wind = field(default_factory=Wind)
+    front_area_m2: float = BODY_FRONT_M2
+    cd: float = SIDE_DRAG_COEFFICIENT
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self._k_front = 0.5 * self.env.rho * self.cd * self.front_area_m2
+        self.front_drag_n = 0.0
+
+    def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        super().__call__(m, d)
+        if m is not self.model:
+            return
+        v = float(d.qvel[self._dof_x]) - self.wind.velocity(float(d.time))[0]
+        force = -self._k_front * v * abs(v)
+        d.qfrc_passive[self._dof_x] += force
+        self.front_drag_n = force
