@@ -5,6 +5,11 @@ acts while any leg touches. Success: the robot walks (mean speed over the last
 ``success.speed_window_s`` at or above ``success.min_mean_speed_mps``), stays upright and does
 not turn away. Its job is a speed over the walk's last seconds, so it walks for
 ``mission.seconds`` (30 s). Every number comes from the mission's spec (``missions.spec``).
+
+``robot.model = "3d"`` walks the same robot on a free joint (``physics.model3d``) with the 3D
+forces (``[wind]`` included) and steers as RHex does (``control.attitude.SteeredGait``: a
+left/right stance-sweep difference holding the start's heading and the line y = start); the
+planar walk feels the wind's x part. A roll past ``success.max_abs_roll_deg`` is tipping.
 """
 
 from __future__ import annotations
@@ -15,11 +20,17 @@ import time
 import mujoco
 import numpy as np
 
+from rhex_mj.control.attitude import SteeredGait
 from rhex_mj.control.gait import BuehlerClock, Gait
+from rhex_mj.missions import judge
 from rhex_mj.missions.spec import as_spec
-from rhex_mj.physics.model import load_model, load_spec, robot_mass
+from rhex_mj.physics.aero import PlanarWindForces, Wind
+from rhex_mj.physics.forces3d import ForceModel3D
+from rhex_mj.physics.model import compile_spec, load_model, load_spec, robot_mass
+from rhex_mj.physics.model3d import to_free_joint
 from rhex_mj.paths import ROBOT_XML
 from rhex_mj.physics.sim import Log, Simulation
+from rhex_mj.physics.sim3d import Simulation3D
 
 
 def gait_from(spec) -> Gait:
@@ -55,12 +66,30 @@ def upright_failure(log: Log, max_pitch_deg: float, max_yaw_deg: float,
     return None
 
 
+def wind_of(spec) -> Wind:
+    """``[wind]`` as a ``physics.aero.Wind``."""
+    w = as_spec(spec).wind
+    return Wind(w.speed_mps, w.direction_deg, w.gust_mps, w.gust_period_s, w.seed)
+
+
 def build(spec, *, log_hz: float = 100.0) -> Simulation:
     """The mission's simulation, reset to its start, controllers started (nothing run yet)."""
     spec = as_spec(spec)
-    model = load_model(spec.mission.world)
     gait = gait_from(spec)
-    sim = Simulation(model, controllers=[gait], log_hz=log_hz, start_x_m=spec.start.x_m,
+    wind = wind_of(spec)
+    if spec.robot.model == "3d":
+        world = spec.mission.world
+        model = compile_spec(to_free_joint(load_spec(world), str(world)), str(world))
+        sim = Simulation3D(model, ForceModel3D(model, wind=wind), log_hz=log_hz,
+                           start_x_m=spec.start.x_m, start_dz_m=spec.start.z_m)
+        steering = SteeredGait(gait.clock, line_y_m=float(sim.body_pos()[1]), heading=sim.yaw,
+                               ramp_s=gait.ramp_s)
+        sim.controllers = [steering]
+        steering.start(sim)
+        return sim
+    model = load_model(spec.mission.world)
+    forces = None if wind.calm else PlanarWindForces(model, wind=wind)
+    sim = Simulation(model, forces, controllers=[gait], log_hz=log_hz, start_x_m=spec.start.x_m,
                      start_dz_m=spec.start.z_m)
     gait.start(sim)
     return sim
@@ -85,6 +114,11 @@ def run(spec, *, seconds: float | None = None, progress: bool = False,
     ok = spec.success
     speed = mean_speed(log, ok.speed_window_s)
     failure = upright_failure(log, ok.max_abs_pitch_deg, ok.max_abs_yaw_deg, ok.flip_pitch_deg)
+    roll = np.flatnonzero(np.abs(log["roll_deg"]) > ok.max_abs_roll_deg)
+    if failure is None and roll.size:
+        i = roll[0]
+        failure = (f"tipped sideways: roll reached {log['roll_deg'][i]:+.0f} deg at t = "
+                   f"{log['t'][i]:.2f} s (limit {ok.max_abs_roll_deg:g})")
     if failure is None and speed < ok.min_mean_speed_mps:
         failure = (f"too slow: {speed:.2f} m/s over the last {ok.speed_window_s:g} s "
                    f"(needs {ok.min_mean_speed_mps:g})")
@@ -103,6 +137,7 @@ def run(spec, *, seconds: float | None = None, progress: bool = False,
         "final_z_m": float(log["z"][-1]),
         "distance_m": float(log["x"][-1] - log["x"][0]),
         "realtime_factor": sim.time / wall if wall > 0 else math.inf,
+        **judge.lateral_figures(log, spec.robot.model, (None, None)),
     }
     return summary, log, sim
 
