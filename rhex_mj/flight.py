@@ -3,6 +3,7 @@
     python -m rhex_mj.flight 6 --json out.json --log out.csv --plot renders/flight
     python -m rhex_mj.flight 3 --rear-throttle 0.995           # pitches over: it tumbles
     python -m rhex_mj.flight 6 --set design.batteries=2 --set design.payload_kg=0.5
+    python -m rhex_mj.flight 6 --model 3d                      # the same on the free joint
 
 The test itself is ``rhex_mj.missions.flight_test``'s; this module is the command line: the
 arguments (``--set KEY=VALUE`` takes the mission files' dotted ``[design]`` names and flies the
@@ -38,6 +39,8 @@ def parser() -> ArgumentParser:
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="a design key by its mission-file name, repeatable (flies the whole "
                         f"setup): {', '.join(DESIGN_KEYS)}")
+    p.add_argument("--model", choices=("planar", "3d"), default="planar",
+                   help="planar (default, the thesis's model) or 3d: the free-joint robot")
     p.add_argument("--json", help="write the summary as JSON")
     add_catalog_arguments(p)
     p.add_argument("--log", help="write the time series as CSV")
@@ -69,7 +72,9 @@ def report_lines(s: dict) -> list[str]:
             f"vz {s['vz_end_mps']:+.2f} m/s, {outcome(s)}",
             f"  yaw 45 deg at {yaw} (analytic {yaw_analytic}), max |yaw| "
             f"{s['max_abs_yaw_deg']:.1f} deg; pitch 90 deg at {pitch}, max |pitch| "
-            f"{s['max_abs_pitch_deg']:.1f} deg"]
+            f"{s['max_abs_pitch_deg']:.1f} deg"] + (
+        [f"  3D: max |roll| {s['max_abs_roll_deg']:.1f} deg, y drift {s['final_y_m']:+.3f} m"]
+        if s.get("model") == "3d" else [])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -88,7 +93,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     overrides = [parse_set(text) for text in args.settings]
     design = design_for(args.option, overrides, args.battery, catalog)
     summary, log, _ = run_flight(args.option, args.rear_throttle, args.seconds, catalog=catalog,
-                                 progress=sys.stderr.isatty(), design=design)
+                                 progress=sys.stderr.isatty(), design=design,
+                                 model3d=args.model == "3d")
     try:
         if args.json:
             write_json(args.json, summary)

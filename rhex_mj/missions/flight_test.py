@@ -14,6 +14,10 @@ The command is ``python -m rhex_mj.flight`` (``rhex_mj/flight.py``); it draws th
 A test that pitches past 90 deg (the tandem with unequal throttles) *tumbles*: the summary says
 when (``t_pitch90_s``), and a test that rises and then tumbles is not said to "lift off".
 
+``model3d=True`` (``--model 3d``) flies the same test on the free-joint robot
+(``physics.model3d``: the trim key carried over, the 3D forces, no roll actuator: the thesis's
+test has none); the inertias the summary compares against are the planar model's hinges.
+
 ``design_for`` builds the design a test flies from ``--set`` style dotted keys, the names
 mission files use (``design.battery``, ``design.batteries``, ``design.payload_kg``), checked by
 the mission spec's own rules.
@@ -36,7 +40,10 @@ from rhex_mj.missions.spec import DesignSection, Override
 from rhex_mj.paths import ROBOT_XML
 from rhex_mj.physics.forces import GRAVITY_MPS2, AirAndGround, ForceModel
 from rhex_mj.physics.model import LEGS, RobotIndex, compile_spec, robot_mass
+from rhex_mj.physics.forces3d import ForceModel3D
+from rhex_mj.physics.model3d import to_free_joint
 from rhex_mj.physics.sim import Command, Log, Simulation
+from rhex_mj.physics.sim3d import Simulation3D
 
 TRIM_KEY = "flight_trim"
 EXTRA_COLUMNS = ("ax", "az", "pitch_rate_dps", "yaw_rate_dps", "pitch_acc_dps2", "yaw_acc_dps2")
@@ -126,8 +133,10 @@ class HoldThrottle:
 
 
 def build_flight(option: int, rear_throttle: float = 1.0, catalog: Catalog | None = None,
-                 log_hz: float = 100.0, design: Design | None = None) -> tuple[Simulation, dict]:
-    """The free-air test for ``option``: its simulation (nothing run yet) and the trim it uses."""
+                 log_hz: float = 100.0, design: Design | None = None,
+                 model3d: bool = False) -> tuple[Simulation, dict]:
+    """The free-air test for ``option``: its simulation (nothing run yet) and the trim it uses
+    (``model3d``: on the free-joint robot)."""
     design = design or flight_design(option, catalog)
     spec, thrusters = build_spec(design, ROBOT_XML, catalog)
     throttles = [1.0] * len(thrusters)
@@ -149,8 +158,14 @@ def build_flight(option: int, rear_throttle: float = 1.0, catalog: Catalog | Non
     act[index.hip_act_state] = angle
     spec.add_key(name=TRIM_KEY, qpos=qpos.tolist(), act=act.tolist())
     model = compile_spec(spec, f"option {option}")
-
-    forces = ForceModel(model, thrusters, AirAndGround())
+    planar = model
+    if model3d:
+        to_free_joint(spec, f"option {option}")  # the trim key rewritten for the free joint
+        model = compile_spec(spec, f"option {option} (3D)")
+        forces = ForceModel3D(model, thrusters, AirAndGround())
+        index = forces.index
+    else:
+        forces = ForceModel(model, thrusters, AirAndGround())
     box: dict[str, Simulation] = {}
 
     def col(fn):
@@ -161,10 +176,12 @@ def build_flight(option: int, rear_throttle: float = 1.0, catalog: Catalog | Non
              ("yaw_rate_dps", col(lambda d, i: math.degrees(d.qvel[i.dof_yaw]))),
              ("pitch_acc_dps2", col(lambda d, i: math.degrees(d.qacc[i.dof_pitch]))),
              ("yaw_acc_dps2", col(lambda d, i: math.degrees(d.qacc[i.dof_yaw])))]
-    sim = Simulation(model, forces, [HoldThrottle(throttles, angle)], log_hz=log_hz,
+    simulation = Simulation3D if model3d else Simulation
+    sim = simulation(model, forces, [HoldThrottle(throttles, angle)], log_hz=log_hz,
                      keyframe=TRIM_KEY, extra_columns=extra)
     box["sim"] = sim
     info = {"design": design, "layout": resolve(design, catalog).layout.name,
+            "planar_model": planar, "model": "3d" if model3d else "planar",
             "thrusters": thrusters, "throttles": throttles,
             "trim_angle_rad": angle, "thrust_centre_x_m": target}
     return sim, info
@@ -189,8 +206,9 @@ def summarize(option: int, sim: Simulation, log: Log, info: dict) -> dict:
     thrust = float(sum(t.max_thrust_n * u for t, u in zip(info["thrusters"], info["throttles"])))
     yaw_torque = float(sum(t.max_thrust_n * u * t.reaction_nm_per_n
                            for t, u in zip(info["thrusters"], info["throttles"])))
-    inertia = hinge_inertia(m, "yaw")
-    pitch_inertia = hinge_inertia(m, "pitch")
+    planar = info.get("planar_model", m)  # the hinges' inertias: the planar model's
+    inertia = hinge_inertia(planar, "yaw")
+    pitch_inertia = hinge_inertia(planar, "pitch")
     sites_x = [float(m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, th.site)][0])
                for th in info["thrusters"]]
     pitch_torque = float(sum(th.max_thrust_n * u * (x - info["thrust_centre_x_m"]) for th, u, x
@@ -198,9 +216,13 @@ def summarize(option: int, sim: Simulation, log: Log, info: dict) -> dict:
     t, z, yaw, pitch = log["t"], log["z"], log["yaw_deg"], log["pitch_deg"]
     z0 = float(z[0])
     k = sim.forces.env.drag_coefficient
+    if info.get("model") == "3d":  # Euler pitch stops at 90 deg: tumbling is the tilt of the
+        # body's z from the vertical, acos(cos roll cos pitch), passing 90 deg
+        pitch = np.degrees(np.arccos(np.cos(np.radians(log["roll_deg"]))
+                                     * np.cos(np.radians(pitch))))
     t_pitch90 = first_crossing_s(t, pitch, 90.0)
     return {
-        "option": option, "layout": info["layout"],
+        "option": option, "layout": info["layout"], "model": info.get("model", "planar"),
         "mass_kg": mass, "thrust_n": thrust, "weight_n": mass * GRAVITY_MPS2,
         "throttles": list(info["throttles"]), "seconds": float(t[-1]),
         "trim_hip_angle_deg": math.degrees(info["trim_angle_rad"]),
@@ -222,14 +244,17 @@ def summarize(option: int, sim: Simulation, log: Log, info: dict) -> dict:
         "tumbles": t_pitch90 is not None,
         "lifts_off": bool(float(z.max()) - z0 > 0.01) and t_pitch90 is None,
         "drag_coefficient": k,
+        "max_abs_roll_deg": float(np.abs(log["roll_deg"]).max()),
+        "final_y_m": float(log["y"][-1] - log["y"][0]),
     }
 
 
 def run_flight(option: int, rear_throttle: float = 1.0, seconds: float = 10.0,
                catalog: Catalog | None = None, log_hz: float = 100.0,
-               progress: bool = False, design: Design | None = None) -> tuple[dict, Log, Simulation]:
+               progress: bool = False, design: Design | None = None,
+               model3d: bool = False) -> tuple[dict, Log, Simulation]:
     """Fly the test (default: the thesis's Table 3.2 robot); returns (summary, log, simulation)."""
-    sim, info = build_flight(option, rear_throttle, catalog, log_hz, design)
+    sim, info = build_flight(option, rear_throttle, catalog, log_hz, design, model3d)
     log = sim.run(seconds, progress=progress)
     return summarize(option, sim, log, info), log, sim
 
