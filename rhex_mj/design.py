@@ -1,10 +1,14 @@
 """``python -m rhex_mj.design``: export a design as a stand-alone MJCF file, or weigh every design.
 
     python -m rhex_mj.design export 6 1 -o d/robot.xml   # d/robot.xml + d/meshes/c_leg.stl
+    python -m rhex_mj.design export 6 1 -o d/robot3d.xml --model 3d --roll-control vanes
     python -m rhex_mj.design table [--markdown] [--json t.json]
 
 ``export`` writes the robot with a propulsion option and battery applied; the file and the
-``meshes/`` folder beside it load from anywhere (``mujoco.MjModel.from_xml_path``). ``table``
+``meshes/`` folder beside it load from anywhere (``mujoco.MjModel.from_xml_path``); with
+``--model 3d`` the robot is on a free joint with its roll actuator and CoM offset
+(``hardware.design3d.export3d``), and plain ``python -m mujoco.viewer --mjcf FILE`` opens it.
+``table``
 prints every option against every battery, the selected setup and the criteria it was picked
 by (thesis §3.4-3.5). The work is ``rhex_mj.hardware.design``'s; this module is the command line:
 arguments, printing, files.
@@ -17,6 +21,8 @@ from collections.abc import Sequence
 
 from rhex_mj.errors import ArgumentParser, RhexError, positive_int, run_cli
 from rhex_mj.hardware.catalog import add_catalog_arguments, catalog_from_arguments
+from rhex_mj.hardware.design3d import export3d
+from rhex_mj.hardware.roll import RollDesign
 from rhex_mj.hardware.design import (CRITERIA, Design, design_rows, export_xml, jsonable_row,
                                      markdown_table, select, selection_line, text_table)
 from rhex_mj.output import check_output_file, write_json
@@ -35,6 +41,12 @@ def parser() -> ArgumentParser:
     ex.add_argument("--batteries", type=int, default=2, help="packs carried (default 2)")
     ex.add_argument("--payload-kg", type=float, default=0.0, help="payload at the centre, kg")
     ex.add_argument("--xml", default=str(ROBOT_XML), help="robot or world XML to start from")
+    ex.add_argument("--model", choices=("planar", "3d"), default="planar",
+                    help="planar (default) or 3d: the torso on a free joint, a camera behind")
+    ex.add_argument("--roll-control", default="none",
+                    help="3d only: the roll actuator (none, or a roll.toml entry: vanes, slider)")
+    ex.add_argument("--com-offset-y-m", type=float, default=0.0,
+                    help="3d only: lateral centre-of-mass error, m (default 0)")
     tb = sub.add_parser("table", help="every option against every battery, and the selection")
     tb.add_argument("--json", help="write rows and the selection as JSON")
     tb.add_argument("--markdown", action="store_true", help="print the table as Markdown")
@@ -51,8 +63,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_output_file(args.output, "-o")
         design = Design.of(args.option, args.battery, batteries=args.batteries,
                            payload_kg=args.payload_kg, catalog=catalog)
+        if args.model != "3d" and (args.roll_control != "none" or args.com_offset_y_m):
+            raise RhexError("--roll-control and --com-offset-y-m are for --model 3d (the planar "
+                            "robot cannot roll)")
         try:
-            path = export_xml(design, args.output, args.xml, catalog)
+            if args.model == "3d":
+                roll = RollDesign(args.roll_control, args.com_offset_y_m)
+                roll.part()  # an unknown actuator: one line naming the known ones
+                path = export3d(design, args.output, roll, args.xml, catalog)
+            else:
+                path = export_xml(design, args.output, args.xml, catalog)
         except OSError as exc:
             raise RhexError(f"cannot write {args.output}: {exc.strerror or exc}") from None
         print(f"wrote {path} (meshes in {path.parent / 'meshes'})")
