@@ -32,6 +32,9 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set",
                    help="change one value of the mission file by its dotted name (repeatable), "
                         "e.g. --set pilot.cruise_speed_mps=1.5; the names sweeps use")
+    p.add_argument("--model", choices=("planar", "3d"),
+                   help="the robot model (overrides the mission file's robot.model): planar, the "
+                        "thesis's, or 3d: a free joint that can roll and drift sideways")
     p.add_argument("--seconds", type=positive_float, help="simulated time (default: the mission file's)")
     p.add_argument("--json", type=Path, metavar="PATH", help="write the summary as JSON")
     p.add_argument("--log", type=Path, metavar="PATH", help="write the time series as CSV (100 Hz)")
@@ -68,7 +71,12 @@ def design_overrides(args) -> list[Override]:
         overrides.append(Override("design.battery", args.battery, "--battery"))
     if overrides and MISSIONS.get(args.mission) == "rhex_mj.missions.ground":
         raise RhexError("--option and --battery apply to the missions that fly (pond, wall)")
-    return overrides
+    return overrides + model_overrides(args)
+
+
+def model_overrides(args) -> list[Override]:
+    """``--model`` as the ``robot.model`` override, blamed on ``--model``."""
+    return [Override("robot.model", args.model, "--model")] if args.model else []
 
 
 class Outputs:
