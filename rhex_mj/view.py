@@ -21,7 +21,7 @@ from rhex_mj.live.desktop import run_desktop
 from rhex_mj.live.reload import Reloader, Source
 from rhex_mj.live.viewer import KEYS, Session
 from rhex_mj.live.web import run_web
-from rhex_mj.missions.spec import parse_set
+from rhex_mj.missions.spec import Override, parse_set
 
 
 def has_display() -> bool:
@@ -50,6 +50,9 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set",
                    help="change one value of the mission file by its dotted name (repeatable), "
                         "e.g. --set pilot.cruise_height_m=4; kept across reloads")
+    p.add_argument("--model", choices=("planar", "3d"),
+                   help="the robot model (a mission's robot.model): 3d puts the torso on a free "
+                        "joint (roll and sideways drift; the 'behind' camera shows roll)")
     p.add_argument("--web", action="store_true",
                    help="MuJoCo Studio's web viewer on 127.0.0.1 (the default without a DISPLAY)")
     p.add_argument("--port", type=_port, default=0,
@@ -80,6 +83,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise RhexError("--set changes a mission's values; a robot XML has none (view a "
                             "mission, or edit the XML: it reloads when saved)")
         source = dataclasses.replace(source, overrides=tuple(map(parse_set, args.set)))
+    if args.model:
+        if source.mission is None:
+            raise RhexError("--model picks a mission's robot model; a robot XML is walked as it"
+                            " is (view a mission: python -m rhex_mj.view ground --model 3d)")
+        source = dataclasses.replace(source, overrides=tuple(source.overrides)
+                                     + (Override("robot.model", args.model, "--model"),))
     session = Session(Reloader(source, on_message=print), on_message=_print_flush)
     session.speed = args.speed
     session.paused = args.paused
