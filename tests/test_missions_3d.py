@@ -1,0 +1,209 @@
+"""The missions on the 3D robot (issue 11): robot.model, [wind], roll control, the summary's
+lateral figures, and the --model options of mission, view, flight and design export."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from rhex_mj import design as design_cmd
+from rhex_mj import flight as flight_cmd
+from rhex_mj import mission as mission_cmd
+from rhex_mj import view as view_cmd
+from rhex_mj.errors import RhexError
+from rhex_mj.missions import spec as spec_mod
+from rhex_mj.missions.registry import build_mission, run_mission
+from rhex_mj.missions.spec import MissionSpec, parse_set
+from rhex_mj.paths import SCENE_XML
+from rhex_mj.physics.aero import BODY_FRONT_M2, SIDE_DRAG_COEFFICIENT, PlanarWindForces, Wind
+from rhex_mj.physics.forces import AIR_DENSITY_KGPM3, installed
+from rhex_mj.physics.model import RobotIndex, load_model
+from rhex_mj.physics.sim import LOG_COLUMNS, Simulation
+from rhex_mj.physics.sim3d import Simulation3D
+
+LATERAL = ("max_abs_roll_deg", "max_abs_roll_in_flight_deg", "final_y_m", "max_lateral_m")
+
+
+def run(name: str, *settings: str):
+    return run_mission(name, [parse_set(s) for s in settings])
+
+
+@pytest.fixture(scope="module")
+def planar_runs():
+    return {name: run(name) for name in ("pond", "wall")}
+
+
+# -- the same mission, planar and 3D -------------------------------------------------------------
+
+@pytest.mark.parametrize("name", ["pond", "wall"])
+def test_symmetric_3d_flight_agrees_with_planar_within_5_percent(name, planar_runs):
+    """A symmetric start, the vanes, no wind: the 3D robot (40 g of vanes heavier, walking with
+    its steering) flies the planar mission's flight."""
+    planar, _, _ = planar_runs[name]
+    three_d, log, sim = run(name, "robot.model=3d")
+    assert isinstance(sim, Simulation3D)
+    assert three_d["success"], three_d["failure_reason"]
+    assert three_d["model"] == "3d" and planar["model"] == "planar"
+    for key in ("airborne_s", "max_height_m", "flight_distance_m"):
+        assert three_d[key] == pytest.approx(planar[key], rel=0.05), key
+    assert three_d["max_abs_roll_in_flight_deg"] < 5.0
+    assert three_d["max_lateral_m"] < 0.2
+
+
+def test_planar_summary_and_log_have_zero_lateral_figures(planar_runs):
+    summary, log, _ = planar_runs["wall"]
+    for key in LATERAL:
+        assert summary[key] == 0.0, key
+    assert log.columns[:len(LOG_COLUMNS)] == LOG_COLUMNS
+    for column in ("y", "vy", "roll_deg"):
+        assert not log[column].any()
+    # the planar heading error is its yaw hinge's: final less first
+    assert summary["heading_error_deg"] == pytest.approx(log["yaw_deg"][-1] - log["yaw_deg"][0])
+
+
+def test_wall_in_a_3_mps_crosswind_succeeds_with_the_vanes():
+    summary, log, _ = run("wall", "robot.model=3d", "wind.speed_mps=3", "wind.direction_deg=90")
+    assert summary["success"], summary["failure_reason"]
+    assert summary["max_abs_roll_in_flight_deg"] <= 15.0
+    assert summary["touchdown_speed_mps"] <= 1.5
+    assert summary["max_lateral_m"] < 0.3  # the line held against the wind
+    assert np.abs(log["vy"]).max() > 0.0  # the wind did push
+
+
+def test_pond_in_a_2_mps_quartering_wind_succeeds_with_the_vanes():
+    summary, _, _ = run("pond", "robot.model=3d", "wind.speed_mps=2", "wind.direction_deg=45")
+    assert summary["success"], summary["failure_reason"]
+    assert summary["max_abs_roll_in_flight_deg"] <= 15.0
+    assert summary["touchdown_speed_mps"] <= 1.5
+    assert abs(summary["final_y_m"]) < 0.5
+
+
+def test_no_roll_control_and_a_2_mm_offset_fails_the_wall_naming_roll():
+    summary, _, _ = run("wall", "robot.model=3d", "design.roll_control=none",
+                        "design.com_offset_y_m=0.002")
+    assert not summary["success"]
+    assert "roll" in summary["failure_reason"]
+    assert summary["max_abs_roll_in_flight_deg"] > 15.0
+    assert summary["ended_because"] == "failure certain"
+
+
+def test_ground_3d_walks_at_0_7_to_0_9_mps_and_keeps_its_line():
+    summary, log, sim = run("ground", "robot.model=3d")
+    assert isinstance(sim, Simulation3D) and summary["model"] == "3d"
+    assert summary["success"], summary["failure_reason"]
+    assert 0.7 <= summary["mean_speed_mps"] <= 0.9
+    assert log["t"][-1] == pytest.approx(30.0)
+    assert abs(summary["final_y_m"]) <= 0.5
+    assert summary["max_lateral_m"] <= 0.5
+    assert abs(summary["heading_error_deg"]) < 5.0
+
+
+# -- wind on the planar model --------------------------------------------------------------------
+
+def test_planar_wind_is_the_front_plate_drag_on_the_air_velocity():
+    model = load_model(SCENE_XML)
+    wind = Wind(3.0, 30.0)
+    forces = PlanarWindForces(model, wind=wind)
+    calm = PlanarWindForces(model, wind=Wind())
+    idx = RobotIndex.of(model)
+    out = []
+    for f in (forces, calm):
+        d = mujoco.MjData(model)
+        d.qpos[idx.qpos_z] += 2.0  # in the air: no ground
+        d.qvel[idx.dof_x] = 0.5
+        with installed(f):
+            mujoco.mj_forward(model, d)
+        out.append(float(d.qfrc_passive[idx.dof_x]))
+    k = 0.5 * AIR_DENSITY_KGPM3 * SIDE_DRAG_COEFFICIENT * BODY_FRONT_M2
+    v = 0.5 - 3.0 * math.cos(math.radians(30.0))
+    assert forces.front_drag_n == pytest.approx(-k * v * abs(v), rel=1e-12)
+    assert out[0] - out[1] == pytest.approx(-k * v * abs(v) - (-k * 0.25), rel=1e-9)
+
+
+def test_planar_mission_uses_wind_only_when_not_calm():
+    calm = build_mission("wall")
+    windy = build_mission("wall", {"wind.speed_mps": 2.0})
+    assert not isinstance(calm.forces, PlanarWindForces)
+    assert isinstance(windy.forces, PlanarWindForces)
+    assert windy.forces.wind.speed_mps == 2.0
+
+
+# -- the spec and the simulation -----------------------------------------------------------------
+
+def test_spec_robot_and_wind_keys_are_checked():
+    assert MissionSpec.load("wall").robot.model == "planar"
+    assert MissionSpec.load("wall").design.roll_control == "vanes"
+    with pytest.raises(RhexError, match="robot.model must be one of 'planar', '3d' \\(got '4d'\\)"):
+        MissionSpec.load("wall", {"robot.model": "4d"})
+    with pytest.raises(RhexError, match="wind.speed_mps must be >= 0"):
+        MissionSpec.load("pond", {"wind.speed_mps": -1})
+    with pytest.raises(RhexError, match="design.com_offset_y_m must be between -0.05 and 0.05"):
+        MissionSpec.load("wall", {"design.com_offset_y_m": 0.1})
+    with pytest.raises(RhexError, match="design.roll_control must be one of 'none', 'vanes', 'slider'"):
+        MissionSpec.load("wall", {"design.roll_control": "gimbal"})
+
+
+def test_known_keys_are_made_once_per_kind():
+    MissionSpec.load("wall")
+    first = spec_mod._KNOWN_KEYS["wall"][1]
+    MissionSpec.load("wall", {"pilot.cruise_speed_mps": 1.2})
+    assert spec_mod._KNOWN_KEYS["wall"][1] is first
+    with pytest.raises(RhexError, match="did you mean pilot.max_pitch_deg"):
+        MissionSpec.load("wall", {"pilot.max_pich_deg": 1})
+
+
+def test_simulation_takes_its_index_and_class_attributes():
+    model = load_model(SCENE_XML)
+    index = RobotIndex.of(model)
+    sim = Simulation(model, index=index)
+    assert sim.index is index and sim.columns == LOG_COLUMNS
+    sim3 = build_mission("wall", {"robot.model": "3d"})
+    assert type(sim3.forces.on_contact_begin) is Simulation3D.touchdown_recorder
+    assert sim3.columns[:len(LOG_COLUMNS)] == Simulation3D.base_columns
+
+
+# -- the commands ---------------------------------------------------------------------------------
+
+def test_mission_model_option_and_a_kind_without_it(capsys):
+    args = mission_cmd.build_parser().parse_args(["wall", "--model", "3d"])
+    assert mission_cmd.model_overrides(args) == [spec_mod.Override("robot.model", "3d", "--model")]
+    with pytest.raises(RhexError, match="--model: the course mission has no \\[robot\\] section"):
+        mission_cmd.main(["course", "--model", "3d", "--quiet"])
+
+
+def test_view_model_option_needs_a_mission():
+    with pytest.raises(RhexError, match="--model picks a mission's robot model"):
+        view_cmd.main(["assets/rhex.xml", "--model", "3d", "--seconds", "0"])
+
+
+def test_design_export_3d_loads_from_elsewhere(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "a" / "robot3d.xml"
+    assert design_cmd.main(["export", "6", "1", "-o", str(out), "--model", "3d",
+                            "--roll-control", "vanes"]) == 0
+    monkeypatch.chdir(tmp_path)
+    m = mujoco.MjModel.from_xml_path(str(out))
+    assert m.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
+    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "roll_vanes") >= 0
+    assert "roll control vanes" in out.read_text()
+    with pytest.raises(RhexError, match="--roll-control and --com-offset-y-m are for --model 3d"):
+        design_cmd.main(["export", "6", "1", "-o", str(tmp_path / "b.xml"), "--roll-control",
+                         "vanes"])
+
+
+def test_flight_3d_rises_as_the_planar_test_and_the_tandem_tumbles(capsys):
+    from rhex_mj.missions.flight_test import run_flight
+
+    planar, _, _ = run_flight(6, seconds=3.0)
+    three_d, _, sim = run_flight(6, seconds=3.0, model3d=True)
+    assert isinstance(sim, Simulation3D) and three_d["model"] == "3d"
+    assert three_d["z_end_m"] == pytest.approx(planar["z_end_m"], rel=1e-3)
+    assert three_d["max_abs_roll_deg"] < 0.1
+    tandem, _, _ = run_flight(3, rear_throttle=0.995, seconds=3.0, model3d=True)
+    flat, _, _ = run_flight(3, rear_throttle=0.995, seconds=3.0)
+    assert tandem["tumbles"] and flat["tumbles"]
+    assert tandem["t_pitch90_s"] == pytest.approx(flat["t_pitch90_s"], rel=0.05)
+    assert flight_cmd.main(["6", "--model", "3d", "--seconds", "1"]) == 0
+    assert "3D: max |roll|" in capsys.readouterr().out
