@@ -234,7 +234,7 @@ def test_the_wall_heights_the_readme_claims():
 
 @pytest.mark.slow
 def test_the_pond_widths_the_readme_claims():
-    m = claim(r"the pond up to (\d+) m of water")
+    m = claim(r"The pond is crossed up to (\d+) m of water")
     spec = MissionSpec.load("pond")
     x1 = spec.world.pond_x0_m + float(m.group(1))
     summary, _, _ = run_mission("pond", {"world.pond_x1_m": x1})
