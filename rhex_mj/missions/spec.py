@@ -562,6 +562,8 @@ class CourseSuccess(FlightSuccess):
     stuck_m: float = number(0.3, "... (the progress that counts)", gt=0)
     fall_below_m: float = number(0.3, "the body this far below the ground it was on, over a gap:"
                                  " fell in", gt=0)
+    max_abs_yaw_deg: float = number(90.0, "turned this far from the course's direction, the robot"
+                                    " has turned away (beyond 90 deg forward is backward)", gt=0)
 
 
 # -- mission kinds ------------------------------------------------------------------------------

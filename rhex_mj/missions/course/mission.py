@@ -7,19 +7,20 @@ flights, and sets up one ``Pilot`` per flight in a ``FlightSequence``; ``run`` s
 the robot is past the finish line, its failure is certain, or the time cap; ``summary_of``
 judges it obstacle by obstacle.
 
-Planners today (``pilot.planner``):
+Planners (``pilot.planner``):
 
 - ``oracle``: reads the generator's obstacle records (only it and the judge may) and flies every
   obstacle the legs cannot cross (``walkable_by_legs`` false), obstacles with less than
   ``pilot.min_flat_between_m`` of flat between them in one flight; it walks everything else.
-  It is the yardstick, not a planner a robot could run. (It does not yet weigh charge against
-  risk: every flight it plans is one it needs.)
+  It is the yardstick, not a planner a robot could run. (It does not yet choose the mode
+  sequence of least charge by dynamic programming: every flight it plans is one it needs.)
 - ``walk``: never flies.
+- ``auto`` and ``fly``: decide on the way from the rangefinders alone
+  (``planner.SensingPlanner``: it is handed ``sensing.SensorView``s, never the course).
 
-The sensing planners (``auto``, ``fly``) need the pilot to take a new flight while walking
-(``Pilot.fly(plan)``: today one ``Pilot`` flies one ``FlightPlan``, so the oracle's flights are
-a chain of pilots, each started when the last one walks on); they will read
-``sensing.SensorView`` only.
+One ``Pilot`` flies one ``FlightPlan``, so several flights are a chain of pilots: the oracle's
+planned before the start (``FlightSequence``, each started once the last one walks on), the
+sensing planners' made when they decide.
 
 The battery pays for the fans (the pilot) and for the hips (``hardware.charge.HipMeter``).
 """
@@ -259,6 +260,11 @@ class CourseWatch:
             if z < min(here.ground_before_m, here.ground_after_m) - self.ok.fall_below_m:
                 self._fail(sim, f"fell in (t = {t:.1f} s, body {z:.2f} m up)", here)
                 return
+        yaw = math.degrees(float(sim.data.qpos[sim.index.qpos_yaw]))
+        if abs(yaw) > self.ok.max_abs_yaw_deg:
+            self._fail(sim, f"turned away (yaw {yaw:+.0f} deg at t = {t:.1f} s, x = {x:.2f} m)",
+                       self.near(x))
+            return
         # tipping comes after the water and the gaps: falling into one tips the robot too
         pitch = math.degrees(float(sim.data.qpos[sim.index.qpos_pitch]))  # nose up +
         if abs(pitch) > self.ok.max_abs_pitch_deg:

@@ -135,8 +135,13 @@ def landing_patch(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, leve
     ground does not reach gently from ``edge_x`` (a ramp) must run ``LOW_PATCH_M`` (its doc)."""
     h = tmap.height
     i = max(tmap.bin_of(beyond_x), 0)
+    seen = np.flatnonzero(~np.isnan(h[i:]))
+    if seen.size == 0:
+        return None
+    end = i + int(seen[-1]) + 1  # nothing is flat where nothing was seen
+    i += int(seen[0])
     run_start, run_z = None, None
-    while i < len(h):
+    while i < end:
         z = h[i]
         if np.isnan(z) or (run_z is not None and abs(z - run_z) > FLAT_TOLERANCE_M):
             run_start, run_z = (None, None) if np.isnan(z) else (i, z)
