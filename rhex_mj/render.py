@@ -1,6 +1,9 @@
 """Regenerate the committed renders: ``python -m rhex_mj.render [MISSION ...] [--out DIR]``.
 
-A clip of each mission (``renders/NAME.mp4``, the wall also as a small GIF for the README),
+A clip of each mission (``renders/NAME.mp4``, the wall also as a small GIF for the README), the
+3D clips of ``CLIPS_3D`` with their mission (the 3D wall in a 3 m/s crosswind from the
+``behind`` camera, where roll shows: ``renders/wall_3d_crosswind.mp4`` and ``.gif``; name
+``wall_3d_crosswind`` alone to make only those),
 the mission sheets the README shows (``renders/plots/NAME/mission.png`` for the missions that
 fly, from the same run as the clip) and ``renders/rhex.png``, the README's picture. This command runs the missions and hands their
 frames to ``rhex_mj.media`` (which only takes frames); a video of one run of your own is
@@ -29,6 +32,12 @@ CLIP_CAMERA = {"pond": CHASE}
 """The pond from the ``side`` camera is sky and mud while the robot flies 3 m up: chase it."""
 GIFS = {"wall": VideoSettings(width=320, height=240, fps=10)}
 """GIFs for the README, which shows a GIF inline but only links an MP4 (~1.7 MB for the wall)."""
+CLIPS_3D = {"wall_3d_crosswind": ("wall", {"robot.model": "3d", "wind.speed_mps": 3.0,
+                                             "wind.direction_deg": 90.0})}
+"""Clips of the 3D robot: name -> (mission, overrides), filmed from the ``behind`` camera
+(``physics.model3d.BEHIND_CAMERA``), as an MP4 and a small GIF."""
+CAMERA_3D = "behind"
+GIF_3D = VideoSettings(width=320, height=240, fps=10, camera=CAMERA_3D)
 SHEETS = ("pond", "wall")
 """Missions whose plot sheet (``plots/NAME/mission.png``) the README shows."""
 STILL_AT_S = 2.74
@@ -47,13 +56,20 @@ def record_mission(name: str, path: str | Path, overrides: Mapping[str, Any] | N
 
 
 def render_plan(out: Path, missions: Sequence[str]) -> list[tuple[str, Path, VideoSettings]]:
-    """(mission, file, settings) of every clip ``make_renders`` writes into ``out``."""
+    """(mission or 3D clip, file, settings) of every clip ``make_renders`` writes into ``out``:
+    a mission's clips, then the 3D clips of the missions chosen (or chosen by name)."""
     plan = []
     for name in missions:
+        if name in CLIPS_3D:
+            continue
         camera = CLIP_CAMERA.get(name, "side")
         plan.append((name, out / f"{name}.mp4", VideoSettings(camera=camera)))
         if name in GIFS:
             plan.append((name, out / f"{name}.gif", replace(GIFS[name], camera=camera)))
+    for clip, (mission, _) in CLIPS_3D.items():
+        if clip in missions or mission in missions:
+            plan.append((clip, out / f"{clip}.mp4", VideoSettings(camera=CAMERA_3D)))
+            plan.append((clip, out / f"{clip}.gif", GIF_3D))
     return plan
 
 
@@ -64,20 +80,29 @@ def make_renders(out: str | Path = RENDERS_DIR, missions: Sequence[str] | None =
     out = Path(out)
     chosen = list(missions or MISSIONS)
     plan = render_plan(out, chosen)
+    planar = any(c not in CLIPS_3D for c in chosen)  # rhex.png comes with the planar clips
     check_output_folder(out, "--out")
     for _, path, settings in plan:
         check_output_file(path, "video")
         settings.check("gif" if path.suffix == ".gif" else "h264")
-    check_output_file(out / "rhex.png", "image")
+    if planar:
+        check_output_file(out / "rhex.png", "image")
     for name in set(SHEETS) & set(chosen):
         check_output_file(out / "plots" / name / "mission.png", "plot")
     written = []
     for name, path, settings in plan:
+        if name in CLIPS_3D:
+            mission, overrides = CLIPS_3D[name]
+            record_mission(mission, path, overrides, settings=settings, progress=progress)
+            written.append(path)
+            continue
         summary, log, sim = record_mission(name, path, seconds=CLIP_SECONDS.get(name),
                                            settings=settings, progress=progress)
         written.append(path)
         if name in SHEETS and path.suffix == ".mp4":
             written.append(write_sheet(summary, log, sim, out / "plots" / name / "mission.png"))
+    if not planar:
+        return written
     sim = build_mission("ground")
     sim.advance(round(STILL_AT_S / sim.dt))
     written.append(still(sim, out / "rhex.png", STILL, zoom=STILL_ZOOM))
@@ -88,7 +113,8 @@ def build_parser() -> ArgumentParser:
     p = ArgumentParser(prog="python -m rhex_mj.render",
                        description="Regenerate the committed renders: a clip of each mission "
                                    "and rhex.png (for videos of one run: mission --video).")
-    p.add_argument("missions", nargs="*", help=f"which clips (default: all of {', '.join(MISSIONS)})")
+    p.add_argument("missions", nargs="*", help="which clips (default: all of "
+                   f"{', '.join([*MISSIONS, *CLIPS_3D])})")
     p.add_argument("--out", type=Path, default=RENDERS_DIR, help="folder (default renders/)")
     return p
 
@@ -96,8 +122,9 @@ def build_parser() -> ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     for name in args.missions:
-        if name not in MISSIONS:
-            raise RhexError(f"unknown mission {name!r} (choose from {', '.join(MISSIONS)})")
+        if name not in MISSIONS and name not in CLIPS_3D:
+            raise RhexError(f"unknown mission {name!r} (choose from "
+                            f"{', '.join([*MISSIONS, *CLIPS_3D])})")
     for path in make_renders(args.out, args.missions or None, progress=sys.stderr.isatty()):
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
     return 0
