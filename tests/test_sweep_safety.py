@@ -323,3 +323,34 @@ def test_a_torn_last_line_is_skipped_and_its_run_done_again(tmp_path):
     assert again.ran == 1 and lost in {r["run_id"] for r in again.rows}
     rows = sw.read_table(table)
     assert len(rows) == 2 and table.read_bytes().endswith(b"\n")
+
+
+def test_a_run_that_diverges_leaves_no_mujoco_log(tmp_path, monkeypatch):
+    """A sweep worker runs outside run_cli: a diverging run's MuJoCo warning must not be written
+    to MUJOCO_LOG.TXT in the working folder (MuJoCo's default handler does that)."""
+    import mujoco
+
+    from rhex_mj.studies.sweep.worker import run_one
+
+    monkeypatch.chdir(tmp_path)
+    model = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='.1'/>"
+                                           "</body></worldbody></mujoco>")
+    data = mujoco.MjData(model)
+
+    def diverge(*args, **kwargs):
+        data.qvel[0] = float("nan")
+        mujoco.mj_step(model, data)  # MuJoCo warns (mjWARN_BADQVEL) through its warning handler
+        assert data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number > 0
+        raise RuntimeError("diverged")
+
+    monkeypatch.setattr("rhex_mj.missions.registry.run_mission", diverge)
+    kept = mujoco.get_mju_user_warning()  # tests/conftest.py keeps warnings for every test:
+    mujoco.set_mju_user_warning(None)      # MuJoCo's own handler, as in a real worker process
+    try:
+        row = run_one({"run_id": "x", "mission": "ground", "overrides": {}, "seconds": 0.1,
+                       "disturbance": None, "seed": None, "inputs": {}})
+    finally:
+        mujoco.set_mju_user_warning(kept)
+    assert row["status"] == "error" and "diverged" in row["error"]
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    del model, data

@@ -17,7 +17,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from rhex_mj.errors import RhexError
+from rhex_mj.errors import RhexError, mujoco_warnings_kept
 from rhex_mj.hardware import design as design_mod
 from rhex_mj.hardware.fit import design_fit
 from rhex_mj.missions import registry
@@ -95,7 +95,9 @@ def _error_text(exc: BaseException) -> str:
 
 def run_one(task: Mapping[str, Any]) -> dict:
     """Run one task and return its row; an exception becomes an error row, never escapes."""
-    with _RUN_LOCK:
+    # A diverging run's MuJoCo warning must not land in MUJOCO_LOG.TXT in the worker's folder:
+    # the run reads it from MjData.warning and fails with it (an error row).
+    with _RUN_LOCK, mujoco_warnings_kept():
         _prepare_worker()
         t0, c0 = time.perf_counter(), time.process_time()
         disturbance = Disturbance(task["disturbance"]) if task["disturbance"] else None
