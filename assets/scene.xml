@@ -1,4 +1,4 @@
-<!-- The robot on an endless flat floor: the ground mission's world (SPEC §4).
+<!-- The robot on an endless flat floor: the ground mission's world (thesis §3.2).
      Open it as it is with MuJoCo's viewer (python -m mujoco.viewer, option mjcf). -->
 <mujoco model="rhex scene">
   <include file="rhex.xml"/>

@@ -18,7 +18,7 @@ from rhex_mj.errors import ArgumentParser, run_cli
 from rhex_mj.output import atomic_save, check_output_file
 from rhex_mj.paths import ASSETS_DIR
 
-ARC_RADIUS_M = 0.0506  # puts the thin arc's centroid 0.060 m from the hip (SPEC §2)
+ARC_RADIUS_M = 0.0506  # puts the thin arc's centroid 0.060 m from the hip (thesis Table 3.1)
 BAR_WIDTH_M = 0.018  # along the hip axis (y)
 BAR_THICKNESS_M = 0.010  # radial
 SEGMENTS = 48
