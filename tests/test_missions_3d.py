@@ -15,6 +15,7 @@ from rhex_mj import mission as mission_cmd
 from rhex_mj import view as view_cmd
 from rhex_mj.errors import RhexError
 from rhex_mj.missions import spec as spec_mod
+from rhex_mj.missions.flight_test import run_flight
 from rhex_mj.missions.registry import build_mission, run_mission
 from rhex_mj.missions.spec import MissionSpec, parse_set
 from rhex_mj.paths import SCENE_XML
@@ -142,7 +143,8 @@ def test_spec_robot_and_wind_keys_are_checked():
         MissionSpec.load("pond", {"wind.speed_mps": -1})
     with pytest.raises(RhexError, match="design.com_offset_y_m must be between -0.05 and 0.05"):
         MissionSpec.load("wall", {"design.com_offset_y_m": 0.1})
-    with pytest.raises(RhexError, match="design.roll_control must be one of 'none', 'vanes', 'slider'"):
+    with pytest.raises(RhexError,
+                       match="design.roll_control must be one of 'none', 'vanes', 'slider'"):
         MissionSpec.load("wall", {"design.roll_control": "gimbal"})
 
 
@@ -194,8 +196,6 @@ def test_design_export_3d_loads_from_elsewhere(tmp_path, monkeypatch, capsys):
 
 
 def test_flight_3d_rises_as_the_planar_test_and_the_tandem_tumbles(capsys):
-    from rhex_mj.missions.flight_test import run_flight
-
     planar, _, _ = run_flight(6, seconds=3.0)
     three_d, _, sim = run_flight(6, seconds=3.0, model3d=True)
     assert isinstance(sim, Simulation3D) and three_d["model"] == "3d"
