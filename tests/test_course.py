@@ -296,6 +296,7 @@ def test_auto_walks_an_easy_course_on_its_sensors_alone():
     assert summary["decisions"] and all(d.endswith(": walk") for d in summary["decisions"])
 
 
+@pytest.mark.slow
 def test_auto_flies_what_it_senses_it_cannot_walk_and_says_so():
     """A hard course: every obstacle beyond the legs is flown, on what the rangefinders showed;
     each flight is announced in words ("gap 1.42 m 1.1 m ahead: fly")."""
@@ -310,6 +311,7 @@ def test_auto_flies_what_it_senses_it_cannot_walk_and_says_so():
     assert all(" m ahead: " in d for d in flies)
 
 
+@pytest.mark.slow
 def test_fly_flies_every_obstacle_it_sees_and_pays_for_it():
     walkable_course = {"course.seed": 2, "course.difficulty": 0.0}
     auto, _, _ = run_mission("course", {**walkable_course, "pilot.planner": "auto"})

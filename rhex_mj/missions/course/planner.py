@@ -140,16 +140,19 @@ def landing_patch(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, leve
         return None
     end = i + int(seen[-1]) + 1  # nothing is flat where nothing was seen
     i += int(seen[0])
-    run_start, run_z = None, None
+    run_start, run_z, judged, low = None, None, None, False
     while i < end:
         z = h[i]
         if np.isnan(z) or (run_z is not None and abs(z - run_z) > FLAT_TOLERANCE_M):
             run_start, run_z = (None, None) if np.isnan(z) else (i, z)
         elif run_z is None:
             run_start, run_z = i, z
-        if run_start is not None:
-            low = run_z < level - low_m and not _smooth(tmap, tmap.bin_of(edge_x) - 5, run_start)
-            if (i - run_start + 1) * sensing.BIN_M >= (max(room_m, LOW_PATCH_M) if low else room_m):
+        if run_start is not None and (i - run_start + 1) * sensing.BIN_M >= room_m:
+            if run_start != judged:  # is this run low water-like ground? (once per run)
+                judged = run_start
+                low = run_z < level - low_m and not _smooth(tmap, tmap.bin_of(edge_x) - 5,
+                                                              run_start)
+            if not low or (i - run_start + 1) * sensing.BIN_M >= LOW_PATCH_M:
                 return tmap.x0 + run_start * sensing.BIN_M, float(run_z)
         i += 1
     return None
