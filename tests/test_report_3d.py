@@ -17,7 +17,7 @@ from rhex_mj.hardware.roll import RollDesign
 from rhex_mj.paths import ROBOT_XML
 from rhex_mj.physics.aero import BODY_SIDE_M2
 from rhex_mj.physics.forces import AIR_DENSITY_KGPM3, GRAVITY_MPS2, PLATE_DRAG_COEFFICIENT
-from rhex_mj.studies import report, report3d
+from rhex_mj.studies import report, report3d, robustness3d
 from rhex_mj.studies.planar_hides import planar_hides, roll_actuators
 from rhex_mj.studies.statistics import wilson_interval
 
@@ -109,17 +109,38 @@ def test_the_roll_actuator_rows_carry_the_catalogs_parts_and_their_authority(sec
 
 def test_robustness_section_reads_the_rates_or_says_how_to_make_them(tmp_path):
     assert "not measured yet" in report3d.robustness_section(tmp_path)
-    low, high = wilson_interval(196, 200)
+    rows = ([{"design.roll_control": "vanes", "success": True, "design.com_offset_y_m": 0.0005}]
+            * 196
+            + [{"design.roll_control": "vanes", "success": False, "design.com_offset_y_m": -0.0045,
+                "failure_reason": "rolled over: roll reached -91 deg at t = 12.30 s",
+                "landing_time_s": 11.9, "max_abs_roll_in_flight_deg": 11.0,
+                "touchdown_speed_mps": 0.3}] * 4)
     folder = tmp_path / report3d.ROBUSTNESS_DIR
     folder.mkdir()
     (folder / "rates.json").write_text(json.dumps({
-        "description": "d", "total_runs": 400, "workers": 2, "wall_time_s": 300.0,
-        "machine": "m", "rates": [
-            {"roll_control": "vanes", "runs": 200, "successes": 196, "rate": 0.98, "low": low,
-             "high": high, "failures": [["roll past 15 deg", 4]]}]}))
+        "description": "d", "total_runs": 200, "ran": 200, "workers": 2, "wall_time_s": 300.0,
+        "machine": "m", "rates": robustness3d.rates(rows)}))
     text = report3d.robustness_section(tmp_path)
+    low, high = wilson_interval(196, 200)
     assert f"| vanes | 200 | 196 | 98.0 % | {100 * low:.1f}-{100 * high:.1f} % |" in text
-    assert "4 x roll past 15 deg" in text
+    assert "4 x rolled over; 4 of 4 after touchdown" in text
+    assert "| 0-1 | 196/196 |" in text and "| 4-5 | 0/4 |" in text
+
+
+def test_rates_count_successes_wilson_and_failures_after_touchdown():
+    rows = [{"design.roll_control": "none", "success": False, "design.com_offset_y_m": 0.002,
+             "failure_reason": "rolled past the limit in flight: roll +40 deg at t = 3.10 s",
+             "landing_time_s": None, "max_abs_roll_in_flight_deg": 40.0},
+            {"design.roll_control": "none", "success": False, "design.com_offset_y_m": 0.005,
+             "failure_reason": "tipped after landing: pitch -30 deg at t = 12.00 s",
+             "landing_time_s": 11.5, "max_abs_roll_in_flight_deg": 9.0},
+            {"design.roll_control": "none", "success": True, "design.com_offset_y_m": -0.0031}]
+    (none,) = robustness3d.rates(rows)
+    assert (none["runs"], none["successes"], none["rate"]) == (3, 1, pytest.approx(1 / 3))
+    assert (none["low"], none["high"]) == wilson_interval(1, 3)
+    assert none["failed_after_touchdown"] == 1 and none["failed_worst_in_flight_roll_deg"] == 40.0
+    assert [b["runs"] for b in none["by_offset"]] == [0, 0, 1, 1, 1]  # 5 mm counts in the last
+    assert not none["meets_target"]
 
 
 def test_build_report_appends_the_3d_sections(tmp_path):

@@ -96,7 +96,22 @@ def robustness_section(renders_dir: str | Path) -> str:
     for r in data["rates"]:
         if r["failures"]:
             reasons = "; ".join(f"{n} x {why}" for why, n in r["failures"])
-            lines += ["", f"Failures with {r['roll_control']}: {reasons}."]
+            lines += ["", f"Failures with {r['roll_control']}: {reasons}; "
+                      f"{r['failed_after_touchdown']} of {r['runs'] - r['successes']} after "
+                      "touchdown (the failure's time past the landing time); the failed runs' "
+                      f"worst in-flight roll {r['failed_worst_in_flight_roll_deg']:.1f} deg"
+                      + (f", worst touchdown {r['failed_worst_touchdown_mps']:.2f} m/s."
+                         if r["failed_worst_touchdown_mps"] is not None else ".")]
+    vanes = [r for r in data["rates"] if r["roll_control"] != "none"]
+    if vanes:
+        lines += ["", "Successes by the size of the lateral centre-of-mass error:", "",
+                  "| \\|offset\\| mm | " + " | ".join(r["roll_control"] for r in data["rates"])
+                  + " |", "|---|" + "---|" * len(data["rates"])]
+        for i, b in enumerate(data["rates"][0]["by_offset"]):
+            cells = [f"{r['by_offset'][i]['successes']}/{r['by_offset'][i]['runs']}"
+                     for r in data["rates"]]
+            lines.append(f"| {b['offset_mm'][0]:g}-{b['offset_mm'][1]:g} | " + " | ".join(cells)
+                         + " |")
     lines += ["", f"Run time: {data['wall_time_s']:.0f} s for {data['total_runs']} runs on "
               f"{data['workers']} workers ({data['machine']}). Table: "
               f"[{ROBUSTNESS_DIR}/summary.md]({ROBUSTNESS_DIR}/summary.md).", ""]

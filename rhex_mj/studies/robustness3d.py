@@ -2,8 +2,8 @@
 
 Runs the shipped sweep ``missions/sweeps/wall_3d_robustness.toml`` (the 3D wall in random
 worlds: wind 0-3 m/s from any direction with gusts, a lateral centre-of-mass error within
-+/-5 mm, an initial roll within +/-5 deg, thrust scatter; the same draws with the exit vanes
-and with no roll control) through the sweep engine (``--workers``, ``--resume`` as
++/-5 mm, thrust scatter; the same draws with the exit vanes and with no roll control; an
+initial roll is not drawn: the missions have no start key for it, see the sweep file) through the sweep engine (``--workers``, ``--resume`` as
 ``python -m rhex_mj.sweep``), then writes under ``renders/wall_3d_robustness/``:
 
 - ``rates.json``: per ``design.roll_control``, runs, successes, the success rate with its 95 %
@@ -17,8 +17,10 @@ The success criteria are the mission file's, as the sweep runs them; nothing her
 
 from __future__ import annotations
 
+import json
 import os
 import platform
+import re
 import shutil
 import sys
 from collections import Counter
@@ -39,8 +41,33 @@ TARGET_RATE, TARGET_LOW = 0.95, 0.90
 """Issue 11's target for the vanes: >= 95 % success, the Wilson lower bound >= 90 %."""
 
 
+OFFSET_KEY = "design.com_offset_y_m"
+OFFSET_BINS_MM = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0)
+"""|lateral centre-of-mass error| bins (mm) the success rate is also counted over."""
+_AT_T = re.compile(r"at t = ([0-9.]+) s")
+
+
+def _failure_time_s(row: dict) -> float | None:
+    match = _AT_T.search(str(row.get("failure_reason") or ""))
+    return float(match.group(1)) if match else None
+
+
+def by_offset(group: Sequence[dict]) -> list[dict]:
+    """Successes per bin of |design.com_offset_y_m| (``OFFSET_BINS_MM``)."""
+    out = []
+    for low, high in zip(OFFSET_BINS_MM, OFFSET_BINS_MM[1:]):
+        inside = [r for r in group if low <= 1000 * abs(float(r.get(OFFSET_KEY) or 0.0)) < high
+                  or (high == OFFSET_BINS_MM[-1] and 1000 * abs(float(r.get(OFFSET_KEY) or 0.0))
+                      == high)]
+        out.append({"offset_mm": [low, high], "runs": len(inside),
+                    "successes": sum(1 for r in inside if r.get("success"))})
+    return out
+
+
 def rates(rows: Sequence[dict], split_by: str = SPLIT_BY) -> list[dict]:
-    """Success rate and Wilson 95 % interval of the rows, per value of ``split_by``."""
+    """Success rate and Wilson 95 % interval of the rows, per value of ``split_by``; the failures
+    by reason, how many came after touchdown (the reason's time past ``landing_time_s``), the
+    worst in-flight roll and touchdown speed of the failed runs, successes by offset bin."""
     groups: dict[str, list[dict]] = {}
     for row in rows:
         groups.setdefault(str(row.get(split_by)), []).append(row)
@@ -49,8 +76,21 @@ def rates(rows: Sequence[dict], split_by: str = SPLIT_BY) -> list[dict]:
         k, n = sum(1 for r in group if r.get("success")), len(group)
         low, high = wilson_interval(k, n)
         failures = Counter(reason_kind(r) for r in group if not r.get("success"))
+        failed = [r for r in group if not r.get("success")]
+        after = [r for r in failed if r.get("landing_time_s") not in (None, "")
+                 and _failure_time_s(r) is not None
+                 and _failure_time_s(r) >= float(r["landing_time_s"])]
+
+        def worst(key: str) -> float | None:
+            values = [float(r[key]) for r in failed if r.get(key) not in (None, "")]
+            return max(values) if values else None
+
         out.append({"roll_control": name, "runs": n, "successes": k, "rate": k / n if n else 0.0,
                     "low": low, "high": high, "failures": failures.most_common(),
+                    "failed_after_touchdown": len(after),
+                    "failed_worst_in_flight_roll_deg": worst("max_abs_roll_in_flight_deg"),
+                    "failed_worst_touchdown_mps": worst("touchdown_speed_mps"),
+                    "by_offset": by_offset(group),
                     "meets_target": bool(n and k / n >= TARGET_RATE and low >= TARGET_LOW)})
     return out
 
@@ -65,14 +105,22 @@ def keep(result, renders_dir: Path, workers: int) -> Path:
                    "touchdown speed, pitch, landing on the top). Target for the vanes: >= "
                    f"{100 * TARGET_RATE:.0f} % with the Wilson lower bound >= "
                    f"{100 * TARGET_LOW:.0f} %.")
-    data = {"description": description, "total_runs": len(result.rows), "ran": result.ran,
-            "wall_time_s": result.wall_s, "workers": workers,
-            "machine": f"{os.cpu_count()} cores, {platform.machine()}",
+    timing = {"ran": result.ran, "wall_time_s": result.wall_s, "workers": workers,
+              "machine": f"{os.cpu_count()} cores, {platform.machine()}"}
+    old = folder / "rates.json"
+    if result.ran == 0 and old.is_file():  # a resume that ran nothing: keep the run's timing
+        before = json.loads(old.read_text())
+        if before.get("total_runs") == len(result.rows):
+            timing = {k: before[k] for k in timing}
+    data = {"description": description, "total_runs": len(result.rows), **timing,
             "rates": rates(result.rows)}
     path = write_json(folder / "rates.json", data, "the Monte-Carlo rates")
     summary = Path(result.out) / "summary.md"
-    if summary.is_file():
+    if summary.is_file():  # with the plots it shows
         shutil.copyfile(summary, folder / "summary.md")
+        for plot in re.findall(r"\]\(([\w.-]+\.png)\)", summary.read_text()):
+            if (Path(result.out) / plot).is_file():
+                shutil.copyfile(Path(result.out) / plot, folder / plot)
     return path
 
 
