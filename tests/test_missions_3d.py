@@ -207,3 +207,14 @@ def test_flight_3d_rises_as_the_planar_test_and_the_tandem_tumbles(capsys):
     assert tandem["t_pitch90_s"] == pytest.approx(flat["t_pitch90_s"], rel=0.05)
     assert flight_cmd.main(["6", "--model", "3d", "--seconds", "1"]) == 0
     assert "3D: max |roll|" in capsys.readouterr().out
+
+
+def test_start_rolled_and_a_worst_corner_of_the_monte_carlo_box():
+    """start.roll_deg rolls the 3D robot's keyframe; the corner of the robustness sweep's box
+    (3 m/s wind from the side, 5 mm CoM offset against it, -5 deg start) still flies with the
+    vanes: the roll loop holds the body level on the ground while the thrust ramps."""
+    summary, log, _ = run("wall", "robot.model=3d", "start.roll_deg=-5", "wind.speed_mps=3",
+                          "wind.direction_deg=270", "design.com_offset_y_m=0.005")
+    assert log["roll_deg"][0] == pytest.approx(-5.0, abs=1e-6)
+    assert summary["success"], summary["failure_reason"]
+    assert summary["max_abs_roll_in_flight_deg"] <= 15.0

@@ -198,8 +198,10 @@ class AttitudeController:
 
 class RollKeeper(AttitudeController):
     """Roll level (tilted to hold the line ``line_y_m`` against the wind), heading held by the
-    pair's split; x, z and pitch are another pilot's (module docstring). On the ground or with
-    no thrust it commands the vanes straight and the split even, and forgets its integrals."""
+    pair's split; x, z and pitch are another pilot's (module docstring). With no thrust it
+    commands the vanes straight and the split even, and forgets its integrals; on the ground
+    with thrust on (take-off and landing ramps) it holds the roll level with the roll loop's
+    PD alone (no line, no integrals, the split even: the legs hold the rest)."""
 
     def __init__(self, sim, built: Build3D, line_y_m: float = 0.0, heading: float = 0.0,
                  gains: AttitudeGains | None = None):
@@ -209,12 +211,20 @@ class RollKeeper(AttitudeController):
     def update(self, sim, step: int) -> Command3D:
         self._next = step + self.every
         thrust = sim.forces.thrust_n
-        if thrust <= 0.0 or sim.in_contact():
+        grounded = sim.in_contact()
+        if thrust <= 0.0 or grounded:
             self._int_pos[1] = 0.0
             self._int_att[0] = 0.0
             self._vane_push = None
             self.torque_demand = (0.0, 0.0, 0.0)
-            return Command3D(vanes=(0.0, 0.0), yaw_split=0.0)
+            if thrust <= 0.0:
+                return Command3D(vanes=(0.0, 0.0), yaw_split=0.0)
+            roll = sim.attitude()[0]
+            wa, zeta = self.gains.attitude_radps, self.gains.damping
+            tau = (self.inertia[0] * (-wa * wa * roll - 2 * zeta * wa * sim.body_rates()[0]),
+                   0.0, 0.0)
+            self.torque_demand = tau
+            return self.allocate(tau, thrust, Command3D())
         g, dt, gains = GRAVITY_MPS2, self.dt, self.gains
         zeta, wp = gains.damping, gains.position_radps
         y = float(sim.body_pos()[1])

@@ -81,7 +81,8 @@ def build(spec, *, log_hz: float = 100.0) -> Simulation:
         world = spec.mission.world
         model = compile_spec(to_free_joint(load_spec(world), str(world)), str(world))
         sim = Simulation3D(model, ForceModel3D(model, wind=wind), log_hz=log_hz,
-                           start_x_m=spec.start.x_m, start_dz_m=spec.start.z_m)
+                           start_x_m=spec.start.x_m, start_dz_m=spec.start.z_m,
+                           start_roll_deg=spec.start.roll_deg)
         steering = SteeredGait(gait.clock, line_y_m=float(sim.body_pos()[1]), heading=sim.yaw,
                                ramp_s=gait.ramp_s)
         sim.controllers = [steering]

@@ -242,9 +242,12 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
         ("battery_used", lambda: battery.used),
         ("pitch_target_deg", lambda: math.degrees(pilot.pitch_target)),
     ]
-    simulation = Simulation3D if three_d else Simulation
-    sim = simulation(model, forces, log_hz=log_hz, extra_columns=columns,
-                     start_x_m=spec.start.x_m, start_dz_m=spec.start.z_m)
+    start = {"start_x_m": spec.start.x_m, "start_dz_m": spec.start.z_m}
+    if three_d:
+        sim = Simulation3D(model, forces, log_hz=log_hz, extra_columns=columns,
+                           start_roll_deg=spec.start.roll_deg, **start)
+    else:
+        sim = Simulation(model, forces, log_hz=log_hz, extra_columns=columns, **start)
     watch = obstacle.watch(model, sim.index, spec)
     sim.controllers = [pilot, watch]
     keeper = None

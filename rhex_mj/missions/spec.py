@@ -249,6 +249,14 @@ class Start(Section):
 
 
 @dataclass(frozen=True)
+class Start3D(Start):
+    """``[start]`` of the missions the 3D robot can run: the keyframe moved, and rolled."""
+
+    roll_deg: float = number(0.0, "3D only: the body's roll at the start (about its x axis, left"
+                             " side up positive)", ge=-45, le=45)
+
+
+@dataclass(frozen=True)
 class Gait(Section):
     """``[gait]``: the Buehler clock, alternating tripods (``control.gait``)."""
 
@@ -614,12 +622,12 @@ _FLYING = {"mission": FlyingMission, "start": Start, "design": DesignSection,
            "battery": BatterySection, "gait": Gait}
 
 KINDS: dict[str, Kind] = {
-    "ground": Kind({"mission": GroundMission, "start": Start, "gait": Gait,
+    "ground": Kind({"mission": GroundMission, "start": Start3D, "gait": Gait,
                     "success": GroundSuccess, "robot": RobotSection, "wind": WindSection}),
-    "pond": Kind({**_FLYING, "design": HybridDesign, "world": PondWorld, "pilot": PondPilot,
+    "pond": Kind({**_FLYING, "start": Start3D, "design": HybridDesign, "world": PondWorld, "pilot": PondPilot,
                   "success": PondSuccess, "robot": RobotSection, "wind": WindSection},
                  (_pond_route,)),
-    "wall": Kind({**_FLYING, "design": HybridDesign, "world": WallWorld, "pilot": WallPilot,
+    "wall": Kind({**_FLYING, "start": Start3D, "design": HybridDesign, "world": WallWorld, "pilot": WallPilot,
                   "success": WallSuccess, "robot": RobotSection, "wind": WindSection},
                  (_wall_route,)),
     "course": Kind({**_FLYING, "course": CourseSection, "pilot": CoursePilot,
