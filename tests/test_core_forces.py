@@ -183,3 +183,70 @@ def test_centre_thruster_shortcut_equals_the_general_jacobian():
                 mujoco.mj_forward(m, d)
             out.append(d.qfrc_passive.copy())
         np.testing.assert_allclose(out[0], out[1], atol=1e-12)
+
+
+def _passive(f, m, d):
+    with installed(f):
+        mujoco.mj_forward(m, d)
+    return d.qfrc_passive.copy()
+
+
+def test_several_thrusters_add_up_whichever_way_they_are_applied():
+    """Two units on the centre site (the loop over thrusters, not the one-thruster path), each
+    at its own throttle, give the forces of the sum of their thrusts and torques; the same two
+    through mj_applyFT give the same; the thrust read back is the sum."""
+    m = load_model(ROBOT_XML)
+    k = -OPTION1_TORQUE_NM / OPTION1_THRUST_N
+    pair = [Thruster("thruster", OPTION1_THRUST_N, k),
+            Thruster("thruster", 0.5 * OPTION1_THRUST_N, -k)]
+    fast, general = ForceModel(m, pair), ForceModel(m, pair)
+    general._at_origin = [False, False]
+    rng = np.random.default_rng(2)
+    d = mujoco.MjData(m)
+    d.qpos[:] = rng.uniform(-1.5, 1.5, m.nq)
+    d.qvel[:] = rng.uniform(-3, 3, m.nv)
+    out = []
+    for f in (fast, general):
+        f.throttle[:] = (0.6, 1.4)  # the second saturates at full thrust
+        out.append(_passive(f, m, d))
+    np.testing.assert_allclose(out[0], out[1], atol=1e-12)
+    thrust = 0.6 * OPTION1_THRUST_N + 1.0 * 0.5 * OPTION1_THRUST_N
+    torque = k * 0.6 * OPTION1_THRUST_N - k * 0.5 * OPTION1_THRUST_N
+    one = ForceModel(m, [Thruster("thruster", thrust, torque / thrust)])
+    one.throttle[0] = 1.0
+    np.testing.assert_allclose(_passive(one, m, d), out[0], atol=1e-12)
+    assert fast.thrust_n == pytest.approx(thrust, rel=1e-12)
+
+
+def test_a_new_throttle_array_and_a_thrust_scale_take_effect_in_the_next_step():
+    """The step function reads the throttle and the thrusts as they are now: a replaced
+    ``throttle`` array and ``set_thrust_scale`` apply from the next step, inside a ``with``
+    block that was entered before."""
+    m = load_model(ROBOT_XML)
+    f = ForceModel(m, [Thruster("thruster", OPTION1_THRUST_N)])
+    d = mujoco.MjData(m)
+    with installed(f):
+        mujoco.mj_forward(m, d)
+        assert f.thrust_n == 0.0
+        f.throttle = np.array([0.25])
+        mujoco.mj_forward(m, d)
+        assert f.thrust_n == pytest.approx(0.25 * OPTION1_THRUST_N, rel=1e-12)
+        f.set_thrust_scale(0.5)
+        mujoco.mj_forward(m, d)
+        assert f.thrust_n == pytest.approx(0.125 * OPTION1_THRUST_N, rel=1e-12)
+        assert d.qfrc_passive[f.index.dof_z] == pytest.approx(
+            0.125 * OPTION1_THRUST_N + forces.vertical_drag_n(d.qvel[f.index.dof_z]), rel=1e-12)
+
+
+def test_a_second_data_of_the_same_model_gets_its_own_forces():
+    """One ForceModel stepping two MjData of its model in turn: each step's forces come from
+    the data being stepped (its own velocity's drag), not from the one bound before."""
+    m = load_model(ROBOT_XML)
+    f = ForceModel(m)
+    first, second = mujoco.MjData(m), mujoco.MjData(m)
+    first.qvel[f.index.dof_z], second.qvel[f.index.dof_z] = -1.0, -3.0
+    with installed(f):
+        for d, vz in ((first, -1.0), (second, -3.0), (first, -1.0)):
+            mujoco.mj_forward(m, d)
+            drag = forces.vertical_drag_n(vz)
+            assert d.qfrc_passive[f.index.dof_z] == pytest.approx(drag, rel=1e-12)

@@ -3,10 +3,16 @@
 Thesis chapter 3 (eq. 6-7 and 23). Each force is one small pure function (tested against its
 formula); ``ForceModel`` applies them all, every step, through one mechanism: MuJoCo's
 passive-force callback (``mjcb_passive``), which adds them to ``qfrc_passive``. Callbacks are
-global to a process, so
-``installed()`` sets it for the duration of a ``with`` block and restores whatever was there
-before, on exit and on exceptions; and the callback only acts on the model it was made for
-(any other model stepped meanwhile is passed on to the previous callback untouched).
+global to a process, so ``installed()`` sets it for the duration of a ``with`` block and
+restores whatever was there before, on exit and on exceptions; and the callback only acts on
+the model it was made for (any other model stepped meanwhile is passed on to the previous
+callback untouched).
+
+The callback runs in every physics step, so what MuJoCo calls is a plain function made for
+the ``MjData`` being stepped (``ForceModel.bind``): a closure over memoryviews, indices and
+coefficients, with no loop for the usual one thruster at the body's centre. Calling into
+Python costs about 0.6 us a step whatever the callback does; the forces themselves cost
+about as much again.
 
 Where we follow the thesis and where not:
 - ground resistance R(v) = sign(v) 0.15 v^2 + 0.15 v along world x, only while some robot geom
@@ -100,7 +106,8 @@ class AirAndGround:
 
 @dataclass
 class ForceModel:
-    """All added forces for one compiled model; call it as MuJoCo's passive callback.
+    """All added forces for one compiled model; MuJoCo's passive callback (``installed``
+    hands it ``passive_callback()``; calling the object directly does the same).
 
     ``throttle[i]`` (0..1) is thruster i's input: ``Simulation.apply`` sets it from the
     controllers' commands. Read back ``thrust_n``, ``drag_n``, ``resistance_n`` and
@@ -123,10 +130,8 @@ class ForceModel:
                 raise ModelError(f"thruster site {t.site!r} is not in the model")
             self._site_ids.append(sid)
         self._site_body = [int(m.site_bodyid[s]) for s in self._site_ids]
-        # A thruster at the torso's origin, along its z (single and coaxial units): its
-        # generalized force is T z_x, T z_z on the root's slides (world x and z) and k T on its
-        # yaw hinge (about the body z): three adds instead of a Jacobian; any other placement
-        # goes through mj_applyFT.
+        # Which thrusters sit at the torso's origin, along its z, on a planar root whose
+        # axes are the world's (``_step_function`` applies those without a Jacobian).
         idx = self.index
         root_ok = (_near(m.jnt_axis[m.dof_jntid[idx.dof_x]], [1, 0, 0])
                    and _near(m.jnt_axis[m.dof_jntid[idx.dof_z]], [0, 0, 1])
@@ -141,7 +146,6 @@ class ForceModel:
                            for s, b in zip(self._site_ids, self._site_body)]
         self._max = [t.max_thrust_n for t in self.thrusters]
         self._reaction = [t.reaction_nm_per_n for t in self.thrusters]
-        self.throttle = np.zeros(len(self.thrusters))
         self._force = np.zeros(3)
         self._torque = np.zeros(3)
         self._k_drag = self.env.drag_coefficient
@@ -149,8 +153,9 @@ class ForceModel:
         self._res_linear = self.env.resistance_linear
         self._dof_x, self._dof_z = self.index.dof_x, self.index.dof_z
         self._dof_pitch, self._dof_yaw = self.index.dof_pitch, self.index.dof_yaw
-        self._n_thrusters = len(self.thrusters)
+        self.throttle = np.zeros(len(self.thrusters))
         self._data: mujoco.MjData | None = None
+        self._step: Callable[[mujoco.MjModel, mujoco.MjData], None] = self._elsewhere
         self._previous = None
         self.thrust_n = 0.0
         self.drag_n = 0.0
@@ -158,12 +163,24 @@ class ForceModel:
         self.ground_contact = False
         self.on_contact_begin: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None
 
+    @property
+    def throttle(self) -> np.ndarray:
+        """Each thruster's throttle, 0..1 (written in place by ``Simulation.apply``)."""
+        return self._throttle_now
+
+    @throttle.setter
+    def throttle(self, value) -> None:
+        # a new array: the step function reads it through a fresh view from now on
+        self._throttle_now = np.ascontiguousarray(value, dtype=np.float64)
+        self._thrust_inputs = (memoryview(self._throttle_now), self._max)
+
     def set_thrust_scale(self, scale: float) -> None:
         """Every thruster's full-throttle thrust = its rating x ``scale`` (a thrust scatter or a
         worn fan; the reaction torque follows, being proportional to thrust)."""
         if not (scale >= 0 and math.isfinite(scale)):
             raise ModelError(f"thrust scale must be >= 0, got {scale}")
         self._max = [t.max_thrust_n * scale for t in self.thrusters]
+        self._thrust_inputs = (memoryview(self._throttle_now), self._max)
 
     @property
     def max_thrust_n(self) -> float:
@@ -175,79 +192,127 @@ class ForceModel:
         return np.clip(self.throttle, 0.0, 1.0) * np.asarray(self._max)
 
     def bind(self, d: mujoco.MjData) -> None:
-        """Attach to the data stepped with this model (views cached for a tight callback).
-
-        The callback reads and writes through flat memoryviews: indexing one gives a Python
-        float, and float arithmetic is several times cheaper than numpy scalars' (the same IEEE
-        operations, so the same numbers). What it needs is packed in one tuple, unpacked in one
-        go at each call."""
+        """Attach to the data stepped with this model: make the step function for it."""
         self._data = d
-        self._qfrc_array = d.qfrc_passive  # for mj_applyFT
-        self._site_xpos = d.site_xpos
-        # per thruster: its index, where its site's z axis sits in xmat (row-major 3x3: column
-        # 2), its reaction per newton, whether it acts at the body's origin, its site
-        thrusters = tuple((i, 9 * sid + 2, 9 * sid + 5, 9 * sid + 8, self._reaction[i],
-                           self._at_origin[i], sid) for i, sid in enumerate(self._site_ids))
-        xmat = memoryview(d.site_xmat).cast("B").cast("d") if self._site_ids else None
-        self._hot = (memoryview(d.qvel), memoryview(d.qfrc_passive), xmat, self._dof_x,
-                     self._dof_z, self._dof_pitch, self._dof_yaw, self._k_drag,
-                     self._res_quadratic, self._res_linear, thrusters)
-        self._bind_throttle()
+        self._step = self._step_function(d)
 
-    def _bind_throttle(self) -> None:
-        self._throttle_array = self.throttle
-        self._throttle = memoryview(self.throttle)
+    def passive_callback(self) -> Callable[[mujoco.MjModel, mujoco.MjData], None]:
+        """What ``installed`` hands MuJoCo: the step function made for the data this model was
+        last bound to (a plain function: MuJoCo calls it for less than it calls an object), or,
+        where a subclass computes its forces in its own ``__call__``, the object itself."""
+        if type(self).__call__ is not ForceModel.__call__:
+            return self
+        return self._step
 
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        # Runs every step: plain scalar code on cached memoryviews and ints, no numpy scalars.
-        if m is not self.model:  # another model stepped in this process: not ours to touch
+        self._step(m, d)
+
+    def _elsewhere(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """A call the step function was not made for: another model stepped in this process
+        (not ours to touch: passed on to the callback that was there before), or another
+        ``MjData`` of ours (bound to it, then stepped)."""
+        if m is not self.model:
             if self._previous is not None:
                 self._previous(m, d)
             return
         if d is not self._data:
             self.bind(d)
-        qvel, qfrc, xmat, dx, dz, dpitch, dyaw, k_drag, r_quad, r_lin, thrusters = self._hot
-        vz = qvel[dz]
-        drag = -k_drag * vz * abs(vz)
-        qfrc[dz] += drag
-        self.drag_n = drag
-        if d.ncon > 0:
-            if not self.ground_contact and self.on_contact_begin is not None:
-                self.on_contact_begin(m, d)
-            self.ground_contact = True
-            vx = qvel[dx]
-            r = r_quad * vx * abs(vx) + r_lin * vx
-            qfrc[dx] -= r
-            self.resistance_n = r
-        else:
-            self.ground_contact = False
-            self.resistance_n = 0.0
-        if not thrusters:
-            self.thrust_n = 0.0
-            return
-        if self.throttle is not self._throttle_array:  # the array was replaced: view the new one
-            self._bind_throttle()
-        throttle, full = self._throttle, self._max
-        total = 0.0
-        for i, jx, jy, jz, reaction, at_origin, sid in thrusters:
-            u = throttle[i]
-            if u <= 0.0:
-                continue
-            thrust = (u if u < 1.0 else 1.0) * full[i]
-            total += thrust
-            k = reaction * thrust
-            ax, ay, az = xmat[jx], xmat[jy], xmat[jz]  # the site's z axis, world frame
-            if at_origin:
-                qfrc[dx] += thrust * ax
-                qfrc[dz] += thrust * az
-                qfrc[dpitch] -= k * ay  # the torque's part about the pitch axis, -y
-                qfrc[dyaw] += k
-                continue
-            f, tq = self._force, self._torque
-            f[0], f[1], f[2] = thrust * ax, thrust * ay, thrust * az
-            tq[0], tq[1], tq[2] = k * ax, k * ay, k * az
-            mujoco.mj_applyFT(m, d, f, tq, self._site_xpos[sid], self._site_body[i], self._qfrc_array)
-        self.thrust_n = total
+        self._step(m, d)
+
+    def _step_function(self, data: mujoco.MjData) -> Callable[[mujoco.MjModel, mujoco.MjData],
+                                                                  None]:
+        """The forces of one step on ``data``, as a closure over everything that stays fixed
+        while it is stepped: flat memoryviews on MuJoCo's arrays (indexing one gives a Python
+        float; float arithmetic costs several times less than numpy scalars', with the same
+        IEEE operations, so the same numbers), the DOF and site indices, the coefficients.
+        What may change between steps is read from the object: the throttle and the thrusts
+        (one tuple, replaced when either is), ``on_contact_begin``; the read-backs are written
+        to it."""
+        fm, model = self, self.model
+        qvel, qfrc = memoryview(data.qvel), memoryview(data.qfrc_passive)
+        xmat = memoryview(data.site_xmat).cast("B").cast("d") if self._site_ids else None
+        dx, dz, dpitch, dyaw = self._dof_x, self._dof_z, self._dof_pitch, self._dof_yaw
+        k_drag, r_quad, r_lin = self._k_drag, self._res_quadratic, self._res_linear
+        # A thruster at the torso's origin, along its z (single and coaxial units): its
+        # generalized force is T z_x, T z_z on the root's slides (world x and z) and its
+        # reaction k T on the yaw hinge (about the body z) and -k T z_y on the pitch hinge
+        # (about -y): a few adds instead of a Jacobian; a matched pair (k = 0) skips those
+        # two. Where the site's z axis sits in xmat (row-major 3x3: column 2).
+        central = tuple((i, 9 * sid + 2, 9 * sid + 5, 9 * sid + 8, self._reaction[i])
+                        for i, sid in enumerate(self._site_ids) if self._at_origin[i])
+        # Any other placement goes through mj_applyFT (force at the site, torque about its z).
+        general = tuple((i, 9 * sid + 2, 9 * sid + 5, 9 * sid + 8, self._reaction[i], sid,
+                         self._site_body[i])
+                        for i, sid in enumerate(self._site_ids) if not self._at_origin[i])
+        force, torque = self._force, self._torque
+        site_xpos, qfrc_array = data.site_xpos, data.qfrc_passive
+        apply_ft = mujoco.mj_applyFT
+        # one thruster at the origin (a single rotor, coaxial rotors, contra-rotating fans: every
+        # layout but the tandem): no loop
+        lone = len(central) == 1 and not general
+        _, lone_x, lone_y, lone_z, lone_reaction = central[0] if lone else (0, 0, 0, 0, 0.0)
+
+        def step(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+            if d is not data or m is not model:
+                fm._elsewhere(m, d)
+                return
+            vz = qvel[dz]
+            drag = -k_drag * vz * abs(vz)
+            qfrc[dz] += drag
+            fm.drag_n = drag
+            if d.ncon > 0:
+                if not fm.ground_contact and fm.on_contact_begin is not None:
+                    fm.on_contact_begin(m, d)
+                fm.ground_contact = True
+                vx = qvel[dx]
+                r = r_quad * vx * abs(vx) + r_lin * vx
+                qfrc[dx] -= r
+                fm.resistance_n = r
+            else:
+                fm.ground_contact = False
+                fm.resistance_n = 0.0
+            throttle, full = fm._thrust_inputs
+            if lone:
+                u = throttle[0]
+                if u <= 0.0:
+                    fm.thrust_n = 0.0
+                    return
+                thrust = (u if u < 1.0 else 1.0) * full[0]
+                qfrc[dx] += thrust * xmat[lone_x]
+                qfrc[dz] += thrust * xmat[lone_z]
+                if lone_reaction:
+                    k = lone_reaction * thrust
+                    qfrc[dpitch] -= k * xmat[lone_y]
+                    qfrc[dyaw] += k
+                fm.thrust_n = thrust
+                return
+            total = 0.0
+            for i, jx, jy, jz, reaction in central:
+                u = throttle[i]
+                if u <= 0.0:
+                    continue
+                thrust = (u if u < 1.0 else 1.0) * full[i]
+                total += thrust
+                qfrc[dx] += thrust * xmat[jx]
+                qfrc[dz] += thrust * xmat[jz]
+                if reaction:
+                    k = reaction * thrust
+                    qfrc[dpitch] -= k * xmat[jy]  # the torque's part about the pitch axis, -y
+                    qfrc[dyaw] += k
+            for i, jx, jy, jz, reaction, sid, body in general:
+                u = throttle[i]
+                if u <= 0.0:
+                    continue
+                thrust = (u if u < 1.0 else 1.0) * full[i]
+                total += thrust
+                k = reaction * thrust
+                ax, ay, az = xmat[jx], xmat[jy], xmat[jz]  # the site's z axis, world frame
+                force[0], force[1], force[2] = thrust * ax, thrust * ay, thrust * az
+                torque[0], torque[1], torque[2] = k * ax, k * ay, k * az
+                apply_ft(m, d, force, torque, site_xpos[sid], body, qfrc_array)
+            fm.thrust_n = total
+
+        return step
 
 
 def _near(values, target) -> bool:
@@ -272,7 +337,7 @@ class installed:
     def __enter__(self) -> ForceModel:
         self.previous = mujoco.get_mjcb_passive()
         self.forces._previous = self.previous
-        mujoco.set_mjcb_passive(self.forces)
+        mujoco.set_mjcb_passive(self.forces.passive_callback())
         return self.forces
 
     def __exit__(self, *exc) -> None:
