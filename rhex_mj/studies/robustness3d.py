@@ -2,8 +2,8 @@
 
 Runs the shipped sweep ``missions/sweeps/wall_3d_robustness.toml`` (the 3D wall in random
 worlds: wind 0-3 m/s from any direction with gusts, a lateral centre-of-mass error within
-+/-5 mm, thrust scatter; the same draws with the exit vanes and with no roll control; an
-initial roll is not drawn: the missions have no start key for it, see the sweep file) through the sweep engine (``--workers``, ``--resume`` as
++/-5 mm, an initial roll within +/-5 deg (``start.roll_deg``), thrust scatter; the same
+draws with the exit vanes and with no roll control) through the sweep engine (``--workers``, ``--resume`` as
 ``python -m rhex_mj.sweep``), then writes under ``renders/wall_3d_robustness/``:
 
 - ``rates.json``: per ``design.roll_control``, runs, successes, the success rate with its 95 %
