@@ -200,13 +200,17 @@ class RollKeeper(AttitudeController):
     """Roll level (tilted to hold the line ``line_y_m`` against the wind), heading held by the
     pair's split; x, z and pitch are another pilot's (module docstring). With no thrust it
     commands the vanes straight and the split even, and forgets its integrals; on the ground
-    with thrust on (take-off and landing ramps) it holds the roll level with the roll loop's
-    PD alone (no line, no integrals, the split even: the legs hold the rest)."""
+    with thrust on (take-off and landing ramps) it holds the vanes where they last were in the
+    air: that trim balanced the centre-of-mass offset's torque, and both scale with the thrust
+    as it ramps down. (A roll loop on the ground fights the legs: the vanes' side force then
+    pushes the standing body over.)"""
 
     def __init__(self, sim, built: Build3D, line_y_m: float = 0.0, heading: float = 0.0,
                  gains: AttitudeGains | None = None):
         super().__init__(sim, built, target=(0.0, line_y_m, 0.0), heading=heading, gains=gains)
         self.line_y_m = line_y_m
+        self.trim: tuple[float, float] | None = None
+        """The vanes' last deflections in the air (held on the ground while thrust is on)."""
 
     def update(self, sim, step: int) -> Command3D:
         self._next = step + self.every
@@ -218,13 +222,11 @@ class RollKeeper(AttitudeController):
             self._vane_push = None
             self.torque_demand = (0.0, 0.0, 0.0)
             if thrust <= 0.0:
+                self.trim = None
                 return Command3D(vanes=(0.0, 0.0), yaw_split=0.0)
-            roll = sim.attitude()[0]
-            wa, zeta = self.gains.attitude_radps, self.gains.damping
-            tau = (self.inertia[0] * (-wa * wa * roll - 2 * zeta * wa * sim.body_rates()[0]),
-                   0.0, 0.0)
-            self.torque_demand = tau
-            return self.allocate(tau, thrust, Command3D())
+            return Command3D(vanes=self.trim or (0.0, 0.0), yaw_split=0.0,
+                             slider_m=self._slider if self.part is not None
+                             and self.part.kind == "slider" else None)
         g, dt, gains = GRAVITY_MPS2, self.dt, self.gains
         zeta, wp = gains.damping, gains.position_radps
         y = float(sim.body_pos()[1])
@@ -252,7 +254,9 @@ class RollKeeper(AttitudeController):
         yaw_acc = wyaw * wyaw * e_yaw - 2 * zeta * wyaw * wz
         tau = (self.inertia[0] * roll_acc, 0.0, self.inertia[2] * yaw_acc)
         self.torque_demand = tau
-        return self.allocate(tau, thrust, Command3D())
+        out = self.allocate(tau, thrust, Command3D())
+        self.trim = out.vanes
+        return out
 
 
 @dataclass(frozen=True)

@@ -116,7 +116,11 @@ def pilot_keys_unread(spec) -> list[str]:
     spec = as_spec(spec)
     gains = {f.name for f in dataclasses.fields(Gains)}
     return [f"pilot.{f.name}" for f in type(spec.pilot).keys()
-            if f.name not in gains and f.name not in ROUTE_KEYS]
+            if f.name not in gains and f.name not in ROUTE_KEYS and f.name not in THREE_D_KEYS]
+
+
+THREE_D_KEYS = {"land_ramp_3d_s"}
+"""``[pilot]`` keys only the 3D robot's mission reads (``build``: the 3D pilot's ``Gains``)."""
 
 
 def plan_from(spec, obstacle: Obstacle, air: Airframe) -> FlightPlan:
@@ -235,7 +239,10 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     battery = Charge(endurance_s, used=spec.battery.used_fraction)
     plan = plan_from(spec, obstacle, air)
     gait = gait_from(spec)
-    pilot = Pilot(plan, gains_from(spec), air, battery, gait.clock, ramp_s=gait.ramp_s)
+    gains = gains_from(spec)
+    if three_d:  # the landing pose stands on two or three legs: ramp the thrust down briskly
+        gains = dataclasses.replace(gains, land_ramp_s=spec.pilot.land_ramp_3d_s)
+    pilot = Pilot(plan, gains, air, battery, gait.clock, ramp_s=gait.ramp_s)
     columns = [
         ("phase", lambda: float(pilot.phase)),  # Phase is an IntEnum: the index into PHASES
         ("throttle", lambda: pilot.throttle),

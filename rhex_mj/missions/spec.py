@@ -440,6 +440,10 @@ class FlightPilot(Section):
                                      " intervals (GROUND_BEAT)", ge=1)
 
 
+LAND_RAMP_3D_DOC = ("3D: the thrust ramp after touchdown on the 3D robot (the landing pose stands on"
+                    " two or three legs: a slow ramp lets a CoM offset tip it over sideways)")
+
+
 @dataclass(frozen=True)
 class PondPilot(FlightPilot):
     """``[pilot]`` of the pond: walk to the near edge, fly at a height over the water, walk on."""
@@ -452,6 +456,7 @@ class PondPilot(FlightPilot):
                                     gt=0)
     far_bank_walk_m: float = number(3.0, "the far bank must go on at least this far past the"
                                     " landing point", ge=0)
+    land_ramp_3d_s: float = number(0.3, LAND_RAMP_3D_DOC, gt=0)
 
 
 @dataclass(frozen=True)
@@ -470,6 +475,7 @@ class WallPilot(FlightPilot):
                                             " wall's face", ge=0)
     landing_inset_m: float = number(0.5, "the landing point must be this far inside the top's"
                                     " edges", ge=0)
+    land_ramp_3d_s: float = number(0.3, LAND_RAMP_3D_DOC, gt=0)
 
 
 ROLL_LIMIT_DOC = "3D: |roll| in flight beyond this fails (the vanes' tilt stays within 10 deg)"
