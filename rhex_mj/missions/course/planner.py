@@ -44,7 +44,13 @@ COMMIT_M = 0.75
 FLAT_TOLERANCE_M = 0.005
 """Bins within this of each other are one flat surface (landing patches, step tops)."""
 SLOPE_STEP_M = 0.02
-"""Seen bins of a region that never jump more than this between neighbours are a slope."""
+"""A landing run reached from the take-off level with no jump larger than this between seen
+neighbours is reached by a ramp (``_smooth``)."""
+SLOPE_BEFORE_M = 0.6
+SLOPE_AFTER_M = 1.2
+SLOPE_JUMP_DEG = 35.0
+"""A ramp never rises or falls steeper than this between two neighbouring seen points (the
+steepest the course lays is 23 deg); a face does."""
 LANDING_ROOM_M = 0.5
 """A landing patch runs at least this far past the landing point."""
 AHEAD_OF_SEEN_M = 1.0
@@ -81,20 +87,27 @@ class MapSurface:
 
 
 def slope_deg(tmap: sensing.TerrainMap, det: sensing.Detection, level: float) -> float | None:
-    """The angle of a region that rises or falls smoothly from the near edge (a ramp), from a
-    line through its seen bins; None where it jumps (a step, a wall) or has holes (a gap)."""
+    """The angle of a ramp at the detection: the map from ``SLOPE_BEFORE_M`` before its near
+    edge (a ramp leaves the level gently, before it is 3 cm off) to ``SLOPE_AFTER_M`` past it
+    changes height nowhere steeper than ``SLOPE_JUMP_DEG`` between neighbouring seen points (a
+    step's or a wall's face is a jump), has no hole, and at least four seen points off the
+    level, through which a line gives the angle. None where it is not a ramp."""
     if det.holes:
         return None
     i0 = tmap.bin_of(det.x0_m)
-    h = tmap.height[max(i0 - 1, 0):i0 + 60]
-    seen = np.flatnonzero(~np.isnan(h))
-    if seen.size < 6:
+    lo = max(i0 - int(SLOPE_BEFORE_M / sensing.BIN_M), 0)
+    h = tmap.height[lo:i0 + int(SLOPE_AFTER_M / sensing.BIN_M)]
+    idx = np.flatnonzero(~np.isnan(h))
+    if idx.size < 6:
         return None
-    z = h[seen]
-    if np.max(np.abs(np.diff(z))) > SLOPE_STEP_M or abs(z[0] - level) > 2 * sensing.DETECT_M:
+    z, xs = h[idx], idx * sensing.BIN_M
+    steep = math.tan(math.radians(SLOPE_JUMP_DEG))
+    if np.any(np.abs(np.diff(z)) > FLAT_TOLERANCE_M + steep * np.diff(xs)):
         return None
-    xs = seen * sensing.BIN_M
-    return math.degrees(math.atan(abs(np.polyfit(xs, z, 1)[0])))
+    off = np.abs(z - level) > FLAT_TOLERANCE_M
+    if np.count_nonzero(off) < 4:
+        return None
+    return math.degrees(math.atan(abs(np.polyfit(xs[off], z[off], 1)[0])))
 
 
 def walkable(det: sensing.Detection, tmap: sensing.TerrainMap, level: float,
