@@ -355,3 +355,68 @@ def test_the_sensing_planner_reaches_no_course_geometry():
         assert not isinstance(obj, forbidden), f"the planner reaches a {type(obj).__name__}"
         todo.extend(gc.get_referents(obj))
     assert looked > 50
+
+
+def _map(profile, x0=-1.0, length=12.0):
+    """A terrain map filled from ``profile(x) -> height or None`` at every bin (as if seen)."""
+    from rhex_mj.missions.course import sensing
+
+    tmap = sensing.TerrainMap(x0, length)
+    for i in range(len(tmap.height)):
+        x = x0 + (i + 0.5) * sensing.BIN_M
+        z = profile(x)
+        if z is not None:
+            tmap.height[i], tmap.x_at_top[i], tmap.x_lo[i], tmap.x_hi[i] = z, x, x, x
+    return tmap
+
+
+def test_auto_walks_within_the_margin_of_each_limit_and_flies_beyond():
+    from rhex_mj.missions.course import planner, sensing
+
+    w, m = terrain.WALKABLE, planner.WALK_MARGIN
+    flat = _map(lambda x: 0.0 if x < 2.0 else 0.2)
+
+    def det(height, width=None, complete=True, holes=0):
+        return sensing.Detection(1.0, 2.0, height, complete, width, holes)
+
+    assert planner.walkable(det(0.95 * m * w.step_up_m), flat, 0.0, w) is True
+    assert planner.walkable(det(1.05 * m * w.step_up_m), flat, 0.0, w) is False
+    assert planner.walkable(det(-0.95 * m * w.step_down_m), flat, 0.0, w) is True
+    assert planner.walkable(det(-1.05 * m * w.step_down_m), flat, 0.0, w) is False
+    assert planner.walkable(det(-0.02, 0.95 * m * w.gap_m, False, 3), flat, 0.0, w) is True
+    assert planner.walkable(det(-0.02, 1.05 * m * w.gap_m, False, 3), flat, 0.0, w) is False
+    assert planner.walkable(det(0.05, None, complete=False), flat, 0.0, w) is None  # wait
+    assert planner.walkable(det(0.3, None, complete=False), flat, 0.0, w) is False  # a bound
+
+
+def test_a_ramp_is_told_from_a_step_by_its_profile():
+    from rhex_mj.missions.course import planner, sensing
+
+    ramp = _map(lambda x: 0.0 if x < 2.0 else min(0.4, (x - 2.0) * math.tan(math.radians(8))))
+    step = _map(lambda x: 0.0 if x < 2.2 else 0.1)
+    d = sensing.Detection(1.0, 2.2, 0.1, True, None)
+    assert planner.slope_deg(ramp, d, 0.0) == pytest.approx(8.0, abs=0.5)
+    assert planner.slope_deg(step, d, 0.0) is None
+    assert planner.slope_deg(ramp, sensing.Detection(1.0, 2.2, -0.1, False, 0.3, holes=4),
+                             0.0) is None  # a hole is never a ramp
+
+
+def test_a_landing_patch_is_flat_long_enough_and_not_water_it_cannot_tell():
+    from rhex_mj.missions.course import planner
+
+    room = 1.3
+    wall = _map(lambda x: 0.8 if 2.0 <= x < 2.3 else 0.0)  # the wall's top is too short
+    start, z = planner.landing_patch(wall, 2.05, room, 0.0, 0.15, 2.0)
+    assert start == pytest.approx(2.3, abs=0.021) and z == 0.0
+    pond = _map(lambda x: -0.3 if 2.0 <= x < 5.0 else 0.0)  # water 0.3 m down, 3 m across
+    start, z = planner.landing_patch(pond, 2.05, room, 0.0, 0.15, 2.0)
+    assert start == pytest.approx(5.0, abs=0.021) and z == 0.0  # the far bank, not the water
+    cliff = _map(lambda x: 0.0 if x < 2.0 else -0.5)  # lower ground, 10 m of it
+    start, z = planner.landing_patch(cliff, 2.05, room, 0.0, 0.15, 2.0)
+    assert z == -0.5 and start == pytest.approx(2.05, abs=0.021)  # from where it looks
+    short_drop = _map(lambda x: 0.0 if x < 2.0 else (-0.5 if x < 2.0 + planner.LOW_PATCH_M - 0.5
+                                                     else None))
+    assert planner.landing_patch(short_drop, 2.05, room, 0.0, 0.15, 2.0) is None
+    ramp_down = _map(lambda x: 0.0 if x < 2.0 else max(-0.5, -(x - 2.0) * 0.15))
+    start, z = planner.landing_patch(ramp_down, 2.05, room, 0.0, 0.15, 2.0)
+    assert z == pytest.approx(-0.5) and start < 2.0 + 0.5 / 0.15 + 0.05  # reached by the ramp
