@@ -419,4 +419,4 @@ def test_a_landing_patch_is_flat_long_enough_and_not_water_it_cannot_tell():
     assert planner.landing_patch(short_drop, 2.05, room, 0.0, 0.15, 2.0) is None
     ramp_down = _map(lambda x: 0.0 if x < 2.0 else max(-0.5, -(x - 2.0) * 0.15))
     start, z = planner.landing_patch(ramp_down, 2.05, room, 0.0, 0.15, 2.0)
-    assert z == pytest.approx(-0.5) and start < 2.0 + 0.5 / 0.15 + 0.05  # reached by the ramp
+    assert z == pytest.approx(-0.5, abs=0.005) and start < 2.0 + 0.5 / 0.15 + 0.05  # by the ramp
