@@ -48,6 +48,13 @@ SLOPE_STEP_M = 0.02
 neighbours is reached by a ramp (``_smooth``)."""
 SLOPE_BEFORE_M = 0.6
 SLOPE_AFTER_M = 1.2
+SLOPE_SPAN_M = 0.06
+"""... measured over at most this much x: a ramp seen from in front of it is hit bin by bin, and
+the unseen stretch behind an edge going down (its shadow) is no ramp."""
+SLOPE_POINTS = 4
+COMMIT_RAMP_M = 0.35
+"""Something that may be a ramp (``slope_deg`` NaN: too little seen) is waited for until this
+close; a ramp's near edge (3 cm up or down) is half a metre into it, so the robot is on it."""
 SLOPE_JUMP_DEG = 35.0
 """A ramp never rises or falls steeper than this between two neighbouring seen points (the
 steepest the course lays is 23 deg); a face does."""
@@ -87,26 +94,38 @@ class MapSurface:
 
 
 def slope_deg(tmap: sensing.TerrainMap, det: sensing.Detection, level: float) -> float | None:
-    """The angle of a ramp at the detection: the map from ``SLOPE_BEFORE_M`` before its near
-    edge (a ramp leaves the level gently, before it is 3 cm off) to ``SLOPE_AFTER_M`` past it
-    changes height nowhere steeper than ``SLOPE_JUMP_DEG`` between neighbouring seen points (a
-    step's or a wall's face is a jump), has no hole, and at least four seen points off the
-    level, through which a line gives the angle. None where it is not a ramp."""
+    """The angle of a ramp at the detection; None where it is not a ramp; NaN where too little
+    is seen yet to tell.
+
+    The map is read from ``SLOPE_BEFORE_M`` before the near edge (a ramp leaves the level
+    gently, before it is 3 cm off) on, as far as it is seen without a gap longer than
+    ``SLOPE_SPAN_M`` (a ramp seen from in front of it is hit bin by bin; an edge's shadow, or
+    ground far ahead hit only by the high rays, is not read). A ramp has no hole, changes height
+    nowhere steeper than ``SLOPE_JUMP_DEG`` between neighbouring seen points, and shows at
+    least ``SLOPE_POINTS`` points off the level past its near edge, through which a line gives
+    the angle. A jump across a gap (an edge going down) is no ramp."""
     if det.holes:
         return None
     i0 = tmap.bin_of(det.x0_m)
     lo = max(i0 - int(SLOPE_BEFORE_M / sensing.BIN_M), 0)
     h = tmap.height[lo:i0 + int(SLOPE_AFTER_M / sensing.BIN_M)]
     idx = np.flatnonzero(~np.isnan(h))
-    if idx.size < 6:
-        return None
+    if idx.size < 2:
+        return math.nan
     z, xs = h[idx], idx * sensing.BIN_M
+    gaps = np.flatnonzero(np.diff(xs) > SLOPE_SPAN_M + 1e-9)
     steep = math.tan(math.radians(SLOPE_JUMP_DEG))
+    if gaps.size:  # read only up to the first gap; a jump across it is an edge, not a ramp
+        g = int(gaps[0])
+        if abs(z[g + 1] - z[g]) > FLAT_TOLERANCE_M + steep * SLOPE_SPAN_M and z[g + 1] < z[g]:
+            return None
+        z, xs = z[:g + 1], xs[:g + 1]
     if np.any(np.abs(np.diff(z)) > FLAT_TOLERANCE_M + steep * np.diff(xs)):
         return None
     off = np.abs(z - level) > FLAT_TOLERANCE_M
-    if np.count_nonzero(off) < 4:
-        return None
+    past = xs >= (i0 - lo) * sensing.BIN_M
+    if np.count_nonzero(off & past) < SLOPE_POINTS:
+        return math.nan
     return math.degrees(math.atan(abs(np.polyfit(xs[off], z[off], 1)[0])))
 
 
@@ -116,6 +135,8 @@ def walkable(det: sensing.Detection, tmap: sensing.TerrainMap, level: float,
     to ``WALK_MARGIN`` of ``limits``."""
     limits = Walkable(**{f: WALK_MARGIN * getattr(limits, f) for f in limits.__dataclass_fields__})
     angle = slope_deg(tmap, det, level)
+    if angle is not None and math.isnan(angle):
+        return None
     if angle is not None:
         return angle <= (limits.slope_up_deg if det.up else limits.slope_down_deg)
     if det.up:
@@ -187,7 +208,8 @@ class Decision:
 
 
 def describe(det: sensing.Detection, level: float, tmap: sensing.TerrainMap) -> str:
-    what = ("slope" if slope_deg(tmap, det, level) is not None else
+    angle = slope_deg(tmap, det, level)
+    what = ("slope" if angle is not None and not math.isnan(angle) else
             ("wall" if det.up and det.width_m is not None else "step up") if det.up else
             ("gap" if det.width_m is not None else "drop"))
     if what in ("gap",):
@@ -295,7 +317,9 @@ class SensingPlanner:
         if self.mode == "auto":
             verdict = walkable(det, self.tmap, level, self.limits)
             if verdict is None:  # not sized yet: wait, or fly on what is known by COMMIT_M
-                if det.distance_m > COMMIT_M:
+                angle = slope_deg(self.tmap, det, level)
+                maybe_ramp = angle is not None and math.isnan(angle)
+                if det.distance_m > (COMMIT_RAMP_M if maybe_ramp else COMMIT_M):
                     return
                 verdict = False
         said = describe(det, level, self.tmap)
