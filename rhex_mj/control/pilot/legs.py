@@ -86,13 +86,17 @@ class Pairs:
             self.split0.append(s)
             self.split1.append(math.pi * round(s / math.pi) if role == TAB else  # legs together
                                math.pi / 2 + math.pi * round((s - math.pi / 2) / math.pi))
+        # each half-split once the blend is over (smoothstep at 1), worked out once
+        self.split_done = [a + 1.0 * (b - a) for a, b in zip(self.split0, self.split1)]
         self.speed = [0.0, 0.0, 0.0]
 
     def advance(self, t: float) -> None:
         """Carry every common angle to time t at the speeds it ran since."""
         dt = t - self.t
-        for p in range(3):
-            self.common[p] += self.speed[p] * dt
+        common, speed = self.common, self.speed
+        common[0] += speed[0] * dt
+        common[1] += speed[1] * dt
+        common[2] += speed[2] * dt
         self.t = t
 
     def steer(self, pair: int, angle: float, dt: float, max_speed: float) -> None:
@@ -100,11 +104,17 @@ class Pairs:
         v = (angle - self.common[pair]) / dt
         self.speed[pair] = max(-max_speed, min(max_speed, v))
 
+    def _split(self, p: int, t: float) -> float:
+        """Pair p's half-split at time t (blending from its value at the switch to its role's)."""
+        x = (t - self.t0) / self.blend_s
+        if x >= 1.0:
+            return self.split_done[p]
+        return self.split0[p] + smoothstep(x) * (self.split1[p] - self.split0[p])
+
     def pair_angles(self, p: int, t: float) -> tuple[float, float]:
         """(left, right) angles of pair p at time t."""
-        w = smoothstep((t - self.t0) / self.blend_s)
         c = self.common[p] + self.speed[p] * (t - self.t)
-        s = self.split0[p] + w * (self.split1[p] - self.split0[p])
+        s = self._split(p, t)
         return c + s, c - s
 
     def angles(self, t: float) -> list[float]:
@@ -118,14 +128,26 @@ class Pairs:
 
     def command(self, out: Command, t: float, dt: float, pairs=(0, 1, 2)) -> None:
         """Command the legs of ``pairs`` into ``out`` (a pair not commanded turns on at its last
-        speed, as ``advance`` assumes)."""
+        speed, as ``advance`` assumes): each leg's angle now and the speed that takes it to its
+        angle at the next event."""
         hips = out.hips
+        t1 = t + dt
+        done = (t - self.t0) / self.blend_s >= 1.0  # then at t1 too
+        common, speed, since, since1 = self.common, self.speed, t - self.t, t1 - self.t
         for p in pairs:
-            (l0, r0), (l1, r1) = self.pair_angles(p, t), self.pair_angles(p, t + dt)
+            if done:
+                s0 = s1 = self.split_done[p]
+            else:
+                s0, s1 = self._split(p, t), self._split(p, t1)
+            c0 = common[p] + speed[p] * since
+            c1 = common[p] + speed[p] * since1
+            l0, r0 = c0 + s0, c0 - s0
             left, right = PAIRS[p]
-            hips[left] = (l0, (l1 - l0) / dt)
-            hips[right] = (r0, (r1 - r0) / dt)
+            hips[left] = (l0, (c1 + s1 - l0) / dt)
+            hips[right] = (r0, (c1 - s1 - r0) / dt)
 
+
+_FRONT_ONLY = (FRONT,)
 
 MIN_YAW_COS = 0.5
 """A yawed body's legs pitch it by cos(yaw); the correction (1 / cos) is capped at 2."""
@@ -169,6 +191,10 @@ class FlightLegs:
         self.h_target = 0.0  # the angular momentum the tabs steer to: land with the legs slow
         self.beat = gains.slow_loop_every  # events since the slow loops last ran (due at once)
         self.momentum: float | None = None  # H at the last tab loop, N m s
+        # read at every event: looked up once
+        self._cap = gains.max_leg_speed_rad_s
+        self._two_inertia = 2.0 * air.leg_inertia
+        self._slow_every = gains.slow_loop_every
 
     def event(self, out: Command, t: float, dt: float, tau: float, yaw: float, thrust_n: float,
               momentum: Callable[[], float]) -> float:
@@ -176,16 +202,17 @@ class FlightLegs:
 
         ``tau``: the pitch PD's body torque, N m; ``thrust_n``: the thrust now; ``momentum()``:
         the robot's angular momentum about its CoM (asked only when the tabs steer)."""
-        g, air, legs = self.gains, self.air, self.pairs
+        legs = self.pairs
         legs.advance(t)
-        cap = g.max_leg_speed_rad_s
+        cap = self._cap
         yaw_cos = max(MIN_YAW_COS, math.cos(yaw))
-        w = legs.speed[FRONT] + tau * dt / (2.0 * air.leg_inertia * yaw_cos)
+        w = legs.speed[FRONT] + tau * dt / (self._two_inertia * yaw_cos)
         legs.speed[FRONT] = w = max(-cap, min(cap, w))
         self.beat += 1
-        if self.beat < g.slow_loop_every and not legs.blending(t):
-            legs.command(out, t, dt, (FRONT,))
+        if self.beat < self._slow_every and not legs.blending(t):
+            legs.command(out, t, dt, _FRONT_ONLY)
             return w
+        g, air = self.gains, self.air
         self.beat = 0
         span = dt * g.slow_loop_every
         share = min(1.0, span / g.share_s)
