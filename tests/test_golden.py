@@ -49,8 +49,6 @@ CHANGED_ON_PURPOSE: dict[str, str] = {
     "design_fit_reasons": "issue 9 §6: new, why the design does not fit (empty if it does)",
     "design_fit_reason": "issue 10: a sweep row's fit reasons in the words of the one rule set (hardware.fit)",
     "touchdown_margin_mps": "issue 9 §1: the sweeps' derived 1.5 - touchdown_speed_mps (the speed now read at contact)",
-    "battery_used_fraction": "issue 12: the hips draw on the charge too (tau omega / 0.5 while driving): pond +0.0020, wall +0.00003",
-    "battery_used": "issue 12: the log's charge column, with the hips' draw (as battery_used_fraction)",
     "model": "issue 11: new, the robot model flown (planar / 3d)",
     "max_abs_roll_deg": "issue 11: new, |roll| over the run (0 in planar)",
     "max_abs_roll_in_flight_deg": "issue 11: new, |roll| from lift-off to touchdown (0 in planar)",
