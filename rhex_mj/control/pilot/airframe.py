@@ -140,21 +140,39 @@ def angular_momentum_y(model, d, bodies: np.ndarray | slice, torso: int) -> floa
     (``body_subtreemass``), so a model whose masses were edited afterwards (a sweep's mass
     scatter) reads wrong there; this sums the bodies' own masses and velocities. ``d.cvel`` is
     each body's spatial velocity about the tree's reference point ``subtree_com[torso]``.
-    ``bodies`` as a slice (``as_slice``) reads views instead of copies: the same numbers."""
-    if not isinstance(bodies, slice):
-        bodies = as_slice(bodies)
-    cvel = d.cvel[bodies]
-    w = cvel[:, :3]
-    x = d.xipos[bodies]
-    dr = x - d.subtree_com[torso]
-    vx = cvel[:, 3] + w[:, 1] * dr[:, 2] - w[:, 2] * dr[:, 1]  # CoM velocities (x, z)
-    vz = cvel[:, 5] + w[:, 0] * dr[:, 1] - w[:, 1] * dr[:, 0]
-    mass = model.body_mass[bodies]
-    com = mass @ x / mass.sum()
-    rot = d.ximat[bodies].reshape(-1, 3, 3)
-    spin = np.einsum("bji,bj->bi", rot, w) * model.body_inertia[bodies]  # I R^T w, body frames
-    return float(np.einsum("bj,bj->", rot[:, 1, :], spin)
-                 + mass @ ((x[:, 2] - com[2]) * vx - (x[:, 0] - com[0]) * vz))
+    (``AngularMomentumY`` reads it again and again for less.)"""
+    return AngularMomentumY(model, d, bodies, torso)()
+
+
+class AngularMomentumY:
+    """``angular_momentum_y`` of one model and data, read at every call: the views on the
+    bodies' rows are taken once (``bodies`` as a slice, ``as_slice``, gives views; a list of
+    ids, copies, then taken at each call), the sums are the same numpy operations, so the same
+    numbers. Masses and inertias are read live: a mass edited after this was made counts."""
+
+    def __init__(self, model, d, bodies: np.ndarray | slice, torso: int):
+        if not isinstance(bodies, slice):
+            bodies = as_slice(bodies)
+        self._model, self._data, self._bodies = model, d, bodies
+        self._views = self._take_views() if isinstance(bodies, slice) else None
+        self._ref = d.subtree_com[torso]  # a view: the reference point as of each call
+
+    def _take_views(self):
+        m, d, b = self._model, self._data, self._bodies
+        cvel = d.cvel[b]
+        rot = d.ximat[b].reshape(-1, 3, 3)
+        return (cvel[:, :3], cvel[:, 0], cvel[:, 1], cvel[:, 2], cvel[:, 3], cvel[:, 5],
+                d.xipos[b], m.body_mass[b], rot, rot[:, 1, :], m.body_inertia[b])
+
+    def __call__(self) -> float:
+        w, w0, w1, w2, v3, v5, x, mass, rot, rot_y, inertia = self._views or self._take_views()
+        dr = x - self._ref
+        vx = v3 + w1 * dr[:, 2] - w2 * dr[:, 1]  # CoM velocities (x, z)
+        vz = v5 + w0 * dr[:, 1] - w1 * dr[:, 0]
+        com = mass @ x / mass.sum()
+        spin = np.einsum("bji,bj->bi", rot, w) * inertia  # I R^T w, body frames
+        return float(np.einsum("bj,bj->", rot_y, spin)
+                     + mass @ ((x[:, 2] - com[2]) * vx - (x[:, 0] - com[0]) * vz))
 
 
 def robot_bodies(model, torso: int) -> np.ndarray:

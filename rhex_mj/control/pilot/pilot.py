@@ -43,11 +43,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from functools import partial
 
 from rhex_mj.control.gait import TWO_PI, BuehlerClock, Gait, nearest_turn
 from rhex_mj.control.pilot import preflight
-from rhex_mj.control.pilot.airframe import Airframe, angular_momentum_y, as_slice, robot_bodies
+from rhex_mj.control.pilot.airframe import Airframe, AngularMomentumY, as_slice, robot_bodies
 from rhex_mj.control.pilot.legs import FlightLegs, Glide, paired_up
 from rhex_mj.control.pilot.phases import ON_GROUND, TAKEOFFS, Phase
 from rhex_mj.control.pilot.plan import FlightPlan, Gains
@@ -122,6 +121,11 @@ class Pilot:
         self._brake_mps2 = gains.brake_fraction * max(spare, 0.0)  # deceleration the descent plans on
         self._hover = airframe.weight_n / airframe.max_thrust_n  # hover throttle
         self._last_battery_t = 0.0
+        self._t = 0.0  # the present event's time, s
+        # read at every flight event: looked up once (the gains and airframe stay as given)
+        self._mass, self._drag_k, self._max_thrust = (airframe.mass_kg, airframe.drag_k,
+                                                      airframe.max_thrust_n)
+        self._k_climb, self._k_climb_i = gains.climb_rate_gain_per_s, gains.climb_rate_integral_per_s2
 
     # -- before flying ------------------------------------------------------------------------
     def preflight(self) -> str | None:
@@ -163,9 +167,10 @@ class Pilot:
         first commands go out with the first ``update`` (at this step)."""
         self._every = max(1, round(1.0 / (self.gains.control_hz * sim.dt)))
         self.ctrl_dt = self._every * sim.dt
+        self._ground_every = self._every * self.gains.ground_loop_every
         self._torso = sim.index.torso
         self._bodies = as_slice(robot_bodies(sim.model, self._torso))
-        self._momentum = partial(angular_momentum_y, sim.model, sim.data, self._bodies, self._torso)
+        self._momentum = AngularMomentumY(sim.model, sim.data, self._bodies, self._torso)
         self._airborne_events = 0
         self._a_z_trim = 0.0
         self._last_battery_t = sim.time
@@ -199,7 +204,7 @@ class Pilot:
             self._control(sim, out)
             # on the ground the pilot only watches (the gait drives the legs): a slower beat
             slow = ON_GROUND[self.phase] and not isinstance(self._legs, FlightLegs)
-            self._next = step + (self._every * self.gains.ground_loop_every if slow else self._every)
+            self._next = step + (self._ground_every if slow else self._every)
         self._out = Command()
         if out.throttle is None and not out.hips:
             return None
@@ -219,7 +224,7 @@ class Pilot:
     def _control(self, sim, out: Command) -> None:
         """One control event: the battery pays for the last interval (at the throttle then set),
         then the phase's method runs."""
-        t = sim.time
+        self._t = t = sim.time
         if self.throttle > 0.0:
             self.battery.draw(self.throttle, t - self._last_battery_t, t)
             if self.battery.exhausted and self.phase is not _FAILED:
@@ -313,8 +318,8 @@ class Pilot:
     def _climb(self, sim, out: Command, watch: bool = True) -> None:
         """Up to the safe height (then cruising), holding x (standing take-off) or the speed
         the walk had (walking take-off)."""
-        if watch:
-            self._watch_for_collision(sim)
+        if watch and self.collision is None and sim.in_contact():
+            self._collided(sim)
         plan, g = self.plan, self.gains
         x, z, vx, vz = sim.body_state()
         self._thrust(sim, out, self._height_rate(z), vz)
@@ -327,7 +332,8 @@ class Pilot:
     def _cruise(self, sim, out: Command) -> None:
         """At cruise height to the landing point: hover over it (then descending), or, with a
         landing speed, descend once past it."""
-        self._watch_for_collision(sim)
+        if self.collision is None and sim.in_contact():
+            self._collided(sim)
         plan, g = self.plan, self.gains
         x, z, vx, vz = sim.body_state()
         self._thrust(sim, out, self._height_rate(z), vz)
@@ -386,11 +392,11 @@ class Pilot:
                 self._glide(sim, self._nearest(sim, [0.0] * 6), g.stand_up_s)
                 self._finish(sim, Phase.WALK if self.plan.walk_on else Phase.STAND)
 
-    def _watch_for_collision(self, sim) -> None:
-        """Touching anything while flying to the landing point is not a landing."""
-        if self.collision is None and sim.in_contact():
-            self.collision = {"t": sim.time, "x": sim.body_x(), "z": sim.body_height(),
-                              "phase": self.phase.label}
+    def _collided(self, sim) -> None:
+        """Touching anything while flying to the landing point is not a landing: the first
+        contact climbing or cruising is kept (the phases check ``sim.in_contact()``)."""
+        self.collision = {"t": sim.time, "x": sim.body_x(), "z": sim.body_height(),
+                          "phase": self.phase.label}
 
     # -- the flight laws ------------------------------------------------------------------------
     def _height_rate(self, z: float) -> float:
@@ -403,16 +409,15 @@ class Pilot:
         """Vertical: climb-rate command (``vz`` the climb rate now) -> acceleration -> throttle.
         ``ramp`` (take-off): the weight comes off the legs slowly (module doc: yaw); otherwise
         the integral learns."""
-        g, air = self.gains, self.air
         err = v_cmd - vz
-        a_z = g.climb_rate_gain_per_s * err + self._a_z_trim
-        thrust = ((air.mass_kg * (GRAVITY_MPS2 + a_z) + air.drag_k * vz * abs(vz))
+        a_z = self._k_climb * err + self._a_z_trim
+        thrust = ((self._mass * (GRAVITY_MPS2 + a_z) + self._drag_k * vz * abs(vz))
                   / max(MIN_TILT_COS, math.cos(sim.pitch)))
-        u = thrust / air.max_thrust_n
+        u = thrust / self._max_thrust
         if ramp:
-            u = min(u, self._hover * (sim.time - self._phase_t) / g.takeoff_ramp_s)
+            u = min(u, self._hover * (self._t - self._phase_t) / self.gains.takeoff_ramp_s)
         elif 0.0 < u < 1.0:  # learn what the model of mass and thrust gets wrong (not while saturated)
-            trim = self._a_z_trim + g.climb_rate_integral_per_s2 * err * self.ctrl_dt
+            trim = self._a_z_trim + self._k_climb_i * err * self.ctrl_dt
             self._a_z_trim = max(-self._a_z_trim_max, min(self._a_z_trim_max, trim))
         self._set_throttle(out, min(1.0, max(0.0, u)))
 
@@ -427,14 +432,14 @@ class Pilot:
         if isinstance(legs, FlightLegs):
             self._fly_legs(sim, out, legs)
         elif isinstance(legs, Glide):
-            legs.command(out, sim.time, self.ctrl_dt)
+            legs.command(out, self._t, self.ctrl_dt)
 
     def _fly_legs(self, sim, out: Command, legs: FlightLegs) -> None:
         """One event of the flight pattern: the pitch PD's torque tau = kp e - kd rate, through
         the legs (``legs.FlightLegs``)."""
         tau = self.kp * (self.pitch_target - sim.pitch) - self.kd * sim.pitch_rate()
-        w = legs.event(out, sim.time, self.ctrl_dt, tau, sim.yaw,
-                       self.throttle * self.air.max_thrust_n, self._momentum)
+        w = legs.event(out, self._t, self.ctrl_dt, tau, sim.yaw, self.throttle * self._max_thrust,
+                       self._momentum)
         if abs(w) > self.max_leg_speed:
             self.max_leg_speed = abs(w)
         if legs.momentum is not None:
