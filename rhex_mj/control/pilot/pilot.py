@@ -97,6 +97,7 @@ class Pilot:
         # set by start(): the control rate and the model's parts
         self.ctrl_dt = 0.0
         self._every = 1
+        self._ground_every = 1  # control intervals x ground_loop_every, in steps
         self._bodies = None  # the robot's bodies, a slice of body ids (for its angular momentum)
         self._momentum = None  # () -> the robot's angular momentum now (``angular_momentum_y``)
         self._torso = 0
