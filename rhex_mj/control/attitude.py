@@ -196,40 +196,66 @@ class AttitudeController:
         return out
 
 
+KEEPER_GAINS = AttitudeGains(attitude_radps=16.0, attitude_integral_per_s=4.0)
+"""``RollKeeper``'s gains: the cascade's, with a stiffer roll loop (16 rad/s, still under the
+vanes' 33 rad/s lag) and a faster integral: at lift-off a CoM offset's torque arrives at once
+(the legs held it until then); at 12 rad/s and 2 /s a 5 mm offset rolled the pond's 3D robot to
+14.9 deg in flight against the 15 deg limit, at 16 and 4 /s to 13.8 deg (40 random worlds)."""
+
+FLIGHT_S = 1.0
+"""A contact after this long in the air is a landing (a take-off's bounce is not)."""
+
+
 class RollKeeper(AttitudeController):
-    """Roll level (tilted to hold the line ``line_y_m`` against the wind), heading held by the
-    pair's split; x, z and pitch are another pilot's (module docstring). With no thrust it
-    commands the vanes straight and the split even, and forgets its integrals; on the ground
-    with thrust on (take-off and landing ramps) it holds the vanes where they last were in the
-    air: that trim balanced the centre-of-mass offset's torque, and both scale with the thrust
-    as it ramps down. (A roll loop on the ground fights the legs: the vanes' side force then
-    pushes the standing body over.)"""
+    """Roll level (tilted to hold the line ``line_y_m`` against the wind: with
+    ``line_at_liftoff``, the y where the robot left the ground, so a walk's drift is not
+    corrected at full tilt just after lift-off), heading held by the pair's split; x, z and
+    pitch are another pilot's (module docstring). With no thrust it commands the vanes straight
+    and the split even, and forgets its integrals. On the ground with thrust on (the take-off
+    and landing ramps, and any bounce after a landing) the roll loop's PD alone holds the body
+    level: no line, no integrals, the split even (a CoM offset would roll the body as the legs
+    unload and it would leave the ground tilted and sliding sideways)."""
 
     def __init__(self, sim, built: Build3D, line_y_m: float = 0.0, heading: float = 0.0,
-                 gains: AttitudeGains | None = None):
-        super().__init__(sim, built, target=(0.0, line_y_m, 0.0), heading=heading, gains=gains)
+                 gains: AttitudeGains | None = None, line_at_liftoff: bool = True):
+        super().__init__(sim, built, target=(0.0, line_y_m, 0.0), heading=heading,
+                         gains=gains or KEEPER_GAINS)
         self.line_y_m = line_y_m
-        self.trim: tuple[float, float] | None = None
-        """The vanes' last deflections in the air (held on the ground while thrust is on)."""
+        self.line_at_liftoff = line_at_liftoff
+        self._airborne = False
+        self._landing = False
+        self._air_s = 0.0  # time in the air since the thrust came on
 
     def update(self, sim, step: int) -> Command3D:
         self._next = step + self.every
         thrust = sim.forces.thrust_n
         grounded = sim.in_contact()
-        if thrust <= 0.0 or grounded:
+        if grounded and self._air_s >= FLIGHT_S:
+            self._landing = True  # down after a flight: a bounce is not a new flight
+        if thrust <= 0.0 or grounded or self._landing:
+            self._airborne = False
             self._int_pos[1] = 0.0
             self._int_att[0] = 0.0
             self._vane_push = None
             self.torque_demand = (0.0, 0.0, 0.0)
             if thrust <= 0.0:
-                self.trim = None
+                self._landing = False
+                self._air_s = 0.0
                 return Command3D(vanes=(0.0, 0.0), yaw_split=0.0)
-            return Command3D(vanes=self.trim or (0.0, 0.0), yaw_split=0.0,
-                             slider_m=self._slider if self.part is not None
-                             and self.part.kind == "slider" else None)
+            roll = sim.attitude()[0]
+            wa, zeta = self.gains.attitude_radps, self.gains.damping
+            tau = (self.inertia[0] * (-wa * wa * roll - 2 * zeta * wa * sim.body_rates()[0]),
+                   0.0, 0.0)
+            self.torque_demand = tau
+            return self.allocate(tau, thrust, Command3D(yaw_split=0.0))
         g, dt, gains = GRAVITY_MPS2, self.dt, self.gains
+        self._air_s += dt
         zeta, wp = gains.damping, gains.position_radps
         y = float(sim.body_pos()[1])
+        if not self._airborne:
+            self._airborne = True
+            if self.line_at_liftoff:
+                self.line_y_m = y
         _, vy, _ = sim.body_velocity3()
         roll, _, yaw = sim.attitude()
         wx, _, wz = sim.body_rates()
@@ -254,9 +280,7 @@ class RollKeeper(AttitudeController):
         yaw_acc = wyaw * wyaw * e_yaw - 2 * zeta * wyaw * wz
         tau = (self.inertia[0] * roll_acc, 0.0, self.inertia[2] * yaw_acc)
         self.torque_demand = tau
-        out = self.allocate(tau, thrust, Command3D())
-        self.trim = out.vanes
-        return out
+        return self.allocate(tau, thrust, Command3D())
 
 
 @dataclass(frozen=True)
