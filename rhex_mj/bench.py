@@ -19,12 +19,13 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from rhex_mj.bench_render import render_benchmark
-from rhex_mj.bench_sweep import sweep_benchmark
+from rhex_mj import ENV_IDS
+from rhex_mj.envs import env_steps_per_second, format_speed
 from rhex_mj.errors import ArgumentParser, positive_float, positive_int, run_cli
 from rhex_mj.missions.registry import MISSIONS, build_mission, run_mission
 from rhex_mj.output import write_json
 from rhex_mj.physics.forces import ForceModel
+from rhex_mj.studies.benchmarks import render_benchmark, sweep_benchmark
 
 
 INPUTS = mujoco.mjtState.mjSTATE_CTRL.value | mujoco.mjtState.mjSTATE_QFRC_APPLIED.value
@@ -151,6 +152,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--repeat", type=positive_int, default=3, help="pairs of runs (ours, native) per mission; the ratio is the median of the pairs'")
     p.add_argument("--render", action="store_true", help="also time `mission wall --video` against renderer+encoder alone")
     p.add_argument("--sweep", action="store_true", help="also time sweeps: runs per second against workers")
+    p.add_argument("--envs", action="store_true",
+                   help="also time the Gymnasium envs (rhex_mj.ENV_IDS): agent steps per second for "
+                        "10 s simulated, raw simulation, one env and a vector of envs")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
     args = p.parse_args(argv)
     results = {"missions": []}
@@ -165,6 +169,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.sweep:
         results["sweep"] = sweep_benchmark()
         print("sweep:", results["sweep"])
+    if args.envs:
+        results["envs"] = []
+        for env_id in ENV_IDS:
+            speed = env_steps_per_second(env_id, seconds=10)
+            results["envs"].append(speed)
+            print(format_speed(speed), flush=True)
     if args.json:
         write_json(args.json, results)
     return 0

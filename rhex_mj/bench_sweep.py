@@ -20,84 +20,12 @@ divides that out (1.0: nothing lost to running in parallel).
 
 from __future__ import annotations
 
-import os
-import statistics
 import sys
-import time
 from collections.abc import Sequence
 
 from rhex_mj.errors import ArgumentParser, positive_float, positive_int, run_cli
-from rhex_mj.missions.registry import MISSIONS
 from rhex_mj.output import write_json
-from rhex_mj.studies.sweep import run_local
-
-
-def _tasks(mission: str, runs: int, seconds: float | None) -> list[dict]:
-    return [{"run_id": f"bench{i:04d}", "mission": mission, "overrides": {}, "seconds": seconds,
-             "seed": None, "disturbance": None, "source": None} for i in range(runs)]
-
-
-def pool_throughput(mission: str, runs: int, workers: int, seconds: float | None) -> dict:
-    """Wall time of ``runs`` identical runs on a fresh pool of ``workers`` processes."""
-    t0 = time.perf_counter()
-    rows, first_at = [], {}
-    for row in run_local(_tasks(mission, runs, seconds), workers):
-        now = time.perf_counter() - t0
-        if row["status"] != "ok":
-            raise RuntimeError(f"benchmark run failed: {row['error']}")
-        first_at.setdefault(row["worker"], (now, row))
-        rows.append(row)
-    wall = time.perf_counter() - t0
-    by_worker: dict[int, list[dict]] = {}
-    for r in rows:
-        by_worker.setdefault(r["worker"], []).append(r)
-    warm = [r for rs in by_worker.values() for r in rs[1:]]
-    setup = [r["run_wall_s"] - r["wall_time_s"] for r in warm] or [0.0]
-    first_extra = [rs[0]["run_wall_s"] - statistics.median(x["run_wall_s"] for x in rs[1:])
-                   for rs in by_worker.values() if len(rs) > 1]
-    startup = [t - row["run_wall_s"] for t, row in first_at.values()]
-    run_s = statistics.median(r["run_wall_s"] for r in (warm or rows))
-    return {
-        "workers": workers, "runs": runs, "wall_s": wall, "runs_per_s": runs / wall,
-        "run_s": run_s, "loop_s": statistics.median(r["wall_time_s"] for r in (warm or rows)),
-        "setup_s": statistics.median(setup),
-        "first_run_extra_s": statistics.median(first_extra) if first_extra else 0.0,
-        "startup_s": statistics.median(startup),
-        "success": all(r["success"] for r in rows),
-        # cores the workers actually got: CPU seconds of the runs over wall seconds of the pool
-        # (on a shared machine this, not the code, caps the speed-up)
-        "cores_used": sum(r["run_cpu_s"] for r in rows) / wall,
-    }
-
-
-def sweep_benchmark(mission: str | None = None, runs: int = 16, workers: Sequence[int] = (1, 2),
-                    seconds: float | None = None) -> dict:
-    """Runs per second against workers, and the per-run overhead (see the module's docstring)."""
-    mission = mission or ("wall" if "wall" in MISSIONS else "ground")
-    load = os.getloadavg()[0]
-    results = [pool_throughput(mission, runs, w, seconds) for w in workers]
-    base = results[0]
-    out = {"mission": mission, "seconds": seconds, "runs": runs, "cores": os.cpu_count(),
-           "load_average_at_start": round(load, 2), "pools": results}
-    for r in results[1:]:
-        out[f"speedup_{base['workers']}_to_{r['workers']}"] = r["runs_per_s"] / base["runs_per_s"]
-        # the speed-up per core actually obtained: what the pool does with the CPU it gets
-        out[f"speedup_per_core_{base['workers']}_to_{r['workers']}"] = (
-            (r["runs_per_s"] / r["cores_used"]) / (base["runs_per_s"] / base["cores_used"]))
-    ref = results[-1]
-    per_worker = runs / ref["workers"]
-    # start-up as a fresh sweep pays it: the first pool's, which started the forkserver
-    cold = max(r["startup_s"] for r in results)
-    first = max(max(r["first_run_extra_s"], 0.0) for r in results)
-    overhead = ref["setup_s"] + (cold + first) / per_worker
-    out["cold_startup_s"] = cold
-    out["startup_in_runs"] = (cold + first) / ref["run_s"]  # paid once a sweep, in runs
-    # the same for a 100-run sweep on the last pool's workers (start-up spread thinner)
-    out["overhead_fraction_100_runs"] = (ref["setup_s"] + (cold + first) * ref["workers"] / 100) / ref["run_s"]
-    out["overhead_per_run_s"] = overhead
-    out["overhead_fraction"] = overhead / ref["run_s"]
-    out["setup_fraction"] = ref["setup_s"] / ref["run_s"]
-    return out
+from rhex_mj.studies.benchmarks import sweep_benchmark
 
 
 def main(argv: Sequence[str] | None = None) -> int:

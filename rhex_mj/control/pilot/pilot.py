@@ -96,8 +96,7 @@ class Pilot:
         self.command_step: int | None = None
         # set by start(): the control rate and the model's parts
         self.ctrl_dt = 0.0
-        self._every = 1
-        self._ground_every = 1  # control intervals x ground_loop_every, in steps
+        self._every = self._ground_every = 1  # steps between events (in flight, on the ground)
         self._bodies = None  # the robot's bodies, a slice of body ids (for its angular momentum)
         self._momentum = None  # () -> the robot's angular momentum now (``angular_momentum_y``)
         self._torso = 0
@@ -121,12 +120,8 @@ class Pilot:
         spare = (airframe.max_thrust_n - airframe.weight_n) / airframe.mass_kg
         self._brake_mps2 = gains.brake_fraction * max(spare, 0.0)  # deceleration the descent plans on
         self._hover = airframe.weight_n / airframe.max_thrust_n  # hover throttle
-        self._last_battery_t = 0.0
-        self._t = 0.0  # the present event's time, s
-        # read at every flight event: looked up once (the gains and airframe stay as given)
-        self._mass, self._drag_k, self._max_thrust = (airframe.mass_kg, airframe.drag_k,
-                                                      airframe.max_thrust_n)
-        self._k_climb, self._k_climb_i = gains.climb_rate_gain_per_s, gains.climb_rate_integral_per_s2
+        self._last_battery_t = self._t = 0.0  # the battery's last draw, this event's time (s)
+        self._mass, self._max_thrust = airframe.mass_kg, airframe.max_thrust_n  # read per event
 
     # -- before flying ------------------------------------------------------------------------
     def preflight(self) -> str | None:
@@ -319,8 +314,8 @@ class Pilot:
     def _climb(self, sim, out: Command, watch: bool = True) -> None:
         """Up to the safe height (then cruising), holding x (standing take-off) or the speed
         the walk had (walking take-off)."""
-        if watch and self.collision is None and sim.in_contact():
-            self._collided(sim)
+        if watch:
+            self._watch_for_collision(sim)
         plan, g = self.plan, self.gains
         x, z, vx, vz = sim.body_state()
         self._thrust(sim, out, self._height_rate(z), vz)
@@ -333,8 +328,7 @@ class Pilot:
     def _cruise(self, sim, out: Command) -> None:
         """At cruise height to the landing point: hover over it (then descending), or, with a
         landing speed, descend once past it."""
-        if self.collision is None and sim.in_contact():
-            self._collided(sim)
+        self._watch_for_collision(sim)
         plan, g = self.plan, self.gains
         x, z, vx, vz = sim.body_state()
         self._thrust(sim, out, self._height_rate(z), vz)
@@ -393,11 +387,11 @@ class Pilot:
                 self._glide(sim, self._nearest(sim, [0.0] * 6), g.stand_up_s)
                 self._finish(sim, Phase.WALK if self.plan.walk_on else Phase.STAND)
 
-    def _collided(self, sim) -> None:
-        """Touching anything while flying to the landing point is not a landing: the first
-        contact climbing or cruising is kept (the phases check ``sim.in_contact()``)."""
-        self.collision = {"t": sim.time, "x": sim.body_x(), "z": sim.body_height(),
-                          "phase": self.phase.label}
+    def _watch_for_collision(self, sim) -> None:
+        """Touching anything while flying to the landing point is not a landing."""
+        if self.collision is None and sim.in_contact():
+            self.collision = {"t": sim.time, "x": sim.body_x(), "z": sim.body_height(),
+                              "phase": self.phase.label}
 
     # -- the flight laws ------------------------------------------------------------------------
     def _height_rate(self, z: float) -> float:
@@ -411,14 +405,14 @@ class Pilot:
         ``ramp`` (take-off): the weight comes off the legs slowly (module doc: yaw); otherwise
         the integral learns."""
         err = v_cmd - vz
-        a_z = self._k_climb * err + self._a_z_trim
-        thrust = ((self._mass * (GRAVITY_MPS2 + a_z) + self._drag_k * vz * abs(vz))
+        a_z = self.gains.climb_rate_gain_per_s * err + self._a_z_trim
+        thrust = ((self._mass * (GRAVITY_MPS2 + a_z) + self.air.drag_k * vz * abs(vz))
                   / max(MIN_TILT_COS, math.cos(sim.pitch)))
         u = thrust / self._max_thrust
         if ramp:
             u = min(u, self._hover * (self._t - self._phase_t) / self.gains.takeoff_ramp_s)
         elif 0.0 < u < 1.0:  # learn what the model of mass and thrust gets wrong (not while saturated)
-            trim = self._a_z_trim + self._k_climb_i * err * self.ctrl_dt
+            trim = self._a_z_trim + self.gains.climb_rate_integral_per_s2 * err * self.ctrl_dt
             self._a_z_trim = max(-self._a_z_trim_max, min(self._a_z_trim_max, trim))
         self._set_throttle(out, min(1.0, max(0.0, u)))
 
