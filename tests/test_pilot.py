@@ -12,9 +12,11 @@ from rhex_mj.control.pilot import (PAIRS, PHASES, TAB, WHEEL, Airframe, FlightPl
                                    Pilot, angular_momentum_y, preflight, robot_bodies)
 from rhex_mj.hardware.charge import Charge
 from rhex_mj.hardware.design import Design, build_model
+from rhex_mj.hardware.parts import resolve
 from rhex_mj.missions.registry import build_mission, run_mission
 from rhex_mj.physics.forces import ForceModel
-from rhex_mj.physics.model import RobotIndex
+from rhex_mj.paths import ROBOT_XML
+from rhex_mj.physics.model import RobotIndex, load_model
 
 
 @pytest.fixture(scope="module")
@@ -42,14 +44,43 @@ def _com_x_from_thrust_line(model, angles):
     return float(d.subtree_com[idx.torso][0] - d.xpos[idx.torso][0])
 
 
+def _about_pitch_axis(model, d, body, anchor):
+    """A body's inertia about the world-y axis through ``anchor``: its own (R diag(I) R^T)_yy
+    plus m (dx^2 + dz^2) (the parallel-axis theorem)."""
+    rot = d.ximat[body].reshape(3, 3)
+    own = float(np.sum(rot[1] ** 2 * model.body_inertia[body]))
+    dx, _, dz = d.xipos[body] - anchor
+    return own + float(model.body_mass[body]) * (dx * dx + dz * dz)
+
+
 def test_airframe_reads_the_selected_design(robot):
-    _, forces, air = robot
-    assert air.mass_kg == pytest.approx(4.76, abs=0.005)  # Table 3.15's setup, 4.60 kg of parts plus the six legs
-    assert air.max_thrust_n == pytest.approx(5.88 * 9.81, rel=1e-3)
-    assert air.thrust_to_weight == pytest.approx(5.88 / 4.7595, rel=1e-3)
-    # a leg about its hip: centroidal 3.124e-5 + m r^2 with r = 0.06 m (Table 3.1: a planar leg's CoM 0.06 m from its hip)
-    assert air.leg_inertia == pytest.approx(3.124e-5 + 0.02592 * 0.06 ** 2, rel=0.01)
-    assert 0.0177 < air.pitch_inertia < 0.03  # the body's 0.0177 plus legs, fans, packs
+    """The airframe's figures from their parts: the mass is the robot XML's bodies plus the
+    catalog's pieces and packs; the thrust is what the layout makes of the catalog unit's
+    rating; a leg's inertia about its hip and the robot's about the pitch axis are the bodies'
+    own inertias moved there by the parallel-axis theorem (plus the joint's armature)."""
+    model, forces, air = robot
+    design = Design.of(6, 1)
+    parts = resolve(design)
+    xml_kg = float(load_model(ROBOT_XML).body_mass.sum())  # torso and legs (the world has none)
+    parts_kg = (design.units * parts.unit.mass_g + design.batteries * parts.battery.mass_g) / 1000.0
+    assert air.mass_kg == pytest.approx(xml_kg + parts_kg, rel=1e-12)
+    thrust = sum(p.thruster.max_thrust_n for p in parts.placements())
+    assert thrust > 0 and air.max_thrust_n == pytest.approx(thrust, rel=1e-12)
+    assert air.thrust_to_weight == pytest.approx(thrust / ((xml_kg + parts_kg) * 9.81), rel=1e-12)
+
+    idx = RobotIndex.of(model)
+    d = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, d, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "stand"))
+    mujoco.mj_forward(model, d)
+    leg, hip_dof = int(idx.leg_bodies[0]), int(idx.hip_dof[0])
+    hip = d.xanchor[model.dof_jntid[hip_dof]]
+    assert air.leg_inertia == pytest.approx(
+        _about_pitch_axis(model, d, leg, hip) + model.dof_armature[hip_dof], rel=1e-9)
+    pitch_dof = idx.dof_pitch
+    pivot = d.xanchor[model.dof_jntid[pitch_dof]]
+    robot_bodies_ = [b for b in range(1, model.nbody) if model.body_rootid[b] == idx.torso]
+    composite = sum(_about_pitch_axis(model, d, b, pivot) for b in robot_bodies_)
+    assert air.pitch_inertia == pytest.approx(composite + model.dof_armature[pitch_dof], rel=1e-9)
 
 
 def test_trim_puts_the_com_on_the_thrust_line(robot):
