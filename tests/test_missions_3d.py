@@ -218,3 +218,19 @@ def test_start_rolled_and_a_worst_corner_of_the_monte_carlo_box():
     assert log["roll_deg"][0] == pytest.approx(-5.0, abs=1e-6)
     assert summary["success"], summary["failure_reason"]
     assert summary["max_abs_roll_in_flight_deg"] <= 15.0
+
+
+def test_random_worlds_fly_with_the_vanes_and_roll_over_without():
+    """A dozen worlds from the robustness sweep's box (wind 0-3 m/s any way, gusts, CoM
+    +/-5 mm, start roll +/-5 deg): every one flies the wall with the vanes; none without."""
+    rng = np.random.default_rng(2026)
+    for _ in range(12):
+        world = {"robot.model": "3d", "wind.speed_mps": float(rng.uniform(0, 3)),
+                 "wind.direction_deg": float(rng.uniform(0, 360)),
+                 "wind.gust_mps": float(rng.uniform(0, 1)), "wind.seed": int(rng.integers(9999)),
+                 "design.com_offset_y_m": float(rng.uniform(-0.005, 0.005)),
+                 "start.roll_deg": float(rng.uniform(-5, 5))}
+        vanes, _, _ = run_mission("wall", world)
+        assert vanes["success"], (world, vanes["failure_reason"])
+        none, _, _ = run_mission("wall", {**world, "design.roll_control": "none"})
+        assert not none["success"] and "roll" in none["failure_reason"], world
