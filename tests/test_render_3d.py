@@ -14,7 +14,8 @@ from rhex_mj.media.video import VideoSettings
 def test_the_3d_clip_comes_with_its_mission_or_by_name_through_the_behind_camera():
     out = Path("renders")
     with_wall = {p.name: s for _, p, s in render.render_plan(out, ["wall"])}
-    assert {"wall.mp4", "wall.gif", "wall_3d_crosswind.mp4", "wall_3d_crosswind.gif"} == set(with_wall)
+    assert set(with_wall) == {"wall.mp4", "wall.gif", "wall_3d_crosswind.mp4",
+                              "wall_3d_crosswind.gif"}
     assert with_wall["wall_3d_crosswind.mp4"].camera == "behind"
     assert with_wall["wall_3d_crosswind.gif"].camera == "behind"
     alone = [(n, p.name) for n, p, _ in render.render_plan(out, ["wall_3d_crosswind"])]

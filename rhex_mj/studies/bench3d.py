@@ -135,14 +135,16 @@ def bench_mission_3d(name: str, seconds: float | None = None, repeat: int = 3,
 
 def format_row(r: dict) -> str:
     return (f"{r['mission']:6s} 3d {r['sim_seconds']:5.1f} s sim  ours "
-            f"{r['ours_us_per_step']:5.1f} us/step ({r['realtime_factor']:5.0f}x real time)  native "
-            f"{r['native_us_per_step']:5.1f} us/step  ratio {r['ratio_ours_to_native']:.2f} (median)"
-            f"  (replay ended at x = {r['replay_final_x_m']:.1f} m, the mission at "
+            f"{r['ours_us_per_step']:5.1f} us/step ({r['realtime_factor']:5.0f}x real time)  "
+            f"native {r['native_us_per_step']:5.1f} us/step  ratio "
+            f"{r['ratio_ours_to_native']:.2f} (median)  (replay ended at x = "
+            f"{r['replay_final_x_m']:.1f} m, the mission at "
             f"{r['mission_final_x_m']:.1f} m)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = ArgumentParser(prog="python -m rhex_mj.studies.bench3d", description=__doc__.splitlines()[0])
+    p = ArgumentParser(prog="python -m rhex_mj.studies.bench3d",
+                       description=__doc__.splitlines()[0])
     p.add_argument("missions", nargs="*",
                    help="missions to time on the 3D model (default: ground, wall, pond)")
     p.add_argument("--seconds", type=positive_float, default=None, help="cap on simulated seconds")

@@ -51,7 +51,8 @@ def planar_hides_section(figures: dict | None = None, actuators: list[dict] | No
     lines = [markdown(figures, actuators).rstrip("\n"), ""]
     lines += [
         f"Against the notes' earlier reading (`shared/BEYOND-NOTES.md`: about +/-"
-        f"{NOTES_LEG_ROLL_DEG:.0f} deg and {NOTES_LEG_DRIFT_DEGPS} deg/s of drift): the oscillation "
+        f"{NOTES_LEG_ROLL_DEG:.0f} deg and {NOTES_LEG_DRIFT_DEGPS} deg/s of drift): the "
+        "oscillation "
         f"is of that size (+/-{lr['roll_oscillation_deg']:.1f} deg here), but the drift is not a "
         f"drift. Fitted from 1 s to the end of runs of different lengths:",
         "",
@@ -94,6 +95,10 @@ def robustness_section(renders_dir: str | Path) -> str:
         lines.append(f"| {r['roll_control']} | {r['runs']} | {r['successes']} | "
                      f"{100 * r['rate']:.1f} % | {100 * r['low']:.1f}-{100 * r['high']:.1f} % |")
     for r in data["rates"]:
+        if r["successes"] and r.get("worst_in_flight_roll_deg") is not None:
+            lines += ["", f"With {r['roll_control']}, over all {r['runs']} runs: |roll| in flight "
+                      f"at most {r['worst_in_flight_roll_deg']:.1f} deg, touchdown at most "
+                      f"{r['worst_touchdown_mps']:.2f} m/s."]
         if r["failures"]:
             reasons = "; ".join(f"{n} x {why}" for why, n in r["failures"])
             lines += ["", f"Failures with {r['roll_control']}: {reasons}; "

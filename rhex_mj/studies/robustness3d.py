@@ -3,7 +3,8 @@
 Runs the shipped sweep ``missions/sweeps/wall_3d_robustness.toml`` (the 3D wall in random
 worlds: wind 0-3 m/s from any direction with gusts, a lateral centre-of-mass error within
 +/-5 mm, an initial roll within +/-5 deg (``start.roll_deg``), thrust scatter; the same
-draws with the exit vanes and with no roll control) through the sweep engine (``--workers``, ``--resume`` as
+draws with the exit vanes and with no roll control) through the sweep engine (``--workers``,
+``--resume`` as
 ``python -m rhex_mj.sweep``), then writes under ``renders/wall_3d_robustness/``:
 
 - ``rates.json``: per ``design.roll_control``, runs, successes, the success rate with its 95 %
@@ -52,6 +53,11 @@ def _failure_time_s(row: dict) -> float | None:
     return float(match.group(1)) if match else None
 
 
+def _worst(rows: Sequence[dict], key: str) -> float | None:
+    values = [float(r[key]) for r in rows if r.get(key) not in (None, "")]
+    return max(values) if values else None
+
+
 def by_offset(group: Sequence[dict]) -> list[dict]:
     """Successes per bin of |design.com_offset_y_m| (``OFFSET_BINS_MM``)."""
     out = []
@@ -67,7 +73,8 @@ def by_offset(group: Sequence[dict]) -> list[dict]:
 def rates(rows: Sequence[dict], split_by: str = SPLIT_BY) -> list[dict]:
     """Success rate and Wilson 95 % interval of the rows, per value of ``split_by``; the failures
     by reason, how many came after touchdown (the reason's time past ``landing_time_s``), the
-    worst in-flight roll and touchdown speed of the failed runs, successes by offset bin."""
+    worst in-flight roll and touchdown speed of the failed runs and of all, successes by offset
+    bin."""
     groups: dict[str, list[dict]] = {}
     for row in rows:
         groups.setdefault(str(row.get(split_by)), []).append(row)
@@ -81,16 +88,14 @@ def rates(rows: Sequence[dict], split_by: str = SPLIT_BY) -> list[dict]:
                  and _failure_time_s(r) is not None
                  and _failure_time_s(r) >= float(r["landing_time_s"])]
 
-        def worst(key: str) -> float | None:
-            values = [float(r[key]) for r in failed if r.get(key) not in (None, "")]
-            return max(values) if values else None
-
         out.append({"roll_control": name, "runs": n, "successes": k, "rate": k / n if n else 0.0,
                     "low": low, "high": high, "failures": failures.most_common(),
                     "failed_after_touchdown": len(after),
-                    "failed_worst_in_flight_roll_deg": worst("max_abs_roll_in_flight_deg"),
-                    "failed_worst_touchdown_mps": worst("touchdown_speed_mps"),
+                    "failed_worst_in_flight_roll_deg": _worst(failed, "max_abs_roll_in_flight_deg"),
+                    "failed_worst_touchdown_mps": _worst(failed, "touchdown_speed_mps"),
                     "by_offset": by_offset(group),
+                    "worst_in_flight_roll_deg": _worst(group, "max_abs_roll_in_flight_deg"),
+                    "worst_touchdown_mps": _worst(group, "touchdown_speed_mps"),
                     "meets_target": bool(n and k / n >= TARGET_RATE and low >= TARGET_LOW)})
     return out
 

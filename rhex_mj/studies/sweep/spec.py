@@ -3,11 +3,11 @@
 Sections: ``[sweep]`` (name, missions, seconds, samples, seed, run_timeout_s), ``[variables]``
 (dotted mission-file names, each a list, a range ``{start, stop, step|num}``, a Latin-hypercube
 sample ``{low, high}`` / ``{choices}``, optionally ``missions = [...]``), ``[monte_carlo]`` (runs,
-seed, ``per_sample`` and the ``rhex_mj.physics.disturbances.DisturbanceRanges``) and ``[report]``. Every mistake
-is one line naming the sweep file and the key. A variable must name a key of its missions'
-spec (``rhex_mj.missions.spec``): a typo is refused with the nearest known key, not run as a
-sweep over nothing. Ranges stay lazy (``Range``), so a ten-million-point range costs nothing
-until ``plan`` counts it and refuses it.
+seed, ``per_sample`` and the ``rhex_mj.physics.disturbances.DisturbanceRanges``) and
+``[report]``. Every mistake is one line naming the sweep file and the key. A variable must
+name a key of its missions' spec (``rhex_mj.missions.spec``): a typo is refused with the
+nearest known key, not run as a sweep over nothing. Ranges stay lazy (``Range``), so a
+ten-million-point range costs nothing until ``plan`` counts it and refuses it.
 """
 
 from __future__ import annotations
