@@ -1,4 +1,4 @@
-"""Speed, measured: ``python -m rhex_mj.bench [--missions ground wall] [--repeat 3] [--json PATH]``.
+"""Speed, measured: ``python -m rhex_mj.bench [--missions ground wall] [--repeat 3] [--envs] [--json PATH]``.
 
 For each mission it runs the whole headless mission (our forces in the passive callback,
 controllers, logging, health checks) and then the same compiled model stepped natively by
@@ -6,7 +6,9 @@ controllers, logging, health checks) and then the same compiled model stepped na
 same controls, and reports both speeds and their ratio. Targets: ratio >= 0.7 for every
 mission; every mission at >= 50x real time on the 2-core machine. The two alternate
 ``--repeat`` times; the ratio reported is the median of the pairs' ratios (a noisy neighbour
-slows both of a pair alike), the speeds are the fastest runs'.
+slows both of a pair alike), the speeds are the fastest runs'. ``--envs`` adds the Gymnasium
+envs' agent steps per second (``rhex_mj.envs.env_steps_per_second``), ``--render`` and
+``--sweep`` the video path's and the sweeps' benchmarks (``rhex_mj.studies.benchmarks``).
 """
 
 from __future__ import annotations
