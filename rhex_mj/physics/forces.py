@@ -268,7 +268,7 @@ class ForceModel:
                 r = r_quad * vx * abs(vx) + r_lin * vx
                 qfrc[dx] -= r
                 fm.resistance_n = r
-            else:
+            elif fm.ground_contact:  # the first step clear (after it, both are as written)
                 fm.ground_contact = False
                 fm.resistance_n = 0.0
             throttle, full = fm._thrust_inputs
