@@ -478,3 +478,14 @@ def test_mass_disturbance_keeps_the_model_consistent():
     assert sim.forces.max_thrust_n == pytest.approx(0.9 * full)
     dist.undo()
     assert float(m.body_subtreemass[torso]) == pytest.approx(total)
+
+
+def test_the_success_map_takes_a_text_variable_with_many_numeric_partners(tmp_path):
+    """More than 15 distinct values on one axis draws a scatter; a text variable on the other
+    (design.roll_control) sits at its category's index instead of failing to become a float."""
+    from rhex_mj.studies.figures import plot_success_map
+
+    rows = [{"mission": "wall", "success": i % 3 != 0, "world.wall_height_m": 4.0 + 0.5 * i,
+             "design.roll_control": ("vanes", "none")[i % 2]} for i in range(30)]
+    path = plot_success_map(rows, "world.wall_height_m", "design.roll_control", tmp_path / "map.png", ["wall"])
+    assert path is not None and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -78,7 +78,7 @@ def plot_success_map(rows, x: str, y: str | None, path: Path, missions: Sequence
             ax.set_yticks(range(len(ys)), [fmt(lookup_y[s]) for s in ys] if y else [], fontsize=8)
         else:
             ok = np.array([bool(r.get("success")) for r in rs])
-            xa, ya = np.asarray(xv, dtype=float), np.asarray(yv, dtype=float)
+            xa, ya = _positions(ax, "x", xv, xs, lookup_x), _positions(ax, "y", yv, ys, lookup_y)
             ax.scatter(xa[ok], ya[ok], c="tab:green", marker="o", s=18, label="success")
             ax.scatter(xa[~ok], ya[~ok], c="tab:red", marker="x", s=18, label="failed")
             ax.legend(fontsize=7, loc="best")
@@ -91,6 +91,18 @@ def plot_success_map(rows, x: str, y: str | None, path: Path, missions: Sequence
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _positions(ax, axis: str, values: Sequence[Any], keys: Sequence[str], lookup: Mapping[str, Any]) -> np.ndarray:
+    """Where each run sits along one axis of the scatter: its value if every value is a number,
+    else the index of its value among the sorted distinct ones (a text variable such as
+    ``design.roll_control``), with those values as the tick labels."""
+    if all(is_number(v) for v in values):
+        return np.asarray(values, dtype=float)
+    where = {k: i for i, k in enumerate(keys)}
+    (ax.set_xticks if axis == "x" else ax.set_yticks)(range(len(keys)), [fmt(lookup[k]) for k in keys],
+                                                      fontsize=8)
+    return np.array([where[repr(v)] for v in values], dtype=float)
 
 
 def plot_cost_margin(entries, margin: str, path: Path, names: Sequence[str] = ()) -> Path | None:
