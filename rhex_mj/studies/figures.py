@@ -10,8 +10,8 @@
 
 ``report`` writes them all (the sweep calls it at its end; ``python -m rhex_mj.sweep_plots DIR``
 redraws them from ``DIR/runs.jsonl``). The numbers come from ``statistics``, the page's text from
-``summary``; this module only draws. matplotlib's Agg backend is chosen when a plot is drawn,
-never at import.
+``summary``; this module only draws. each figure draws on its own Agg canvas
+(``media.canvas``): matplotlib's global backend is never touched.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from rhex_mj.media.canvas import new_figure, save_figure
 from rhex_mj.output import atomic_write_text
 from rhex_mj.physics.disturbances import DISTURBANCE_KEYS
 from rhex_mj.studies.margins import eval_margin
@@ -34,10 +35,6 @@ from rhex_mj.studies.summary import fmt, mission_label, setup_names, setups, sho
 
 def plot_success_map(rows, x: str, y: str | None, path: Path, missions: Sequence[str],
                      require: Sequence[str] = ()) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     panels = [(mission_label(m), [r for r in rows if r["mission"] == m]) for m in missions]
     if len(missions) > 1 or require:  # a setup counts when each of its runs does
@@ -51,7 +48,8 @@ def plot_success_map(rows, x: str, y: str | None, path: Path, missions: Sequence
                   for members in by.values()]
         panels.append((" + ".join(["every mission" if len(missions) > 1 else mission_label(missions[0]),
                                    *require]), merged))
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 4.0), squeeze=False)
+    fig = new_figure((4.6 * len(panels), 4.0))
+    axes = fig.subplots(1, len(panels), squeeze=False)
     for ax, (title, rs) in zip(axes[0], panels):
         xv = [r.get(x) for r in rs]
         yv = [r.get(y) for r in rs] if y else [0] * len(rs)
@@ -88,8 +86,7 @@ def plot_success_map(rows, x: str, y: str | None, path: Path, missions: Sequence
         ax.set_title(title)
     fig.suptitle("success map (green: every run succeeded)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
     return path
 
 
@@ -106,15 +103,12 @@ def _positions(ax, axis: str, values: Sequence[Any], keys: Sequence[str], lookup
 
 
 def plot_cost_margin(entries, margin: str, path: Path, names: Sequence[str] = ()) -> Path | None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     pts = [(e["cost"], e["margins"].get(margin), e) for e in entries if e["cost"] is not None]
     if not pts:
         return None
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig = new_figure((6.4, 4.4))
+    ax = fig.subplots()
     good = [(c, m, e) for c, m, e in pts if e["complete"] and m is not None]
     bad = [(c, m if m is not None else 0.0, e) for c, m, e in pts if not (e["complete"] and m is not None)]
     if bad:
@@ -134,8 +128,7 @@ def plot_cost_margin(entries, margin: str, path: Path, names: Sequence[str] = ()
     ax.set_title("cost against margin, per setup")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
     return path
 
 
@@ -159,17 +152,12 @@ def _groups(x: Sequence[Any], y: np.ndarray) -> list[tuple[Any, np.ndarray]]:
 
 def plot_effects(rows, margins: Sequence[str], names: Sequence[str], path: Path) -> Path | None:
     """Each margin against each variable: the mean over the other variables, and the range."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     margins, names = list(margins)[:4], list(names)[:6]
     if not margins or not names:
         return None
-    fig, axes = plt.subplots(len(margins), len(names),
-                             figsize=(max(6.0, 2.8 * len(names) + 0.6), 2.3 * len(margins) + 0.8),
-                             squeeze=False, sharey="row")
+    fig = new_figure((max(6.0, 2.8 * len(names) + 0.6), 2.3 * len(margins) + 0.8))
+    axes = fig.subplots(len(margins), len(names), squeeze=False, sharey="row")
     for i, m in enumerate(margins):
         mine = [r for r in rows if is_number(r.get(m))]
         y = np.array([r[m] for r in mine], dtype=float)
@@ -193,23 +181,18 @@ def plot_effects(rows, margins: Sequence[str], names: Sequence[str], path: Path)
     fig.suptitle("margins of the runs that succeeded against each variable\n"
                  "(line: mean over the rest, band: min to max)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save_figure(fig, path, dpi=100)
     return path
 
 
 def plot_sensitivity(sens: Mapping[str, Mapping[str, tuple[float, int]]], path: Path) -> Path | None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     margins = [m for m in sens if sens[m]]
     if not margins:
         return None
     rows = max(len(sens[m]) for m in margins)
-    fig, axes = plt.subplots(1, len(margins), figsize=(max(7.0, 4.4 * len(margins)), 1.9 + 0.4 * rows),
-                             squeeze=False)
+    fig = new_figure((max(7.0, 4.4 * len(margins)), 1.9 + 0.4 * rows))
+    axes = fig.subplots(1, len(margins), squeeze=False)
     for ax, m in zip(axes[0], margins):
         items = sorted(sens[m].items(), key=lambda kv: kv[1][0])
         names = [short_name(k) if not k.startswith("mc.") else k for k, _ in items]
@@ -222,8 +205,7 @@ def plot_sensitivity(sens: Mapping[str, Mapping[str, tuple[float, int]]], path: 
     fig.suptitle("sensitivity of margins (green: grows with the variable, red: shrinks, grey: mixed)",
                  fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
     return path
 
 
