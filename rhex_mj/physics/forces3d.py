@@ -28,7 +28,7 @@ the free joint's generalized force (every thruster and vane site must be on the 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -108,6 +108,7 @@ class ForceModel3D(ForceModel):
         dt = float(m.opt.timestep)
         self._vane_alpha = 1.0 - math.exp(-dt / self.vanes.time_constant_s) if self.vanes else 0.0
         self._data: mujoco.MjData | None = None
+        self._step = self._elsewhere
         self._bound_wind: Wind | None = None
         self._previous = None
         self._n_thrusters = len(self.thrusters)
@@ -117,10 +118,59 @@ class ForceModel3D(ForceModel):
         self.ground_contact = False
         self.on_contact_begin = None
 
-    def set_thrust_scale(self, scale: float) -> None:
-        """``ForceModel.set_thrust_scale``; the callback re-reads the thrusts at its next call."""
-        super().set_thrust_scale(scale)
-        self._data = None
+    # The vane and split inputs: arrays written in place by ``Simulation3D.apply``; a new array
+    # assigned to one is seen by the step function at its next call (one tuple of views, read
+    # per step, replaced by these setters, as ``ForceModel.throttle``).
+    @property
+    def yaw_split(self) -> np.ndarray:
+        """Each thruster's split between its two rotors, -1..1 (pairs only)."""
+        return self._yaw_split
+
+    @yaw_split.setter
+    def yaw_split(self, value) -> None:
+        self._yaw_split = np.ascontiguousarray(value, dtype=np.float64)
+        self._view_vane_inputs()
+
+    @property
+    def vane_command(self) -> np.ndarray:
+        """The vanes' commanded deflections, rad: [roll, pitch]."""
+        return self._vane_command
+
+    @vane_command.setter
+    def vane_command(self, value) -> None:
+        self._vane_command = np.ascontiguousarray(value, dtype=np.float64)
+        self._view_vane_inputs()
+
+    @property
+    def vane_deflection(self) -> np.ndarray:
+        """The vanes' deflections (their state), rad: [roll, pitch]."""
+        return self._vane_deflection
+
+    @vane_deflection.setter
+    def vane_deflection(self, value) -> None:
+        self._vane_deflection = np.ascontiguousarray(value, dtype=np.float64)
+        self._view_vane_inputs()
+
+    @property
+    def vane_force_n(self) -> np.ndarray:
+        """The last step's vane side forces, N: [roll (along body y), pitch (along body x)]."""
+        return self._vane_force_n
+
+    @vane_force_n.setter
+    def vane_force_n(self, value) -> None:
+        self._vane_force_n = np.ascontiguousarray(value, dtype=np.float64)
+        self._view_vane_inputs()
+
+    def _view_vane_inputs(self) -> None:
+        names = ("_yaw_split", "_vane_command", "_vane_deflection", "_vane_force_n")
+        if all(hasattr(self, n) for n in names):  # __post_init__ assigns them one by one
+            self._vane_inputs = tuple(memoryview(getattr(self, n)) for n in names)
+
+    def _elsewhere(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """``ForceModel._elsewhere``, and a new ``wind``: the step function is made again."""
+        if m is self.model and self.wind is not self._bound_wind:
+            self._data = None
+        super()._elsewhere(m, d)
 
     def _torso_site(self, name: str, what: str) -> int:
         m = self.model
@@ -131,124 +181,176 @@ class ForceModel3D(ForceModel):
             raise ModelError(f"{what} site {name!r} is not on the torso")
         return sid
 
-    def bind(self, d: mujoco.MjData) -> None:
-        """Attach to the data stepped with this model: flat memoryviews on what the callback
-        reads and writes (indexing one gives a Python float: scalar code, no numpy scalars)."""
-        self._data = d
+    def _step_function(self, data: mujoco.MjData) -> Callable[[mujoco.MjModel, mujoco.MjData],
+                                                                None]:
+        """The forces of one step on ``data`` (module docstring), as a closure over what stays
+        fixed while it is stepped, as ``ForceModel._step_function``: flat memoryviews on
+        MuJoCo's arrays (indexing one gives a Python float: the same IEEE operations as numpy's,
+        several times cheaper), indices, coefficients, the vanes' constants and, without gusts,
+        the wind's one vector. Read from the object at each call: the throttle and thrusts (one
+        tuple), the split and vane arrays (one tuple), ``wind`` (a new one: the function is made
+        again), ``on_contact_begin``; the read-backs are written to it.
+
+        The summed force F (world) at the torso's origin and torque tau (world) about it go
+        straight into the free joint's generalized force: F on its three slides, R^T tau on its
+        three body-frame rotations (the torso's Jacobian at its own origin; nothing below the
+        torso is moved by a force on the torso). Equal to mj_applyFT at the origin
+        (tests/test_aero.py). Every operation is the one the sum needs, in the same order
+        whichever branch is taken, so a run's numbers do not depend on these shortcuts."""
+        fm, model = self, self.model
         flat = lambda a: memoryview(a).cast("B").cast("d")  # noqa: E731
-        self._views = (memoryview(d.qvel), memoryview(d.qfrc_passive), flat(d.xpos), flat(d.xmat),
-                       flat(d.site_xpos), flat(d.site_xmat))
+        qvel, qfrc = memoryview(data.qvel), memoryview(data.qfrc_passive)
+        xpos, xmat = flat(data.xpos), flat(data.xmat)
+        site_xpos, site_xmat = flat(data.site_xpos), flat(data.site_xmat)
         wind = self._bound_wind = self.wind
-        steady = None if wind.gust_mps else wind.velocity(0.0)  # no gusts: one vector for the run
-        thrusters = tuple((i, 9 * sid, 3 * sid, self._max[i], self._reaction[i], self._pairs[i])
+        gusty = bool(wind.gust_mps)
+        wind_at = wind.velocity
+        steady = (0.0, 0.0) if gusty else wind.velocity(0.0)  # no gusts: one vector for the run
+        if not gusty:
+            self.wind_mps = steady
+        v0 = self.index.dof_x
+        v1, v2, v3, v4, v5 = v0 + 1, v0 + 2, v0 + 3, v0 + 4, v0 + 5
+        j3, j9 = 3 * self.index.torso, 9 * self.index.torso
+        neg_k_drag, neg_k_side, neg_k_front = -self._k_drag, -self._k_side, -self._k_front
+        thrusters = tuple((i, 9 * sid, 3 * sid, self._reaction[i], self._pairs[i])
                           for i, sid in enumerate(self._site_ids))
-        self._hot = (self.index.dof_x, 3 * self.index.torso, 9 * self.index.torso, steady,
-                     self._k_drag, self._k_side, self._k_front, thrusters)
-        self._bind_throttle()
+        lone = len(thrusters) == 1  # the 3D designs' one duct: no loop
+        _, lone_a, lone_b, lone_reaction, lone_pair = thrusters[0] if lone else (0, 0, 0, 0.0,
+                                                                                 0.0)
+        vanes = self.vanes
+        alpha = self._vane_alpha
+        vane_lim = vanes.limit_rad if vanes else 0.0
+        neg_vane_lim = -vane_lim
+        vane_gain = vanes.gain_per_rad if vanes else 0.0
+        vb = 3 * self._vane_site
+        contact_begin = fm._contact_begin
 
-    def _bind_throttle(self) -> None:
-        self._throttle_array = self.throttle
-        self._inputs = (memoryview(self.throttle), memoryview(self.yaw_split),
-                        memoryview(self.vane_command), memoryview(self.vane_deflection),
-                        memoryview(self.vane_force_n))
-
-    def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        # Runs every step: plain scalar code on cached memoryviews. The summed force F (world)
-        # at the torso's origin and torque tau (world) about it go straight into the free
-        # joint's generalized force: F on its three slides, R^T tau on its three body-frame
-        # rotations (the torso's Jacobian at its own origin; nothing below the torso is moved
-        # by a force on the torso). Equal to mj_applyFT at the origin (tests/test_aero.py).
-        if m is not self.model:  # another model stepped in this process: not ours to touch
-            if self._previous is not None:
-                self._previous(m, d)
-            return
-        if d is not self._data or self.wind is not self._bound_wind:
-            self.bind(d)
-        if self.throttle is not self._throttle_array:  # the array was replaced: view the new one
-            self._bind_throttle()
-        qvel, qfrc, xpos, xmat, site_xpos, site_xmat = self._views
-        v0, j3, j9, steady, k_drag, k_side, k_front, thrusters = self._hot
-        vx, vy, vz = qvel[v0], qvel[v0 + 1], qvel[v0 + 2]
-        ox, oy, oz = xpos[j3], xpos[j3 + 1], xpos[j3 + 2]
-        # row-major: body x = (r0, r3, r6), y = (r1, r4, r7), z = (r2, r5, r8)
-        xx, yx, zx_b, xy, yy, zy_b, xz, yz, zz_b = xmat[j9:j9 + 9]
-        wx, wy = steady if steady is not None else self.wind.velocity(d.time)
-        self.wind_mps = (wx, wy)
-        ax, ay, az = vx - wx, vy - wy, vz
-        # vertical drag (thesis eq. 23) on the vertical air velocity
-        drag = -k_drag * az * abs(az)
-        # side and front plates on the horizontal air velocity's parts along the body's y and x
-        vs = ax * yx + ay * yy
-        side = -k_side * vs * abs(vs)
-        vf = ax * xx + ay * xy
-        front = -k_front * vf * abs(vf)
-        fx = side * yx + front * xx
-        fy = side * yy + front * xy
-        fz = drag + side * yz + front * xz
-        self.drag_n, self.side_drag_n, self.front_drag_n = drag, side, front
-        if d.ncon > 0:
-            if not self.ground_contact and self.on_contact_begin is not None:
-                self.on_contact_begin(m, d)
-            self.ground_contact = True
-            rx, ry = horizontal_resistance_n(vx, vy)
-            fx += rx
-            fy += ry
-            self.resistance_n = math.hypot(rx, ry)
-        else:
-            self.ground_contact = False
-            self.resistance_n = 0.0
-        tx = ty = tz = 0.0
-        total = 0.0
-        throttle, split, cmd, dfl, vane_force = self._inputs
-        for i, a, b, full, reaction, k_pair in thrusters:
-            u = throttle[i]
-            if u <= 0.0:
-                continue
-            s = split[i]
-            if k_pair > 0.0 and s != 0.0:
-                upper = min(u * (1.0 + s), 1.0) * 0.5 * full
-                lower = min(u * (1.0 - s), 1.0) * 0.5 * full
-                thrust = upper + lower
-                spin = k_pair * (upper - lower)
+        def step(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+            if d is not data or m is not model or fm.wind is not wind:
+                fm._elsewhere(m, d)
+                return
+            vx, vy, vz = qvel[v0], qvel[v1], qvel[v2]
+            ox, oy, oz = xpos[j3], xpos[j3 + 1], xpos[j3 + 2]
+            # row-major: body x = (r0, r3, r6), y = (r1, r4, r7), z = (r2, r5, r8)
+            xx, yx, zx_b, xy, yy, zy_b, xz, yz, zz_b = xmat[j9:j9 + 9]
+            if gusty:
+                wx, wy = wind_at(d.time)
+                fm.wind_mps = (wx, wy)
             else:
-                thrust = (u if u < 1.0 else 1.0) * full
-                spin = 0.0
-            total += thrust
-            k = reaction * thrust + spin
-            zx, zy, zz = site_xmat[a + 2], site_xmat[a + 5], site_xmat[a + 8]
-            px, py, pz = site_xpos[b] - ox, site_xpos[b + 1] - oy, site_xpos[b + 2] - oz
-            f1, f2, f3 = thrust * zx, thrust * zy, thrust * zz
-            fx += f1
-            fy += f2
-            fz += f3
-            tx += py * f3 - pz * f2 + k * zx
-            ty += pz * f1 - px * f3 + k * zy
-            tz += px * f2 - py * f1 + k * zz
-        self.thrust_n = total
-        if self.vanes is not None:
-            vanes = self.vanes
-            alpha, lim = self._vane_alpha, vanes.limit_rad
-            for n in range(2):
-                c = cmd[n]
-                c = lim if c > lim else -lim if c < -lim else c
-                dfl[n] += alpha * (c - dfl[n])
-            f_roll = vanes.gain_per_rad * total * dfl[0]  # along the body's y
-            f_pitch = vanes.gain_per_rad * total * dfl[1]  # along the body's x
-            vane_force[0], vane_force[1] = f_roll, f_pitch
-            f1 = f_roll * yx + f_pitch * xx
-            f2 = f_roll * yy + f_pitch * xy
-            f3 = f_roll * yz + f_pitch * xz
-            b = 3 * self._vane_site
-            px, py, pz = site_xpos[b] - ox, site_xpos[b + 1] - oy, site_xpos[b + 2] - oz
-            fx += f1
-            fy += f2
-            fz += f3
-            tx += py * f3 - pz * f2
-            ty += pz * f1 - px * f3
-            tz += px * f2 - py * f1
-        qfrc[v0] += fx
-        qfrc[v0 + 1] += fy
-        qfrc[v0 + 2] += fz
-        qfrc[v0 + 3] += xx * tx + xy * ty + xz * tz  # R^T tau: the torque in the body's frame
-        qfrc[v0 + 4] += yx * tx + yy * ty + yz * tz
-        qfrc[v0 + 5] += zx_b * tx + zy_b * ty + zz_b * tz
+                wx, wy = steady
+            ax, ay = vx - wx, vy - wy
+            # vertical drag (thesis eq. 23) on the vertical air velocity: -k v|v|
+            drag = neg_k_drag * vz * (vz if vz >= 0.0 else -vz)
+            # side and front plates on the horizontal air velocity's parts along the body's y, x
+            vs = ax * yx + ay * yy
+            side = neg_k_side * vs * (vs if vs >= 0.0 else -vs)
+            vf = ax * xx + ay * xy
+            front = neg_k_front * vf * (vf if vf >= 0.0 else -vf)
+            fx = side * yx + front * xx
+            fy = side * yy + front * xy
+            fz = drag + side * yz + front * xz
+            fm.drag_n, fm.side_drag_n, fm.front_drag_n = drag, side, front
+            if d.ncon > 0:
+                if not fm.ground_contact:
+                    contact_begin(m, d)
+                rx, ry = horizontal_resistance_n(vx, vy)
+                fx += rx
+                fy += ry
+                fm.resistance_n = math.hypot(rx, ry)
+            elif fm.ground_contact:  # the first step clear (after it, both are as written)
+                fm.ground_contact = False
+                fm.resistance_n = 0.0
+            tx = ty = tz = 0.0
+            total = 0.0
+            throttle, full = fm._thrust_inputs
+            split, cmd, dfl, vane_force = fm._vane_inputs
+            for i, a, b, reaction, k_pair in (() if lone else thrusters):
+                u = throttle[i]
+                if u <= 0.0:
+                    continue
+                s = split[i]
+                if k_pair > 0.0 and s != 0.0:
+                    upper = u * (1.0 + s)
+                    upper = (1.0 if upper > 1.0 else upper) * 0.5 * full[i]
+                    lower = u * (1.0 - s)
+                    lower = (1.0 if lower > 1.0 else lower) * 0.5 * full[i]
+                    thrust = upper + lower
+                    spin = k_pair * (upper - lower)
+                else:
+                    thrust = (u if u < 1.0 else 1.0) * full[i]
+                    spin = 0.0
+                total += thrust
+                k = reaction * thrust + spin
+                zx, zy, zz = site_xmat[a + 2], site_xmat[a + 5], site_xmat[a + 8]
+                px, py, pz = site_xpos[b] - ox, site_xpos[b + 1] - oy, site_xpos[b + 2] - oz
+                f1, f2, f3 = thrust * zx, thrust * zy, thrust * zz
+                fx += f1
+                fy += f2
+                fz += f3
+                tx += py * f3 - pz * f2 + k * zx
+                ty += pz * f1 - px * f3 + k * zy
+                tz += px * f2 - py * f1 + k * zz
+            u = throttle[0] if lone else 0.0
+            if lone and not u <= 0.0:  # the loop's body, for thruster 0
+                s = split[0]
+                if lone_pair > 0.0 and s != 0.0:
+                    upper = u * (1.0 + s)
+                    upper = (1.0 if upper > 1.0 else upper) * 0.5 * full[0]
+                    lower = u * (1.0 - s)
+                    lower = (1.0 if lower > 1.0 else lower) * 0.5 * full[0]
+                    thrust = upper + lower
+                    spin = lone_pair * (upper - lower)
+                else:
+                    thrust = (u if u < 1.0 else 1.0) * full[0]
+                    spin = 0.0
+                total += thrust
+                k = lone_reaction * thrust + spin
+                zx, zy, zz = site_xmat[lone_a + 2], site_xmat[lone_a + 5], site_xmat[lone_a + 8]
+                px = site_xpos[lone_b] - ox
+                py = site_xpos[lone_b + 1] - oy
+                pz = site_xpos[lone_b + 2] - oz
+                f1, f2, f3 = thrust * zx, thrust * zy, thrust * zz
+                fx += f1
+                fy += f2
+                fz += f3
+                tx += py * f3 - pz * f2 + k * zx
+                ty += pz * f1 - px * f3 + k * zy
+                tz += px * f2 - py * f1 + k * zz
+            fm.thrust_n = total
+            if vanes is not None:
+                c = cmd[0]
+                c = vane_lim if c > vane_lim else neg_vane_lim if c < neg_vane_lim else c
+                d0 = dfl[0]
+                d0 += alpha * (c - d0)
+                c = cmd[1]
+                c = vane_lim if c > vane_lim else neg_vane_lim if c < neg_vane_lim else c
+                d1 = dfl[1]
+                d1 += alpha * (c - d1)
+                dfl[0], dfl[1] = d0, d1
+                f_roll = vane_gain * total * d0  # along the body's y
+                f_pitch = vane_gain * total * d1  # along the body's x
+                vane_force[0], vane_force[1] = f_roll, f_pitch
+                f1 = f_roll * yx + f_pitch * xx
+                f2 = f_roll * yy + f_pitch * xy
+                f3 = f_roll * yz + f_pitch * xz
+                px, py, pz = site_xpos[vb] - ox, site_xpos[vb + 1] - oy, site_xpos[vb + 2] - oz
+                fx += f1
+                fy += f2
+                fz += f3
+                tx += py * f3 - pz * f2
+                ty += pz * f1 - px * f3
+                tz += px * f2 - py * f1
+            qfrc[v0] += fx
+            qfrc[v1] += fy
+            qfrc[v2] += fz
+            qfrc[v3] += xx * tx + xy * ty + xz * tz  # R^T tau: the torque in the body's frame
+            qfrc[v4] += yx * tx + yy * ty + yz * tz
+            qfrc[v5] += zx_b * tx + zy_b * ty + zz_b * tz
+
+        return step
+
+    def _contact_begin(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """A step in contact after one without: ``on_contact_begin`` (if set), then the flag."""
+        if self.on_contact_begin is not None:
+            self.on_contact_begin(m, d)
+        self.ground_contact = True
