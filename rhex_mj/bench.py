@@ -8,141 +8,25 @@ mission; every mission at >= 50x real time on the 2-core machine. The two altern
 ``--repeat`` times; the ratio reported is the median of the pairs' ratios (a noisy neighbour
 slows both of a pair alike), the speeds are the fastest runs'. ``--envs`` adds the Gymnasium
 envs' agent steps per second (``rhex_mj.envs.env_steps_per_second``), ``--render`` and
-``--sweep`` the video path's and the sweeps' benchmarks (``rhex_mj.studies.benchmarks``).
+``--sweep`` the video path's and the sweeps' benchmarks (``rhex_mj.studies.benchmarks``), ``--model 3d``
+the 3D missions against native stepping of the 3D model (``rhex_mj.studies.mission_bench``).
 """
 
 from __future__ import annotations
 
 import sys
-import time
 from collections.abc import Sequence
-
-import mujoco
-import numpy as np
-from mujoco import rollout
 
 from rhex_mj import ENV_IDS
 from rhex_mj.envs import env_steps_per_second, format_speed
 from rhex_mj.errors import ArgumentParser, positive_float, positive_int, run_cli
-from rhex_mj.missions.registry import MISSIONS, build_mission, run_mission
+from rhex_mj.missions.registry import MISSIONS
 from rhex_mj.output import write_json
-from rhex_mj.physics.forces import ForceModel
 from rhex_mj.studies.benchmarks import render_benchmark, sweep_benchmark
+from rhex_mj.studies.mission_bench import MODELS, bench_mission, format_row
 
-
-INPUTS = mujoco.mjtState.mjSTATE_CTRL.value | mujoco.mjtState.mjSTATE_QFRC_APPLIED.value
-"""What the native replay is fed each step: the controls and our forces as ``qfrc_applied``."""
-
-
-class _Recording:
-    """Wraps a controller: applies each of its commands and keeps the step and ``ctrl``."""
-
-    def __init__(self, controller, events: list):
-        self.controller, self.events = controller, events
-
-    def next_event(self, step):
-        return self.controller.next_event(step)
-
-    def update(self, sim, step):
-        command = self.controller.update(sim, step)
-        if command is not None:
-            sim.apply(command)
-        self.events.append((step, sim.data.ctrl.copy()))
-
-
-class _TapedForces(ForceModel):
-    """The mission's forces, also keeping the generalized force they add at each step."""
-
-    def __call__(self, m, d):
-        if m is not self.model:
-            return super().__call__(m, d)
-        before = d.qfrc_passive.copy()
-        super().__call__(m, d)
-        step = round(d.time / m.opt.timestep)
-        if step < len(self.tape):
-            self.tape[step] = d.qfrc_passive - before
-
-
-def recorded_controls(name: str, nstep: int):
-    """The mission's model, its initial full state, its per-step inputs and its log (one untimed
-    run of ``nstep`` steps). The inputs are ``ctrl`` and, as ``qfrc_applied``, the generalized force our callback
-    added at each step (thrust, torque, drag, resistance), so a native replay flies the mission
-    too. Open loop it repeats the run closely but not exactly (the controllers also re-anchor
-    the hip set-angles): ``bench_mission`` reports how far it strayed."""
-    sim = build_mission(name)
-    state = np.empty(mujoco.mj_stateSize(sim.model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-    mujoco.mj_getState(sim.model, sim.data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    first_ctrl = sim.data.ctrl.copy()
-    events: list[tuple[int, np.ndarray]] = []
-    sim.controllers = [_Recording(c, events) for c in sim.controllers]
-    sim.forces.__class__ = _TapedForces
-    sim.forces.tape = np.zeros((nstep, sim.model.nv))
-    sim.advance(nstep)
-    sim.sample()
-    log = sim.log()
-    ctrl = np.empty((nstep, sim.model.nu))
-    ctrl[:] = first_ctrl
-    for step, values in events:
-        if step < nstep:
-            ctrl[step:] = values
-    return sim.model, state, np.hstack([ctrl, sim.forces.tape]), log
-
-
-def bench_mission(name: str, seconds: float | None = None, repeat: int = 3) -> dict:
-    """Our loop against native stepping for one mission: steps/s both ways and the ratio.
-    ``seconds`` caps the mission (default: as long as the mission runs by itself: the ground
-    walk its 30 s, a flight until its job is done).
-
-    The two alternate, ``repeat`` times each, so a noisy neighbour slows both alike; the ratio
-    reported is the median of the pairs' ratios, the speeds are the fastest runs'."""
-    summary, _, _ = run_mission(name, seconds=seconds)  # untimed: how many steps it runs
-    model, state, inputs, log = recorded_controls(name, summary["steps"])
-    seconds = summary["steps"] * float(model.opt.timestep)
-    data = mujoco.MjData(model)
-    ours, native, ratios = [], [], []
-    summary = states = None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        summary, _, _ = run_mission(name, seconds=seconds)
-        ours.append(time.perf_counter() - t0)
-        previous = mujoco.get_mjcb_passive()
-        mujoco.set_mjcb_passive(None)  # native means native: no Python in the step
-        try:
-            t0 = time.perf_counter()
-            states, _ = rollout.rollout(model, data, state[None], inputs[None], control_spec=INPUTS)
-            native.append(time.perf_counter() - t0)
-        finally:
-            mujoco.set_mjcb_passive(previous)
-        ratios.append((summary["steps"] / ours[-1]) / (len(inputs) / native[-1]))
-    steps = summary["steps"]
-    # how closely the open-loop replay followed the mission (body x at the end, m)
-    qx = 1 + int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "root_x")])
-    replay_x = float(states[0, -1, qx] + model.body_pos[1][0])
-    ours_best, native_best = min(ours), min(native)
-    return {
-        "mission": name,
-        "sim_seconds": seconds,
-        "steps": steps,
-        "success": summary["success"],
-        "ours_wall_s": ours_best,
-        "ours_steps_per_s": steps / ours_best,
-        "ours_us_per_step": 1e6 * ours_best / steps,
-        "native_wall_s": native_best,
-        "native_steps_per_s": len(inputs) / native_best,
-        "native_us_per_step": 1e6 * native_best / len(inputs),
-        "ratio_ours_to_native": float(np.median(ratios)),
-        "ratios": ratios,
-        "realtime_factor": seconds / ours_best,
-        "replay_final_x_m": replay_x,
-        "mission_final_x_m": float(log["x"][-1]),
-    }
-
-
-def format_row(r: dict) -> str:
-    return (f"{r['mission']:8s} {r['sim_seconds']:5.0f} s sim  ours {r['ours_us_per_step']:5.1f} us/step "
-            f"({r['realtime_factor']:5.0f}x real time)  native {r['native_us_per_step']:5.1f} us/step  "
-            f"ratio {r['ratio_ours_to_native']:.2f} (median)  (replay ended at x = {r['replay_final_x_m']:.1f} m, "
-            f"the mission at {r['mission_final_x_m']:.1f} m)")
+MISSIONS_3D = ("ground", "pond", "wall")
+"""The missions that have a 3D model (the course does not yet)."""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -157,14 +41,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--envs", action="store_true",
                    help="also time the Gymnasium envs (rhex_mj.ENV_IDS): agent steps per second for "
                         "10 s simulated, raw simulation, one env and a vector of envs")
+    p.add_argument("--model", choices=(*MODELS, "both"), default="planar",
+                   help="the robot model to time: planar (default), 3d (robot.model = \"3d\", against "
+                        "native stepping of the 3D model) or both")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
     args = p.parse_args(argv)
     results = {"missions": []}
-    print("mission  sim time  our loop (forces + control + log)   MuJoCo alone (rollout)   ratio")
-    for name in args.missions:
-        row = bench_mission(name, args.seconds, args.repeat)
-        results["missions"].append(row)
-        print(format_row(row), flush=True)
+    models = MODELS if args.model == "both" else (args.model,)
+    print("mission model  sim time  our loop (forces + control + log)   MuJoCo alone (rollout)   ratio")
+    for model in models:
+        for name in args.missions:
+            if model == "3d" and name not in MISSIONS_3D:
+                continue
+            row = bench_mission(name, args.seconds, args.repeat, model=model)
+            results["missions"].append(row)
+            print(format_row(row), flush=True)
     if args.render:
         results["render"] = render_benchmark()
         print("render:", results["render"])

@@ -1,4 +1,4 @@
-"""studies.bench3d: the 3D missions' recorded inputs replay natively, and the taping is neutral."""
+"""studies.mission_bench: the 3D missions' recorded inputs replay natively, and the taping is neutral."""
 
 from __future__ import annotations
 
@@ -8,14 +8,16 @@ import pytest
 from mujoco import rollout
 
 from rhex_mj.missions.registry import build_mission
-from rhex_mj.studies import bench3d
+from rhex_mj.studies import mission_bench as bench
+
+MODEL_3D = {"robot.model": "3d"}
 
 
 def test_taping_the_3d_forces_changes_nothing_and_keeps_what_they_added():
-    plain = build_mission("wall", bench3d.MODEL_3D)
-    taped = build_mission("wall", bench3d.MODEL_3D)
+    plain = build_mission("wall", MODEL_3D)
+    taped = build_mission("wall", MODEL_3D)
     steps = round(3.0 / plain.dt)  # past take-off: thrust on
-    bench3d._tape_forces(taped.forces, steps, taped.model.nv)
+    bench._tape_forces(taped.forces, steps, taped.model.nv)
     assert isinstance(taped.forces, type(plain.forces))  # a subclass of ForceModel3D
     plain.advance(steps)
     taped.advance(steps)
@@ -26,13 +28,13 @@ def test_taping_the_3d_forces_changes_nothing_and_keeps_what_they_added():
 
 def test_the_native_replay_of_a_3d_take_off_follows_the_mission():
     steps = 3000  # 3 s: stand, settle, take off
-    model, state, inputs, log = bench3d.recorded_controls("wall", steps, bench3d.MODEL_3D)
+    model, state, inputs, log = bench.recorded_controls("wall", steps, MODEL_3D)
     assert inputs.shape == (steps, model.nu + model.nv)
     previous = mujoco.get_mjcb_passive()
     mujoco.set_mjcb_passive(None)
     try:
         states, _ = rollout.rollout(model, mujoco.MjData(model), state[None], inputs[None],
-                                    control_spec=bench3d.INPUTS)
+                                    control_spec=bench.INPUTS)
     finally:
         mujoco.set_mjcb_passive(previous)
     z = states[0, -1, 1 + model.jnt_qposadr[0] + 2]
@@ -41,7 +43,7 @@ def test_the_native_replay_of_a_3d_take_off_follows_the_mission():
 
 
 def test_bench_mission_3d_reports_both_speeds():
-    row = bench3d.bench_mission_3d("wall", seconds=1.0, repeat=1)
+    row = bench.bench_mission("wall", seconds=1.0, repeat=1, model="3d")
     assert row["model"] == "3d" and row["steps"] == 1000
     assert row["ratio_ours_to_native"] == pytest.approx(
         row["ours_steps_per_s"] / row["native_steps_per_s"], rel=1e-9)

@@ -1,22 +1,20 @@
-"""Speed of the 3D missions: our loop against MuJoCo's native stepping of the same 3D model.
+"""Speed of a mission: our loop against MuJoCo's native stepping of the same model.
 
-``bench_mission_3d(name)`` does for a mission run with ``robot.model = "3d"`` what
-``rhex_mj.bench.bench_mission`` does for the planar one: it runs the whole headless mission
-(forces in the passive callback, pilot, logging, health checks), records its controls and the
-generalized force our callback added at every step, then replays them through
-``mujoco.rollout`` with no callback (native stepping, no Python per step) and reports both
-speeds, their ratio (the median of ``repeat`` alternating pairs) and the real-time factor.
-Targets (issue 11): ratio >= 0.7 and >= 50x real time.
+``bench_mission(name, model=...)`` runs the whole headless mission (forces in the passive
+callback, controllers, logging, health checks), records its controls and the generalized force
+our callback added at every step, then replays them through ``mujoco.rollout`` with no callback
+(native stepping, no Python per step) and reports both speeds, their ratio (the median of
+``repeat`` alternating pairs: a noisy neighbour slows both of a pair alike) and the real-time
+factor, for the planar model or the 3D one (``robot.model = "3d"``). Targets: ratio >= 0.7 and
+>= 50x real time. ``python -m rhex_mj.bench`` (the command) prints one line a mission.
 
-It is a layer module beside ``rhex_mj/bench.py`` (which is the command): the taping here works
-on any force model class (``ForceModel3D`` included), where the planar bench swaps the class for
-a planar-only subclass. ``python -m rhex_mj.studies.bench3d [MISSION ...] [--repeat N]``
-prints one line a mission.
+The open-loop replay repeats the run closely but not exactly (the controllers also re-anchor
+the hip set-angles): the row says how far it strayed (the body's x at the end, both ways).
 """
+
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -25,13 +23,11 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from rhex_mj.errors import ArgumentParser, RhexError, positive_float, positive_int, run_cli
 from rhex_mj.missions.registry import build_mission, run_mission
 
 INPUTS = mujoco.mjtState.mjSTATE_CTRL.value | mujoco.mjtState.mjSTATE_QFRC_APPLIED.value
 """What the native replay is fed each step: the controls and our forces as ``qfrc_applied``."""
-MODEL_3D = {"robot.model": "3d"}
-MISSIONS_3D = ("ground", "wall", "pond")
+MODELS = ("planar", "3d")
 
 
 class _Recording:
@@ -90,17 +86,17 @@ def recorded_controls(name: str, nstep: int, overrides: Mapping[str, Any]):
     return sim.model, state, np.hstack([ctrl, sim.forces.tape]), log
 
 
-def bench_mission_3d(name: str, seconds: float | None = None, repeat: int = 3,
-                     overrides: Mapping[str, Any] | None = None) -> dict:
-    """Our 3D mission loop against native stepping: steps/s both ways, ratio, real-time factor.
+def bench_mission(name: str, seconds: float | None = None, repeat: int = 3, *,
+                  model: str = "planar", overrides: Mapping[str, Any] | None = None) -> dict:
+    """Our mission loop against native stepping: steps/s both ways, ratio, real-time factor.
 
-    ``overrides`` are added to ``robot.model = "3d"``; ``seconds`` caps the mission (default:
-    as long as it runs by itself)."""
-    overrides = {**MODEL_3D, **(overrides or {})}
+    ``seconds`` caps the mission (default: as long as it runs by itself: the ground walk its
+    30 s, a flight until its job is done); ``overrides`` are added to ``robot.model``."""
+    overrides = {"robot.model": model, **(overrides or {})}
     summary, _, _ = run_mission(name, overrides, seconds=seconds)  # untimed: how many steps
-    model, state, inputs, log = recorded_controls(name, summary["steps"], overrides)
-    seconds = summary["steps"] * float(model.opt.timestep)
-    data = mujoco.MjData(model)
+    mjmodel, state, inputs, log = recorded_controls(name, summary["steps"], overrides)
+    seconds = summary["steps"] * float(mjmodel.opt.timestep)
+    data = mujoco.MjData(mjmodel)
     ours, native, ratios = [], [], []
     states = None
     for _ in range(repeat):
@@ -111,16 +107,15 @@ def bench_mission_3d(name: str, seconds: float | None = None, repeat: int = 3,
         mujoco.set_mjcb_passive(None)  # native means native: no Python in the step
         try:
             t0 = time.perf_counter()
-            states, _ = rollout.rollout(model, data, state[None], inputs[None], control_spec=INPUTS)
+            states, _ = rollout.rollout(mjmodel, data, state[None], inputs[None], control_spec=INPUTS)
             native.append(time.perf_counter() - t0)
         finally:
             mujoco.set_mjcb_passive(previous)
         ratios.append((summary["steps"] / ours[-1]) / (len(inputs) / native[-1]))
     steps = summary["steps"]
-    free = model.jnt_qposadr[0]  # the free joint comes first: its x is the body's world x
     ours_best, native_best = min(ours), min(native)
     return {
-        "mission": name, "model": "3d", "sim_seconds": seconds, "steps": steps,
+        "mission": name, "model": model, "sim_seconds": seconds, "steps": steps,
         "success": summary["success"],
         "ours_wall_s": ours_best, "ours_steps_per_s": steps / ours_best,
         "ours_us_per_step": 1e6 * ours_best / steps,
@@ -128,35 +123,25 @@ def bench_mission_3d(name: str, seconds: float | None = None, repeat: int = 3,
         "native_us_per_step": 1e6 * native_best / len(inputs),
         "ratio_ours_to_native": float(np.median(ratios)), "ratios": ratios,
         "realtime_factor": seconds / ours_best,
-        "replay_final_x_m": float(states[0, -1, 1 + free]),
+        "replay_final_x_m": replay_x(mjmodel, states[0, -1]),
         "mission_final_x_m": float(log["x"][-1]),
     }
 
 
+def replay_x(model: mujoco.MjModel, state: np.ndarray) -> float:
+    """The body centre's world x in a rollout's full-physics state (time first, then qpos): the
+    planar root's ``root_x`` slide plus the torso's offset, or the 3D free joint's x."""
+    joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "root_x")
+    if joint >= 0:
+        return float(state[1 + model.jnt_qposadr[joint]] + model.body_pos[1][0])
+    return float(state[1 + model.jnt_qposadr[0]])  # the free joint comes first
+
+
 def format_row(r: dict) -> str:
-    return (f"{r['mission']:6s} 3d {r['sim_seconds']:5.1f} s sim  ours "
+    return (f"{r['mission']:6s} {r['model']:6s} {r['sim_seconds']:5.1f} s sim  ours "
             f"{r['ours_us_per_step']:5.1f} us/step ({r['realtime_factor']:5.0f}x real time)  "
             f"native {r['native_us_per_step']:5.1f} us/step  ratio "
             f"{r['ratio_ours_to_native']:.2f} (median)  (replay ended at x = "
             f"{r['replay_final_x_m']:.1f} m, the mission at "
             f"{r['mission_final_x_m']:.1f} m)")
 
-
-def main(argv: Sequence[str] | None = None) -> int:
-    p = ArgumentParser(prog="python -m rhex_mj.studies.bench3d",
-                       description=__doc__.splitlines()[0])
-    p.add_argument("missions", nargs="*",
-                   help="missions to time on the 3D model (default: ground, wall, pond)")
-    p.add_argument("--seconds", type=positive_float, default=None, help="cap on simulated seconds")
-    p.add_argument("--repeat", type=positive_int, default=3, help="pairs of runs (ours, native)")
-    args = p.parse_args(argv)
-    for name in args.missions:
-        if name not in MISSIONS_3D:
-            raise RhexError(f"unknown mission {name!r} (choose from {', '.join(MISSIONS_3D)})")
-    for name in args.missions or MISSIONS_3D:
-        print(format_row(bench_mission_3d(name, args.seconds, args.repeat)), flush=True)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(run_cli(main))
