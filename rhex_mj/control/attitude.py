@@ -48,6 +48,7 @@ from rhex_mj.control.gait import BuehlerClock, Gait
 from rhex_mj.hardware.design3d import Build3D
 from rhex_mj.physics.forces import GRAVITY_MPS2
 from rhex_mj.physics.model import LEGS
+from rhex_mj.physics.model3d import euler_from_quat
 from rhex_mj.physics.sim3d import Command3D
 
 
@@ -166,25 +167,35 @@ class AttitudeController:
         pair, and the vanes' deflections or the slider's set-point (nothing for "none"). A
         pilot with its own attitude laws (the planar pilot's pitch through the legs, say) can
         call this alone for the roll it cannot make."""
+        # plain floats and conditional expressions (what max/min would return, the same
+        # comparisons): this runs at every attitude event
         dt = self.dt
-        if thrust_n > 0 and self._yaw_k > 0:
-            out.yaw_split = max(-1.0, min(1.0, torque_nm[2] / (self._yaw_k * thrust_n)))
+        yaw_k = self._yaw_k
+        if thrust_n > 0 and yaw_k > 0:
+            s = torque_nm[2] / (yaw_k * thrust_n)
+            s = s if s < 1.0 else 1.0
+            out.yaw_split = s if s > -1.0 else -1.0
         part = self.part
         if part is None or thrust_n <= 0:
             return out
         if part.kind == "vanes":
-            vanes = self.built.vanes
+            gain = self.built.vanes.gain_per_rad
             lever = part.below_centre_m  # from the torso origin, where the torque demand acts
-            per_rad = vanes.gain_per_rad * thrust_n * lever
-            lim = vanes.limit_rad
-            want = (torque_nm[0] / per_rad, torque_nm[1] / per_rad)
-            out.vanes = (max(-lim, min(lim, want[0])), max(-lim, min(lim, want[1])))
-            self._saturated = [0 if abs(w) <= lim else (1 if w > 0 else -1) for w in want]
-            k_t = vanes.gain_per_rad * thrust_n
+            per_rad = gain * thrust_n * lever
+            lim = self.built.vanes.limit_rad
+            want_roll, want_pitch = torque_nm[0] / per_rad, torque_nm[1] / per_rad
+            roll = want_roll if want_roll < lim else lim
+            roll = roll if roll > -lim else -lim
+            pitch = want_pitch if want_pitch < lim else lim
+            pitch = pitch if pitch > -lim else -lim
+            out.vanes = (roll, pitch)
+            self._saturated = [0 if abs(want_roll) <= lim else (1 if want_roll > 0 else -1),
+                               0 if abs(want_pitch) <= lim else (1 if want_pitch > 0 else -1)]
+            k_t = gain * thrust_n
             a = dt / PUSH_FILTER_S
             old = self._vane_push or (0.0, 0.0)
-            self._vane_push = (old[0] + a * (k_t * out.vanes[0] - old[0]),
-                               old[1] + a * (k_t * out.vanes[1] - old[1]))
+            self._vane_push = (old[0] + a * (k_t * roll - old[0]),
+                               old[1] + a * (k_t * pitch - old[1]))
         elif part.kind == "slider":
             travel = part.travel_mm / 1000.0
             # a positive roll torque wants the centre of mass toward -y: the packs to -y
@@ -225,6 +236,7 @@ class RollKeeper(AttitudeController):
         self._airborne = False
         self._landing = False
         self._air_s = 0.0  # time in the air since the thrust came on
+        self._gains_of = self._sim_of = None
 
     def update(self, sim, step: int) -> Command3D:
         self._next = step + self.every
@@ -248,39 +260,64 @@ class RollKeeper(AttitudeController):
                    0.0, 0.0)
             self.torque_demand = tau
             return self.allocate(tau, thrust, Command3D(yaw_split=0.0))
-        g, dt, gains = GRAVITY_MPS2, self.dt, self.gains
+        g, dt = GRAVITY_MPS2, self.dt
         self._air_s += dt
-        zeta, wp = gains.damping, gains.position_radps
-        y = float(sim.body_pos()[1])
+        if self.gains is not self._gains_of:
+            self._take_gains()
+        zeta, wp, ki_pos, tilt, wa, ki_att, wyaw = self._gain_values
+        if sim is not self._sim_of:
+            self._take_views(sim)
+        qpos, qvel, xpos, iq, iv, ir, iy = self._views
+        y = xpos[iy]
         if not self._airborne:
             self._airborne = True
             if self.line_at_liftoff:
                 self.line_y_m = y
-        _, vy, _ = sim.body_velocity3()
-        roll, _, yaw = sim.attitude()
-        wx, _, wz = sim.body_rates()
+        vy = qvel[iv + 1]
+        roll, _, yaw = euler_from_quat(qpos[iq], qpos[iq + 1], qpos[iq + 2], qpos[iq + 3])
+        wx, wz = qvel[ir], qvel[ir + 2]
         e = self.line_y_m - y
-        self._int_pos[1] = max(-2.0, min(2.0, self._int_pos[1] + e * dt))
-        a_y = wp * wp * e - 2 * zeta * wp * vy + gains.integral_per_s * wp * wp * self._int_pos[1]
+        i_y = self._int_pos[1] + e * dt
+        i_y = i_y if i_y < 2.0 else 2.0
+        i_y = self._int_pos[1] = i_y if i_y > -2.0 else -2.0
+        a_y = wp * wp * e - 2 * zeta * wp * vy + ki_pos * wp * wp * i_y
         ay_h = math.cos(yaw) * a_y  # the heading frame's y (x is the other pilot's)
         if self._vane_push:
             ay_h -= self._vane_push[0] / self.mass_kg
-        tilt = math.radians(gains.max_tilt_deg)
-        roll_t = max(-tilt, min(tilt, math.atan2(-ay_h, g)))
+        roll_t = math.atan2(-ay_h, g)
+        roll_t = roll_t if roll_t < tilt else tilt
+        roll_t = roll_t if roll_t > -tilt else -tilt
         self.targets_rad = (roll_t, 0.0)
-        wa = gains.attitude_radps
         e_roll = roll_t - roll
         held = self._saturated[0]
         if held == 0 or (held > 0) != (e_roll > 0):
-            self._int_att[0] = max(-0.5, min(0.5, self._int_att[0] + e_roll * dt))
-        roll_acc = (wa * wa * (e_roll + gains.attitude_integral_per_s * self._int_att[0])
-                    - 2 * zeta * wa * wx)
-        wyaw = gains.yaw_radps
+            i_roll = self._int_att[0] + e_roll * dt
+            i_roll = i_roll if i_roll < 0.5 else 0.5
+            self._int_att[0] = i_roll if i_roll > -0.5 else -0.5
+        roll_acc = wa * wa * (e_roll + ki_att * self._int_att[0]) - 2 * zeta * wa * wx
         e_yaw = math.remainder(self.heading - yaw, 2 * math.pi)
         yaw_acc = wyaw * wyaw * e_yaw - 2 * zeta * wyaw * wz
         tau = (self.inertia[0] * roll_acc, 0.0, self.inertia[2] * yaw_acc)
         self.torque_demand = tau
         return self.allocate(tau, thrust, Command3D())
+
+    def _take_gains(self) -> None:
+        """The gains the flight branch uses, as one tuple of floats (made again if ``gains`` is
+        replaced)."""
+        gains = self._gains_of = self.gains
+        self._gain_values = (gains.damping, gains.position_radps, gains.integral_per_s,
+                             math.radians(gains.max_tilt_deg), gains.attitude_radps,
+                             gains.attitude_integral_per_s, gains.yaw_radps)
+
+    def _take_views(self, sim) -> None:
+        """Flat memoryviews on ``sim``'s state and the addresses the flight branch reads: the
+        free joint's quaternion (as ``Simulation3D.attitude``), the torso's velocity and body
+        rates, and its world y as ``body_pos`` has it (``xpos``)."""
+        self._sim_of = sim
+        d, idx = sim.data, sim.index
+        self._views = (memoryview(d.qpos), memoryview(d.qvel),
+                       memoryview(d.xpos).cast("B").cast("d"), idx.qpos_quat, idx.dof_x,
+                       idx.dof_roll, 3 * idx.torso + 1)
 
 
 @dataclass(frozen=True)
