@@ -242,12 +242,11 @@ def test_chase_camera_shows_the_pond_under_a_flying_robot():
     """3 m over the middle of the pond the side camera sees mud and sky; chase sees the water."""
     import mujoco
 
-    from rhex_mj.missions.config import MissionConfig
+    from rhex_mj.missions.spec import MissionSpec
 
-    world = MissionConfig.load("pond")
+    world = MissionSpec.load("pond").world
     sim = build_mission("pond")
-    sim.data.qpos[sim.index.qpos_x] = (world.number("world.pond_x0_m")
-                                       + world.number("world.pond_x1_m")) / 2
+    sim.data.qpos[sim.index.qpos_x] = (world.pond_x0_m + world.pond_x1_m) / 2
     sim.data.qpos[sim.index.qpos_z] += 3.0
     mujoco.mj_forward(sim.model, sim.data)
     seen = {}

@@ -918,13 +918,9 @@ def _known(where: str, dotted: str, kind_name: str, kind: Kind) -> None:
 
 
 def as_spec(mission: "MissionSpec | Any") -> MissionSpec:
-    """A ``MissionSpec`` as it is, or one from an object of the old reader (``missions.config.
-    MissionConfig``: its ``path`` and its table with the overrides already in), checked the
-    same way. For callers that have not moved to the spec yet; goes with ``config.py``."""
+    """``mission`` itself, checked to be a ``MissionSpec`` (a mission module's entry points take
+    nothing else: the old piecemeal reader is gone)."""
     if isinstance(mission, MissionSpec):
         return mission
-    path, table = getattr(mission, "path", None), getattr(mission, "data", None)
-    if path is None or not isinstance(table, Mapping):
-        raise TypeError(f"expected a MissionSpec, got {type(mission).__name__}")
-    return MissionSpec._build(Path(path).resolve(), table, ())
+    raise TypeError(f"expected a MissionSpec, got {type(mission).__name__}")
 
