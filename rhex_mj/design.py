@@ -2,7 +2,7 @@
 
     python -m rhex_mj.design export 6 1 -o d/robot.xml   # d/robot.xml + d/meshes/c_leg.stl
     python -m rhex_mj.design export 6 1 -o d/robot3d.xml --model 3d --roll-control vanes
-    python -m rhex_mj.design table [--markdown] [--json t.json]
+    python -m rhex_mj.design table [--roll-control none|vanes|slider] [--markdown] [--json t.json]
 
 ``export`` writes the robot with a propulsion option and battery applied; the file and the
 ``meshes/`` folder beside it load from anywhere (``mujoco.MjModel.from_xml_path``); with
@@ -10,7 +10,11 @@
 (``hardware.design3d.export3d``), and plain ``python -m mujoco.viewer --mjcf FILE`` opens it.
 ``table``
 prints every option against every battery, the selected setup and the criteria it was picked
-by (thesis §3.4-3.5). The work is ``rhex_mj.hardware.design``'s; this module is the command line:
+by (thesis §3.4-3.5). Each row carries a roll control (``--roll-control``, default "vanes", what
+a 3D mission flies by default): its mass and cost are in the row's mass, thrust/weight and
+costs, and the row says its roll authority at hover beside the torque a 2 and a 5 mm lateral
+centre-of-mass error needs (``hardware.roll_table``). The thesis's table has no roll control:
+``--roll-control none`` is its table and selection. The work is ``rhex_mj.hardware.design``'s; this module is the command line:
 arguments, printing, files.
 """
 
@@ -20,10 +24,13 @@ import sys
 from collections.abc import Sequence
 
 from rhex_mj.errors import ArgumentParser, RhexError, positive_int, run_cli
-from rhex_mj.hardware.catalog import add_catalog_arguments, catalog_from_arguments
+from rhex_mj.hardware.catalog import (add_catalog_arguments, catalog_from_arguments,
+                                      default_roll_actuators)
 from rhex_mj.hardware.design3d import export3d
-from rhex_mj.hardware.roll import RollDesign
-from rhex_mj.hardware.design import (CRITERIA, Design, design_rows, export_xml, jsonable_row,
+from rhex_mj.hardware.roll import NONE, RollDesign
+from rhex_mj.hardware.roll_table import roll_design_rows
+from rhex_mj.missions.spec import HybridDesign
+from rhex_mj.hardware.design import (CRITERIA, Design, export_xml, jsonable_row,
                                      markdown_table, select, selection_line, text_table)
 from rhex_mj.output import check_output_file, write_json
 from rhex_mj.paths import ROBOT_XML
@@ -48,6 +55,14 @@ def parser() -> ArgumentParser:
     ex.add_argument("--com-offset-y-m", type=float, default=0.0,
                     help="3d only: lateral centre-of-mass error, m (default 0)")
     tb = sub.add_parser("table", help="every option against every battery, and the selection")
+    default_roll = HybridDesign().roll_control
+    tb.add_argument("--roll-control", default=default_roll,
+                    choices=(NONE, *sorted(default_roll_actuators())),
+                    help=f"the roll actuator every row carries (default {default_roll!r}, what a 3D"
+                         " mission flies by default): its mass and cost go into the row, and the "
+                         "row gives its roll authority at hover against the torque of a 2 and a 5"
+                         " mm lateral centre-of-mass error. The thesis's table has no roll "
+                         "control: 'none' gives its table and selection")
     tb.add_argument("--json", help="write rows and the selection as JSON")
     tb.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     for q in (ex, tb):
@@ -80,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     if args.json:
         check_output_file(args.json, "--json")
-    rows = design_rows(catalog)
+    rows = roll_design_rows(args.roll_control, catalog)
     selected = select(rows)
     if args.json:
         try:

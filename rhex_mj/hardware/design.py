@@ -10,7 +10,10 @@ The thrust itself is not in the XML: ``build_spec`` returns the ``forces.Thruste
 ``export_xml`` writes a variant that loads on its own from any folder (its mesh copied beside
 it); ``design_rows`` weighs every option against every battery and ``select`` picks the setup
 by declared criteria (see ``CRITERIA``), as thesis §3.5 does by hand. The command is
-``python -m rhex_mj.design`` (``rhex_mj/design.py``). ``Design``, ``resolve``, ``thrusters_of``
+``python -m rhex_mj.design`` (``rhex_mj/design.py``). A row may carry a roll actuator
+(``roll.RollDesign``): its mass and cost are added to the row's, so the criteria weigh the robot
+that flies it; with ``"none"`` (the default, the thesis's planar robot) the table is the thesis's.
+Its roll authority needs the 3D model: ``hardware.roll_table`` adds it. ``Design``, ``resolve``, ``thrusters_of``
 (``hardware.parts``) and ``battery_placements`` (``hardware.fit``) are importable from here too.
 """
 
@@ -27,9 +30,10 @@ import mujoco
 
 from rhex_mj.errors import ModelError, RhexError
 from rhex_mj.hardware import endurance, layouts
-from rhex_mj.hardware.catalog import Catalog, default_catalog
+from rhex_mj.hardware.catalog import Catalog, RollActuatorPart, default_catalog
 from rhex_mj.hardware.fit import battery_placements, fit_reasons
 from rhex_mj.hardware.parts import Design, Parts, resolve, thrusters_of
+from rhex_mj.hardware.roll import NONE, RollDesign
 from rhex_mj.output import atomic_save, atomic_write_text
 from rhex_mj.paths import ROBOT_XML
 from rhex_mj.physics.forces import KGF_N, Thruster
@@ -39,7 +43,7 @@ __all__ = ["Design", "Parts", "resolve", "thrusters_of", "battery_placements", "
            "build_model", "export_xml", "export_spec", "export_header", "component_mass_kg", "design_masses_kg", "cost_eur",
            "MIN_THRUST_TO_WEIGHT", "MIN_ENDURANCE_S", "CRITERIA", "design_rows", "design_row",
            "select", "selected_design", "design_with", "jsonable_row", "markdown_table", "text_table",
-           "selection_line"]
+           "selection_line", "roll_phrase", "ROLL_OFFSETS_M"]
 
 PAYLOAD_RADIUS_M = 0.02  # a payload is drawn and weighed as a small solid sphere at the centre
 
@@ -246,27 +250,36 @@ CRITERIA = (
 
 
 def design_rows(catalog: Catalog | None = None, batteries: int = 2,
-                payload_kg: float = 0.0) -> list[dict]:
-    """One row per propulsion option and battery: fit, mass, thrust, endurance, cost, verdict."""
+                payload_kg: float = 0.0, roll: RollDesign | None = None,
+                roll_parts: dict[str, RollActuatorPart] | None = None) -> list[dict]:
+    """One row per propulsion option and battery: fit, mass, thrust, endurance, cost, verdict;
+    each carrying ``roll``'s actuator (none by default; ``roll_parts``: the roll catalog)."""
     catalog = catalog or default_catalog()
     rows = []
     for option in sorted(catalog.units):
         for number in sorted(catalog.batteries):
             design = Design.of(option, number, batteries=batteries, payload_kg=payload_kg,
                                catalog=catalog)
-            rows.append(design_row(design, catalog))
+            rows.append(design_row(design, catalog, roll, roll_parts))
     return rows
 
 
-def design_row(design: Design, catalog: Catalog | None = None) -> dict:
+def design_row(design: Design, catalog: Catalog | None = None, roll: RollDesign | None = None,
+               roll_parts: dict[str, RollActuatorPart] | None = None) -> dict:
     """The design weighed against ``CRITERIA``: every figure of the table and its verdict.
 
     The fit rules are ``fit.design_fit``'s (the same words a mission or a sweep reports); then
-    thrust over weight, then endurance (said only when nothing else rules the design out)."""
+    thrust over weight, then endurance (said only when nothing else rules the design out).
+    ``roll``'s actuator (none by default) is in the masses, the weight and both costs; the row
+    says which it is and what it adds (``roll_control``, ``roll_mass_kg``, ``roll_cost_eur``)."""
     catalog = catalog or default_catalog()
     parts = resolve(design, catalog)
     unit, battery = parts.unit, parts.battery
-    masses = design_masses_kg(design, catalog)
+    roll = roll or RollDesign()
+    roll_part = roll.part(roll_parts)
+    roll_kg = roll_part.mass_g / 1000.0 if roll_part else 0.0
+    roll_eur = roll_part.cost_eur if roll_part else 0.0
+    masses = {k: v + roll_kg for k, v in design_masses_kg(design, catalog).items()}
     thrust_n = sum(t.max_thrust_n for t in thrusters_of(design, catalog))
     weight_n = masses["with_legs_kg"] * KGF_N
     t2w = thrust_n / weight_n
@@ -277,7 +290,7 @@ def design_row(design: Design, catalog: Catalog | None = None) -> dict:
     if ours is not None and ours < MIN_ENDURANCE_S and not reasons:
         reasons.append(f"endurance {ours:.0f} s < {MIN_ENDURANCE_S:g} s")
     thesis = battery.thesis_endurance(unit.option) if battery else None
-    cost = cost_eur(design, catalog)
+    cost = {k: None if v is None else v + roll_eur for k, v in cost_eur(design, catalog).items()}
     return {
         "option": unit.option, "battery": battery.number if battery else None,
         "layout": parts.layout.name, "units": design.units, "batteries": design.batteries,
@@ -289,6 +302,7 @@ def design_row(design: Design, catalog: Catalog | None = None) -> dict:
         "thesis_verdict": thesis if isinstance(thesis, str) else None,
         "endurance_power_s": endurance.power_endurance_s(design, catalog),
         "cost_eur": cost["thesis_rule_eur"], "cost_all_pieces_eur": cost["all_pieces_eur"],
+        "roll_control": roll.control, "roll_mass_kg": roll_kg, "roll_cost_eur": roll_eur,
         "design": design,
     }
 
@@ -321,43 +335,81 @@ def _fmt(value, spec: str = ".2f") -> str:
     return str(value)
 
 
+ROLL_OFFSETS_M = (0.002, 0.005)
+"""The lateral centre-of-mass errors a roll actuator is weighed against (2 and 5 mm)."""
+
+
+def _has_authority(rows: Sequence[dict]) -> bool:
+    """Whether the rows carry ``hardware.roll_table``'s roll authority columns."""
+    return bool(rows) and "roll_authority_nm" in rows[0]
+
+
+def _roll_cells(r: dict) -> list[str]:
+    """A row's roll authority and the two offsets' torques, N m."""
+    return [f"{r['roll_authority_nm']:.3f}", f"{r['offset_2mm_nm']:.3f}", f"{r['offset_5mm_nm']:.3f}"]
+
+
 def markdown_table(rows: Sequence[dict], selected: dict | None = None) -> str:
-    """The table as Markdown (the selected row in bold)."""
+    """The table as Markdown (the selected row in bold); with ``hardware.roll_table``'s rows,
+    the roll authority at hover beside the torque of a 2 and a 5 mm lateral CoM error."""
+    roll = _has_authority(rows)
     head = ("| option | battery | mass kg (sum / with legs) | thrust kgf | T/W | endurance s "
-            "(ours / thesis / P/V) | cost € | suitable | reason |")
-    lines = [head, "|" + "---|" * 9]
+            "(ours / thesis / P/V) | cost € |"
+            + (" roll N·m (authority / 2 mm / 5 mm) |" if roll else "") + " suitable | reason |")
+    lines = [head, "|" + "---|" * (10 if roll else 9)]
     for r in rows:
         mark = "**" if selected and (r["option"], r["battery"]) == (selected["option"],
                                                                    selected["battery"]) else ""
         thesis = _fmt(r["endurance_thesis_s"], ".0f") if r["thesis_verdict"] is None else r["thesis_verdict"]
+        roll_cell = f" {' / '.join(_roll_cells(r))} |" if roll else ""
         lines.append(
             f"| {mark}{r['option']}{mark} | {mark}{r['battery']}{mark} | "
             f"{r['component_sum_kg']:.2f} / {r['mass_kg']:.2f} | {r['thrust_kgf']:.2f} | "
             f"{r['thrust_to_weight']:.2f} | {_fmt(r['endurance_s'], '.0f')} / {thesis} / "
-            f"{_fmt(r['endurance_power_s'], '.0f')} | {_fmt(r['cost_eur'], '.0f')} | "
+            f"{_fmt(r['endurance_power_s'], '.0f')} | {_fmt(r['cost_eur'], '.0f')} |{roll_cell} "
             f"{_fmt(r['suitable'])} | {r['reason']} |")
     return "\n".join(lines)
 
 
 def text_table(rows: Sequence[dict], selected: dict) -> str:
-    """The table as aligned text (the selected row starred)."""
+    """The table as aligned text (the selected row starred); with ``hardware.roll_table``'s rows,
+    the roll authority at hover (roll N m) beside the torque of a 2 and a 5 mm lateral CoM error."""
+    roll = _has_authority(rows)
     lines = [f"{'opt':>3} {'bat':>3} {'kg':>5} {'kgf':>5} {'T/W':>5} {'end s':>6} {'thesis':>12} "
-             f"{'P/V s':>6} {'EUR':>5}  verdict"]
+             f"{'P/V s':>6} {'EUR':>5} "
+             + (f"{'roll Nm':>7} {'2mm Nm':>6} {'5mm Nm':>6} " if roll else "") + " verdict"]
     for r in rows:
         star = "*" if (r["option"], r["battery"]) == (selected["option"], selected["battery"]) else " "
         thesis = _fmt(r["endurance_thesis_s"], ".0f") if r["thesis_verdict"] is None else r["thesis_verdict"]
+        cells = _roll_cells(r) if roll else []
+        roll_cells = f"{cells[0]:>7} {cells[1]:>6} {cells[2]:>6} " if roll else ""
         lines.append(f"{r['option']:>3} {r['battery']:>3} {r['mass_kg']:5.2f} {r['thrust_kgf']:5.2f} "
                      f"{r['thrust_to_weight']:5.2f} {_fmt(r['endurance_s'], '.0f'):>6} {thesis:>12} "
                      f"{_fmt(r['endurance_power_s'], '.0f'):>6} {_fmt(r['cost_eur'], '.0f'):>5} "
-                     f"{star}{'ok' if r['suitable'] else 'no'}: {r['reason']}")
+                     f"{roll_cells}{star}{'ok' if r['suitable'] else 'no'}: {r['reason']}")
     return "\n".join(lines)
 
 
+def roll_phrase(s: dict) -> str:
+    """What roll control a row carries, in words (its mass, cost and, where the row has it,
+    its authority against the two offsets)."""
+    control = s.get("roll_control", NONE)
+    if control == NONE:
+        return "roll control: none (the thesis's planar robot carries none)"
+    text = (f"roll control: {control} (+{s['roll_mass_kg']:.3f} kg, +{s['roll_cost_eur']:.0f} EUR, "
+            "both in the figures above")
+    if "roll_authority_nm" in s:
+        text += (f"; {s['roll_authority_nm']:.3f} N m at hover against {s['offset_2mm_nm']:.3f} / "
+                 f"{s['offset_5mm_nm']:.3f} N m for a 2 / 5 mm lateral CoM error")
+    return text + ")"
+
+
 def selection_line(s: dict) -> str:
-    """The selected setup in one line, beside the thesis's Table 3.15 figures."""
+    """The selected setup in one line, beside the thesis's Table 3.15 figures, and the roll
+    control it carries."""
     return (f"selected: option {s['option']} with battery {s['battery']} ({s['units']} units, "
             f"{s['batteries']} packs): {s['thrust_kgf']:.2f} kgf, {_fmt(s['cost_eur'], '.0f')} EUR "
             f"({_fmt(s['cost_all_pieces_eur'], '.0f')} EUR paying every piece), mass "
             f"{s['component_sum_kg']:.2f} kg component sum / {s['mass_kg']:.2f} kg with legs "
             f"(thesis Table 3.15: 4.52 kg), endurance {s['endurance_s']:.0f} s "
-            f"(thesis {_fmt(s['endurance_thesis_s'], '.0f')} s)")
+            f"(thesis {_fmt(s['endurance_thesis_s'], '.0f')} s); {roll_phrase(s)}")
