@@ -210,3 +210,49 @@ def test_thrust_scale_and_a_new_wind_reach_the_running_callback(robot):
     sim.run(0.01)
     assert f.thrust_n == pytest.approx(0.5 * 0.9 * full)
     assert f.wind_mps == pytest.approx((3.0, 0.0))
+
+
+def test_new_split_and_vane_arrays_and_a_second_data_reach_the_step_function(robot):
+    """The passive callback is a function made for one MjData: arrays assigned anew, and another
+    MjData of the same model, are seen at the next call, with the same forces as in place."""
+    model, built = robot
+    f = forces_of(model, built)
+    sim = Simulation3D(model, f, start_dz_m=3.0)
+    assert f.passive_callback() is not f  # a plain function, once bound
+    d = sim.data
+    sim.apply(Command3D(throttle=0.7, vanes=(0.1, -0.05), yaw_split=0.2))
+    f.vane_deflection[:] = (0.1, -0.05)
+    d.qfrc_passive[:] = 0.0
+    f(model, d)
+    in_place = d.qfrc_passive.copy()
+    f.yaw_split = np.array([0.2])
+    f.vane_command = np.array([0.1, -0.05])
+    f.vane_deflection = np.array([0.1, -0.05])
+    f.vane_force_n = np.zeros(2)
+    d.qfrc_passive[:] = 0.0
+    f(model, d)
+    np.testing.assert_array_equal(d.qfrc_passive, in_place)
+    assert f.vane_force_n[0] == pytest.approx(built.vanes.gain_per_rad * f.thrust_n * 0.1)
+    f.yaw_split = np.array([0.0])  # no split: no yaw torque
+    d.qfrc_passive[:] = 0.0
+    f(model, d)
+    assert d.qfrc_passive[sim.index.dof_yaw] == pytest.approx(0.0, abs=1e-12)
+    other = copy.copy(d)
+    other.qfrc_passive[:] = 0.0
+    other.qvel[sim.index.dof_z] = -3.0  # falling: a vertical drag the first data does not have
+    f(model, other)
+    assert f.drag_n == pytest.approx(f.env.drag_coefficient * 9.0)
+    assert other.qfrc_passive[sim.index.dof_z] != pytest.approx(d.qfrc_passive[sim.index.dof_z])
+
+
+def test_apply_writes_floats_and_numpy_numbers_alike(robot):
+    model, built = robot
+    f = forces_of(model, built)
+    sim = Simulation3D(model, f, start_dz_m=3.0)
+    sim.apply(Command3D(vanes=(0.1, -0.2), yaw_split=0.3))
+    assert list(f.vane_command) == [0.1, -0.2] and list(f.yaw_split) == [0.3]
+    sim.apply(Command3D(vanes=(np.float64(0.05), 0), yaw_split=np.float32(-0.5)))
+    assert list(f.vane_command) == [0.05, 0.0] and list(f.yaw_split) == [-0.5]
+    f.vane_command = np.zeros(2)  # a new array: apply writes into it
+    sim.apply(Command3D(vanes=(0.2, 0.1)))
+    assert list(f.vane_command) == [0.2, 0.1]

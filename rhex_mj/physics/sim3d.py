@@ -74,6 +74,7 @@ class Simulation3D(Simulation):
                  start_x_m: float = 0.0, start_dz_m: float = 0.0, start_roll_deg: float = 0.0):
         self.start_roll_deg = start_roll_deg  # read by reset, which __init__ calls
         self._slider_ctrl = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, SLIDER_ACTUATOR)
+        self._vane_command_array = self._yaw_split_array = None  # what apply's views are on
         super().__init__(model, forces, controllers, log_hz, keyframe, extra_columns, start_x_m,
                          start_dz_m, index=RobotIndex3D.of(model))
 
@@ -128,15 +129,35 @@ class Simulation3D(Simulation):
 
     # -- 3D commands -------------------------------------------------------------------------
     def apply(self, command: Command) -> None:
-        """``Simulation.apply``, then a ``Command3D``'s vanes, yaw split and slider."""
+        """``Simulation.apply``, then a ``Command3D``'s vanes, yaw split and slider. Plain floats
+        are written element by element through the force model's views (the numbers numpy
+        would store; a few times cheaper at each control event), anything else through numpy."""
         super().apply(command)
         if not isinstance(command, Command3D):
             return
-        f = self.forces
-        if command.vanes is not None:
-            f.vane_command[0], f.vane_command[1] = command.vanes
-        if command.yaw_split is not None:
-            f.yaw_split[:] = command.yaw_split
+        vanes, split = command.vanes, command.yaw_split
+        if vanes is not None or split is not None:
+            f = self.forces
+            if vanes is not None:
+                roll, pitch = vanes
+                array = f.vane_command
+                if type(roll) is float and type(pitch) is float:
+                    if array is not self._vane_command_array:  # a new array: view it
+                        self._vane_command_array, self._vane_command = array, memoryview(array)
+                    view = self._vane_command
+                    view[0], view[1] = roll, pitch
+                else:
+                    array[0], array[1] = roll, pitch
+            if split is not None:
+                array = f.yaw_split
+                if type(split) is float:
+                    if array is not self._yaw_split_array:
+                        self._yaw_split_array, self._yaw_split = array, memoryview(array)
+                    view = self._yaw_split
+                    for i in range(len(view)):
+                        view[i] = split
+                else:
+                    array[:] = split
         if command.slider_m is not None and self._slider_ctrl >= 0:
             self.data.ctrl[self._slider_ctrl] = command.slider_m
 
