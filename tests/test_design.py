@@ -6,6 +6,8 @@ import json
 import shutil
 import subprocess
 import sys
+import math
+import tomllib
 
 import mujoco
 import numpy as np
@@ -15,12 +17,17 @@ from rhex_mj import design as design_cli
 from rhex_mj import flight as flight_cli
 from rhex_mj.hardware import design as dz
 from rhex_mj.hardware import layouts
-from rhex_mj.hardware.catalog import (BATTERIES_TOML, PROPULSION_TOML, default_catalog,
-                                      load_catalog)
+from rhex_mj.hardware.catalog import (BATTERIES_TOML, PROPULSION_TOML, ROLL_TOML,
+                                      default_catalog, load_catalog)
 from rhex_mj.hardware.fit import design_fit
+from rhex_mj.hardware.roll_table import roll_design_rows
+from rhex_mj.hardware.design3d import build_model3d
+from rhex_mj.hardware.roll import RollDesign
+from rhex_mj.missions.spec import HybridDesign
 from rhex_mj.errors import RhexError
 from rhex_mj.physics.forces import KGF_N
 from rhex_mj.physics.model import load_model, robot_mass
+from rhex_mj.physics.model3d import SLIDER_ACTUATOR
 from rhex_mj.paths import MISSIONS_DIR, ROBOT_XML, SCENE_XML
 
 
@@ -178,10 +185,12 @@ def test_table_cli_json_and_markdown(tmp_path, capsys):
     assert design_cli.main(["table", "--json", str(out), "--markdown"]) == 0
     text = capsys.readouterr().out
     assert text.startswith("| option | battery |") and "**6**" in text
-    # issue 9 §6: the Markdown keeps the selection line the text table has
+    # issue 9 §6: the Markdown keeps the selection line the text table has; by default the rows
+    # carry the roll control a 3D mission flies by default (vanes)
     selected = [line for line in text.splitlines() if line.startswith("selected: ")]
-    assert selected == [dz.selection_line(dz.select(dz.design_rows()))]
+    assert selected == [dz.selection_line(dz.select(roll_design_rows(HybridDesign().roll_control)))]
     assert selected[0].startswith("selected: option 6 with battery 1")
+    assert "roll control: vanes" in selected[0]
     assert design_cli.main(["table"]) == 0
     assert selected[0] in capsys.readouterr().out.splitlines()
     data = json.loads(out.read_text())
@@ -191,6 +200,10 @@ def test_table_cli_json_and_markdown(tmp_path, capsys):
     assert keys | {"criteria"} <= set(data["selected"])
     assert data["selected"]["option"] == 6 and len(data["selected"]["criteria"]) == len(dz.CRITERIA)
     assert [r["endurance_thesis_s"] for r in data["rows"] if r["option"] == 1] == [None] * 3
+    roll_keys = {"roll_control", "roll_mass_kg", "roll_cost_eur", "roll_authority_nm",
+                 "offset_2mm_nm", "offset_5mm_nm"}
+    assert all(roll_keys <= set(r) for r in [*data["rows"], data["selected"]])
+    assert {r["roll_control"] for r in data["rows"]} == {"vanes"}
 
 
 @pytest.mark.parametrize("argv, needle", [
@@ -277,3 +290,120 @@ def test_design_with_fills_what_is_not_given_from_the_selection():
     assert dz.design_with(7, payload_kg=0.5) == dz.Design.of(7, chosen.battery,
                                                                batteries=chosen.batteries,
                                                                payload_kg=0.5)
+
+
+# -- roll control in the table (issue 11) -------------------------------------------------------
+
+def roll_toml_parts() -> dict[str, dict]:
+    """roll.toml read here with tomllib, not through the catalog loader under test."""
+    with open(ROLL_TOML, "rb") as f:
+        return {p["name"]: p for p in tomllib.load(f)["roll_actuator"]}
+
+
+def batteries_toml_mass_kg(number: int) -> float:
+    with open(BATTERIES_TOML, "rb") as f:
+        packs = tomllib.load(f)["battery"]
+    return next(p["mass_g"] for p in packs if p["number"] == number) / 1000
+
+
+@pytest.mark.parametrize("control", ["vanes", "slider"])
+def test_roll_control_adds_its_catalog_mass_and_cost_to_every_row(control):
+    part = roll_toml_parts()[control]
+    bare = {(r["option"], r["battery"]): r for r in dz.design_rows()}
+    rows = roll_design_rows(control)
+    assert len(rows) == len(bare) == 21
+    for r in rows:
+        b = bare[(r["option"], r["battery"])]
+        assert r["roll_control"] == control
+        assert r["mass_kg"] == pytest.approx(b["mass_kg"] + part["mass_g"] / 1000, abs=1e-12)
+        assert r["component_sum_kg"] == pytest.approx(b["component_sum_kg"] + part["mass_g"] / 1000,
+                                                      abs=1e-12)
+        for key in ("cost_eur", "cost_all_pieces_eur"):
+            assert r[key] == (None if b[key] is None else b[key] + part["cost_eur"])
+        # the weight the criteria judge is the robot that carries the actuator
+        assert r["thrust_to_weight"] == pytest.approx(r["thrust_n"] / (r["mass_kg"] * KGF_N))
+    s = dz.select(rows)
+    assert (s["option"], s["battery"]) == (6, 1)
+    assert s["cost_eur"] == 454 + part["cost_eur"] and s["cost_all_pieces_eur"] == 794 + part["cost_eur"]
+    assert f"roll control: {control} (+{part['mass_g'] / 1000:.3f} kg, +{part['cost_eur']} EUR" \
+        in dz.selection_line(s)
+    # the table's mass is the 3D model's that the mission flies
+    model, _ = build_model3d(s["design"], RollDesign(control), ROBOT_XML)
+    assert float(model.body_subtreemass[model.body("torso").id]) == pytest.approx(s["mass_kg"])
+
+
+def _forward(model):
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    return data
+
+
+def test_vane_authority_is_k_t_delta_h_from_the_catalog():
+    part = roll_toml_parts()["vanes"]
+    by = {(r["option"], r["battery"]): r for r in roll_design_rows("vanes")}
+    row = by[(6, 1)]
+    model, _ = build_model3d(row["design"], RollDesign("vanes"), ROBOT_XML)
+    data = _forward(model)
+    torso = model.body("torso").id
+    com_z = data.subtree_com[torso][2]
+    below = data.xpos[torso][2] - com_z  # the legs hang below the body centre
+    h = part["below_centre_m"] - below
+    # first principles: the lever is the vanes' site (where the side force acts) below the CoM
+    assert com_z - data.site("roll_vanes").xpos[2] == pytest.approx(h, abs=1e-12)
+    thrust = row["mass_kg"] * 9.81  # hover: thrust = weight
+    k, delta = part["gain_per_rad"], math.radians(part["deflection_limit_deg"])
+    assert row["roll_authority_nm"] == pytest.approx(k * thrust * delta * h)
+    assert row["offset_2mm_nm"] == pytest.approx(thrust * 0.002)
+    assert row["offset_5mm_nm"] == pytest.approx(thrust * 0.005)
+    # 40 g of vanes hold a 5 mm error at hover (0.37 vs 0.24 N m)
+    assert row["roll_authority_nm"] > row["offset_5mm_nm"]
+
+
+def test_slider_authority_is_t_m_s_over_m_from_the_catalog():
+    part = roll_toml_parts()["slider"]
+    s_max = part["travel_mm"] / 1000
+    for row in roll_design_rows("slider"):
+        m_packs = row["batteries"] * batteries_toml_mass_kg(row["battery"])
+        total = row["mass_kg"]
+        assert row["roll_authority_nm"] == pytest.approx(total * 9.81 * m_packs * s_max / total)
+    # first principles on the selection: the carriage at full travel moves the whole robot's
+    # centre of mass by m s / M, and the hover thrust through the body centre line rolls it by
+    # T times that
+    row = next(r for r in roll_design_rows("slider") if (r["option"], r["battery"]) == (6, 1))
+    model, _ = build_model3d(row["design"], RollDesign("slider"), ROBOT_XML)
+    torso = model.body("torso").id
+    centred = _forward(model).subtree_com[torso][1]
+    data = mujoco.MjData(model)
+    data.qpos[model.joint(SLIDER_ACTUATOR).qposadr[0]] = s_max
+    mujoco.mj_forward(model, data)
+    shift = data.subtree_com[torso][1] - centred
+    assert shift == pytest.approx(2 * batteries_toml_mass_kg(1) * s_max / row["mass_kg"])
+    assert row["roll_authority_nm"] == pytest.approx(row["mass_kg"] * 9.81 * shift)
+    # the slider holds a 2 mm error at hover but not a 5 mm one (0.13 vs 0.09 / 0.24 N m)
+    assert row["offset_2mm_nm"] < row["roll_authority_nm"] < row["offset_5mm_nm"]
+
+
+def test_no_roll_control_is_the_thesis_table_and_selection(capsys):
+    bare = dz.design_rows()
+    rows = roll_design_rows("none")
+    for r, b in zip(rows, bare, strict=True):
+        assert {k: r[k] for k in b} == b
+        assert r["roll_authority_nm"] == 0.0 and r["roll_mass_kg"] == 0.0
+    s = dz.select(rows)
+    assert (s["option"], s["battery"]) == (6, 1) and s["cost_eur"] == 454
+    assert design_cli.main(["table", "--roll-control", "none"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    line = next(x for x in out if x.startswith("selected: "))
+    assert line.startswith("selected: option 6 with battery 1 (2 units, 2 packs): 5.88 kgf, 454 EUR")
+    assert "roll control: none" in line
+
+
+def test_table_help_says_the_default_and_the_thesis_has_none():
+    res = subprocess.run([sys.executable, "-m", "rhex_mj.design", "table", "--help"],
+                         capture_output=True, text=True)
+    text = " ".join(res.stdout.split())
+    assert "default 'vanes'" in text and "The thesis's table has no roll control" in text
+    res = subprocess.run([sys.executable, "-m", "rhex_mj.design", "table", "--roll-control", "fins"],
+                         capture_output=True, text=True)
+    assert res.returncode == 2 and "invalid choice: 'fins'" in res.stderr
+    assert "Traceback" not in res.stderr
