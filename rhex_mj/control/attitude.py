@@ -241,7 +241,8 @@ class RollKeeper(AttitudeController):
     def update(self, sim, step: int) -> Command3D:
         self._next = step + self.every
         thrust = sim.forces.thrust_n
-        grounded = sim.in_contact()
+        # with no thrust the answer below does not depend on the contacts: not looked up
+        grounded = thrust <= 0.0 or sim.in_contact()
         if grounded and self._air_s >= FLIGHT_S:
             self._landing = True  # down after a flight: a bounce is not a new flight
         if thrust <= 0.0 or grounded or self._landing:
