@@ -10,11 +10,11 @@
 (``hardware.design3d.export3d``), and plain ``python -m mujoco.viewer --mjcf FILE`` opens it.
 ``table``
 prints every option against every battery, the selected setup and the criteria it was picked
-by (thesis §3.4-3.5). Each row carries a roll control (``--roll-control``, default "vanes", what
-a 3D mission flies by default): its mass and cost are in the row's mass, thrust/weight and
+by (thesis §3.4-3.5). Each row can carry a roll control (``--roll-control vanes`` or ``slider``,
+what a 3D mission flies; default ``none``): its mass and cost are in the row's mass, thrust/weight and
 costs, and the row says its roll authority at hover beside the torque a 2 and a 5 mm lateral
 centre-of-mass error needs (``hardware.roll_table``). The thesis's table has no roll control:
-``--roll-control none`` is its table and selection. The work is ``rhex_mj.hardware.design``'s; this module is the command line:
+the default is its table and selection. The work is ``rhex_mj.hardware.design``'s; this module is the command line:
 arguments, printing, files.
 """
 
@@ -55,14 +55,12 @@ def parser() -> ArgumentParser:
     ex.add_argument("--com-offset-y-m", type=float, default=0.0,
                     help="3d only: lateral centre-of-mass error, m (default 0)")
     tb = sub.add_parser("table", help="every option against every battery, and the selection")
-    default_roll = HybridDesign().roll_control
-    tb.add_argument("--roll-control", default=default_roll,
-                    choices=(NONE, *sorted(default_roll_actuators())),
-                    help=f"the roll actuator every row carries (default {default_roll!r}, what a 3D"
-                         " mission flies by default): its mass and cost go into the row, and the "
-                         "row gives its roll authority at hover against the torque of a 2 and a 5"
-                         " mm lateral centre-of-mass error. The thesis's table has no roll "
-                         "control: 'none' gives its table and selection")
+    tb.add_argument("--roll-control", default=NONE, choices=(NONE, *sorted(default_roll_actuators())),
+                    help="the roll actuator every row carries (default 'none': the thesis's table "
+                         "has no roll control, and this is its table and selection; a 3D mission "
+                         f"flies {HybridDesign().roll_control!r} by default): its mass and cost go "
+                         "into the row, and the row gives its roll authority at hover against the "
+                         "torque of a 2 and a 5 mm lateral centre-of-mass error")
     tb.add_argument("--json", help="write rows and the selection as JSON")
     tb.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     for q in (ex, tb):

@@ -182,17 +182,20 @@ def test_selection_follows_the_catalog_not_a_typed_answer(tmp_path):
 
 def test_table_cli_json_and_markdown(tmp_path, capsys):
     out = tmp_path / "t.json"
-    assert design_cli.main(["table", "--json", str(out), "--markdown"]) == 0
+    assert design_cli.main(["table", "--json", str(out), "--markdown", "--roll-control", "vanes"]) == 0
     text = capsys.readouterr().out
     assert text.startswith("| option | battery |") and "**6**" in text
-    # issue 9 §6: the Markdown keeps the selection line the text table has; by default the rows
-    # carry the roll control a 3D mission flies by default (vanes)
+    # issue 9 §6: the Markdown keeps the selection line the text table has; here the rows carry
+    # the roll control a 3D mission flies by default (vanes)
     selected = [line for line in text.splitlines() if line.startswith("selected: ")]
     assert selected == [dz.selection_line(dz.select(roll_design_rows(HybridDesign().roll_control)))]
     assert selected[0].startswith("selected: option 6 with battery 1")
     assert "roll control: vanes" in selected[0]
-    assert design_cli.main(["table"]) == 0
+    assert design_cli.main(["table", "--roll-control", "vanes"]) == 0
     assert selected[0] in capsys.readouterr().out.splitlines()
+    assert design_cli.main(["table"]) == 0  # the default is the thesis's table: no roll control
+    plain = [line for line in capsys.readouterr().out.splitlines() if line.startswith("selected: ")]
+    assert plain == [dz.selection_line(dz.select(roll_design_rows("none")))] and "454 EUR" in plain[0]
     data = json.loads(out.read_text())
     keys = {"option", "battery", "suitable", "reason", "mass_kg", "thrust_n", "thrust_to_weight",
             "endurance_s", "endurance_thesis_s", "endurance_power_s", "cost_eur"}
@@ -402,7 +405,7 @@ def test_table_help_says_the_default_and_the_thesis_has_none():
     res = subprocess.run([sys.executable, "-m", "rhex_mj.design", "table", "--help"],
                          capture_output=True, text=True)
     text = " ".join(res.stdout.split())
-    assert "default 'vanes'" in text and "The thesis's table has no roll control" in text
+    assert "default 'none'" in text and "the thesis's table has no roll control" in text
     res = subprocess.run([sys.executable, "-m", "rhex_mj.design", "table", "--roll-control", "fins"],
                          capture_output=True, text=True)
     assert res.returncode == 2 and "invalid choice: 'fins'" in res.stderr
