@@ -23,6 +23,13 @@ way, and applies, every step, through the same passive-force callback:
 
 Every force is summed into one force and one torque about the torso's origin and written into
 the free joint's generalized force (every thruster and vane site must be on the torso).
+
+The callback runs in every physics step, so, as for the planar model, what MuJoCo calls is a
+plain function made for the ``MjData`` being stepped (``ForceModel.bind`` ->
+``_step_function``): a closure over memoryviews, indices, coefficients and the steady wind,
+with no loop for the designs' one duct and no numpy on these few numbers. It does the same
+floating-point operations in the same order as the straightforward sum, so a run's numbers
+are the same bit for bit.
 """
 
 from __future__ import annotations
