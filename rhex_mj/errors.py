@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import os
 import signal
 import sys
 import threading
@@ -111,7 +112,8 @@ def run_cli(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | N
 
     Ctrl-C, SIGTERM and SIGHUP end it the same way: the files being written are removed on the
     way out, one line says so, and the status is 128 + the signal's number (130, 143, 129).
-    MuJoCo's warnings write no ``MUJOCO_LOG.TXT`` (``mujoco_warnings_kept``)."""
+    MuJoCo's warnings write no ``MUJOCO_LOG.TXT`` (``mujoco_warnings_kept``). A closed pipe
+    (``python -m rhex_mj.design table | head``) ends it quietly with 141, as a shell tool would."""
     try:
         with stop_signals_interrupt(), mujoco_warnings_kept():
             return main(argv)
@@ -123,6 +125,12 @@ def run_cli(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | N
         print("interrupted" if signum == signal.SIGINT
               else f"stopped by {signal.Signals(signum).name}", file=sys.stderr)
         return 128 + int(signum)
+    except BrokenPipeError:
+        # The reader went away (``... | head``): what was asked for was read; say nothing more.
+        # Point stdout at /dev/null so the interpreter's own flush at exit raises nothing.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 128 + int(signal.SIGPIPE)
 
 
 def _parse(text: str, convert, noun: str):

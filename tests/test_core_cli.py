@@ -200,3 +200,13 @@ def test_python_m_rhex_mj_lists_every_runnable_module():
     for name, child in helps.items():
         out, err = child.communicate(timeout=120)
         assert child.returncode == 0 and "usage" in out.lower(), (name, err[-500:])
+
+
+def test_a_closed_pipe_ends_a_command_quietly():
+    """`python -m rhex_mj.design table | head -1`: the reader leaves; no BrokenPipeError traceback."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run(f"{sys.executable} -m rhex_mj.design table | head -1", shell=True,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.stdout.count("\n") == 1 and proc.stderr == "", proc.stderr
