@@ -267,3 +267,23 @@ def test_the_thesis_choice_the_sweep_found():
 
 def _design(option: int, battery: int):
     return design_from(MissionSpec.load("wall", {"design.option": option, "design.battery": battery}))
+
+
+# -- the 3D robot -----------------------------------------------------------------------------
+
+def test_the_3d_commands_do_what_the_readme_says():
+    """The 3D section's first two commands: the wall in a 3 m/s crosswind succeeds (rolling little
+    in flight, landing softly, as the prose says), and without roll control a 2 mm offset fails
+    on roll."""
+    block = claim(r"## The 3D robot[^\n]*\n\n```bash\n((?:python -m [^\n]*\n)+)```", README).group(1)
+    commands = [line.split() for line in block.splitlines()]
+    wind, no_roll = commands[0], commands[1]
+    assert wind[:4] == ["python", "-m", "rhex_mj.mission", "wall"] and "--model" in wind
+    m = claim(r"succeed with about (\d+)° of roll in flight and ([\d.]+) m/s at\s+touchdown")
+    summary, _, _ = run_mission("wall", {"robot.model": "3d", **overrides_in(" ".join(wind))})
+    assert summary["success"], summary["failure_reason"]
+    assert summary["max_abs_roll_in_flight_deg"] < float(m.group(1)) + 1.0
+    assert as_stated(summary["touchdown_speed_mps"], m.group(2))
+    claim(r"without roll control a 2 mm offset rolls past 15° at lift-off")
+    summary, _, _ = run_mission("wall", {"robot.model": "3d", **overrides_in(" ".join(no_roll))})
+    assert not summary["success"] and "roll" in summary["failure_reason"], summary["failure_reason"]
