@@ -6,8 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex_mj.control.attitude import (AttitudeController, Leg3D, SteeredGait, SteeringGains,
-                                      WaypointPilot)
+from rhex_mj.control.attitude import (KEEPER_GAINS, AttitudeController, AttitudeGains, Leg3D,
+                                      RollKeeper, SteeredGait, SteeringGains, WaypointPilot)
 from rhex_mj.control.gait import Gait
 from rhex_mj.hardware.design import selected_design
 from rhex_mj.hardware.design3d import build_model3d, forces_of
@@ -157,3 +157,33 @@ def test_allocate_turns_a_torque_into_vane_deflections_and_a_yaw_split():
     assert out.yaw_split == pytest.approx(0.01 / (built.yaw_pairs[0] * thrust))
     big = ctrl.allocate((5.0, 0.0, 0.0), thrust, Command3D())
     assert big.vanes[0] == pytest.approx(built.vanes.limit_rad)
+
+
+def test_roll_keeper_aloft_demands_the_pd_torque_and_follows_replaced_gains():
+    """In the air with thrust on, the roll torque demand is I (w^2 (e + k_i int e) - 2 zeta w
+    omega_x); gains replaced on a running keeper are used at its next event."""
+    model, built = build_model3d(selected_design(), RollDesign("vanes"), ROBOT_XML)
+    sim = Simulation3D(model, forces_of(model, built), start_dz_m=3.0, start_roll_deg=6.0)
+    sim.apply(Command3D(throttle=0.8))
+    sim.run(0.002)  # thrust on, clear of the ground
+    assert not sim.in_contact() and sim.forces.thrust_n > 0
+    keeper = RollKeeper(sim, built, line_at_liftoff=True)
+    keeper.update(sim, sim.step)
+    g, dt = keeper.gains, keeper.dt
+    e = keeper.targets_rad[0] - sim.roll
+    wa = g.attitude_radps
+    expected = keeper.inertia[0] * (wa * wa * (e + g.attitude_integral_per_s * e * dt)
+                                    - 2 * g.damping * wa * sim.body_rates()[0])
+    assert keeper.torque_demand[0] == pytest.approx(expected, rel=1e-12)
+    assert keeper.torque_demand[0] < 0  # rolled left side up: torque back down
+    stiff = AttitudeGains(attitude_radps=2 * KEEPER_GAINS.attitude_radps)
+    fresh = RollKeeper(sim, built, gains=stiff)
+    keeper = RollKeeper(sim, built)
+    keeper.update(sim, sim.step)
+    keeper.gains = stiff
+    keeper._int_att[0] = keeper._int_pos[1] = 0.0
+    keeper._vane_push, keeper._saturated, keeper._air_s = None, [0, 0], 0.0
+    keeper.update(sim, sim.step)
+    fresh.update(sim, sim.step)
+    assert keeper.torque_demand == fresh.torque_demand
+    assert keeper.torque_demand[0] != pytest.approx(expected, rel=0.1)
