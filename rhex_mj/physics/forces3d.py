@@ -271,58 +271,60 @@ class ForceModel3D(ForceModel):
             total = 0.0
             throttle, full = fm._thrust_inputs
             split, cmd, dfl, vane_force = fm._vane_inputs
-            for i, a, b, reaction, k_pair in (() if lone else thrusters):
-                u = throttle[i]
-                if u <= 0.0:
-                    continue
-                s = split[i]
-                if k_pair > 0.0 and s != 0.0:
-                    upper = u * (1.0 + s)
-                    upper = (1.0 if upper > 1.0 else upper) * 0.5 * full[i]
-                    lower = u * (1.0 - s)
-                    lower = (1.0 if lower > 1.0 else lower) * 0.5 * full[i]
-                    thrust = upper + lower
-                    spin = k_pair * (upper - lower)
-                else:
-                    thrust = (u if u < 1.0 else 1.0) * full[i]
-                    spin = 0.0
-                total += thrust
-                k = reaction * thrust + spin
-                zx, zy, zz = site_xmat[a + 2], site_xmat[a + 5], site_xmat[a + 8]
-                px, py, pz = site_xpos[b] - ox, site_xpos[b + 1] - oy, site_xpos[b + 2] - oz
-                f1, f2, f3 = thrust * zx, thrust * zy, thrust * zz
-                fx += f1
-                fy += f2
-                fz += f3
-                tx += py * f3 - pz * f2 + k * zx
-                ty += pz * f1 - px * f3 + k * zy
-                tz += px * f2 - py * f1 + k * zz
-            u = throttle[0] if lone else 0.0
-            if lone and not u <= 0.0:  # the loop's body, for thruster 0
-                s = split[0]
-                if lone_pair > 0.0 and s != 0.0:
-                    upper = u * (1.0 + s)
-                    upper = (1.0 if upper > 1.0 else upper) * 0.5 * full[0]
-                    lower = u * (1.0 - s)
-                    lower = (1.0 if lower > 1.0 else lower) * 0.5 * full[0]
-                    thrust = upper + lower
-                    spin = lone_pair * (upper - lower)
-                else:
-                    thrust = (u if u < 1.0 else 1.0) * full[0]
-                    spin = 0.0
-                total += thrust
-                k = lone_reaction * thrust + spin
-                zx, zy, zz = site_xmat[lone_a + 2], site_xmat[lone_a + 5], site_xmat[lone_a + 8]
-                px = site_xpos[lone_b] - ox
-                py = site_xpos[lone_b + 1] - oy
-                pz = site_xpos[lone_b + 2] - oz
-                f1, f2, f3 = thrust * zx, thrust * zy, thrust * zz
-                fx += f1
-                fy += f2
-                fz += f3
-                tx += py * f3 - pz * f2 + k * zx
-                ty += pz * f1 - px * f3 + k * zy
-                tz += px * f2 - py * f1 + k * zz
+            if lone:  # one thruster: the body of the loop below, without the loop
+                u = throttle[0]
+                if not u <= 0.0:  # the loop's test: no thrust at or below zero (NaN goes on)
+                    s = split[0]
+                    if lone_pair > 0.0 and s != 0.0:
+                        upper = u * (1.0 + s)
+                        upper = (1.0 if upper > 1.0 else upper) * 0.5 * full[0]
+                        lower = u * (1.0 - s)
+                        lower = (1.0 if lower > 1.0 else lower) * 0.5 * full[0]
+                        thrust = upper + lower
+                        spin = lone_pair * (upper - lower)
+                    else:
+                        thrust = (u if u < 1.0 else 1.0) * full[0]
+                        spin = 0.0
+                    total += thrust
+                    k = lone_reaction * thrust + spin
+                    zx, zy, zz = site_xmat[lone_a + 2], site_xmat[lone_a + 5], site_xmat[lone_a + 8]
+                    px = site_xpos[lone_b] - ox
+                    py = site_xpos[lone_b + 1] - oy
+                    pz = site_xpos[lone_b + 2] - oz
+                    f1, f2, f3 = thrust * zx, thrust * zy, thrust * zz
+                    fx += f1
+                    fy += f2
+                    fz += f3
+                    tx += py * f3 - pz * f2 + k * zx
+                    ty += pz * f1 - px * f3 + k * zy
+                    tz += px * f2 - py * f1 + k * zz
+            else:
+                for i, a, b, reaction, k_pair in thrusters:
+                    u = throttle[i]
+                    if u <= 0.0:
+                        continue
+                    s = split[i]
+                    if k_pair > 0.0 and s != 0.0:
+                        upper = u * (1.0 + s)
+                        upper = (1.0 if upper > 1.0 else upper) * 0.5 * full[i]
+                        lower = u * (1.0 - s)
+                        lower = (1.0 if lower > 1.0 else lower) * 0.5 * full[i]
+                        thrust = upper + lower
+                        spin = k_pair * (upper - lower)
+                    else:
+                        thrust = (u if u < 1.0 else 1.0) * full[i]
+                        spin = 0.0
+                    total += thrust
+                    k = reaction * thrust + spin
+                    zx, zy, zz = site_xmat[a + 2], site_xmat[a + 5], site_xmat[a + 8]
+                    px, py, pz = site_xpos[b] - ox, site_xpos[b + 1] - oy, site_xpos[b + 2] - oz
+                    f1, f2, f3 = thrust * zx, thrust * zy, thrust * zz
+                    fx += f1
+                    fy += f2
+                    fz += f3
+                    tx += py * f3 - pz * f2 + k * zx
+                    ty += pz * f1 - px * f3 + k * zy
+                    tz += px * f2 - py * f1 + k * zz
             fm.thrust_n = total
             if vanes is not None:
                 c = cmd[0]
