@@ -45,7 +45,7 @@ from optuna.trial import TrialState
 from tqdm import tqdm
 
 from rhex_mj.errors import RhexError, signals_held
-from rhex_mj.output import check_output_file, check_output_folder
+from rhex_mj.output import check_output_file
 from rhex_mj.studies.optimize.outcome import (Outcome, compare_fronts, constraint_labels, minimised,
                                               non_dominated, outcome)
 from rhex_mj.studies.optimize.report import write_report
@@ -266,12 +266,7 @@ def optimize(spec: StudySpec, out: Path, *, trials: int, workers: int | None = N
     out = Path(out)
     seed = spec.seed if seed is None else seed
     workers = workers or os.cpu_count() or 1
-    check_output_folder(out, "the results folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise RhexError(f"cannot write the results to {out}: {exc.strerror or exc}") from None
-    with FolderLock(out):
+    with FolderLock(out):  # makes the folder (checked) and locks it
         url = storage_url(out, storage)
         study = open_study(spec, url, seed)
         recover(study)

@@ -21,7 +21,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from rhex_mj.errors import RhexError
-from rhex_mj.output import check_output_folder, write_json
+from rhex_mj.output import write_json
 from rhex_mj.studies import figures
 from rhex_mj.studies.margins import with_derived
 from rhex_mj.studies.sweep.backends import run_dask, run_local
@@ -56,12 +56,7 @@ def sweep(spec: SweepSpec, out: Path, *, workers: int | None = None, resume: boo
         raise RhexError(f"{spec.path}: the sweep has no runs")
     resume = resume or retry_failed
     workers = workers or os.cpu_count() or 1
-    check_output_folder(out, "the results folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise RhexError(f"cannot write the results to {out}: {exc.strerror or exc}") from None
-    with FolderLock(out):
+    with FolderLock(out):  # makes the folder (checked) and locks it
         if table.exists() and table.stat().st_size > 0 and not resume:
             raise RhexError(f"{table} exists: add --resume to finish that sweep, or choose another --out")
         write_json(out / "sweep.json", {"sweep": str(spec.path.resolve()), "name": spec.name,

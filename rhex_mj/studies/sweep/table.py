@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from rhex_mj.errors import RhexError
-from rhex_mj.output import append_text, atomic_write_text, clean_json
+from rhex_mj.output import append_text, atomic_write_text, check_output_folder, clean_json
 
 TABLE_NAME = "runs.jsonl"
 LOCK_NAME = ".sweep.lock"
@@ -115,7 +115,11 @@ class FolderLock:
         return f"pid {info.get('pid')} on {info.get('host')}, since {since}"
 
     def acquire(self) -> "FolderLock":
+        """Make the results folder if need be (checked first: a file there, or no way to write,
+        is one line) and lock it."""
+        check_output_folder(self.folder, "the results folder")
         try:
+            self.folder.mkdir(parents=True, exist_ok=True)
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
         except OSError as exc:
             raise RhexError(f"cannot write the results to {self.folder}: {exc.strerror or exc}") from None
