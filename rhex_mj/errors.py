@@ -15,7 +15,9 @@ import os
 import signal
 import sys
 import threading
+import tomllib
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import mujoco
 
@@ -131,6 +133,21 @@ def run_cli(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | N
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 128 + int(signal.SIGPIPE)
+
+
+def read_toml(path: Path, what: str, label: str | None = None) -> dict:
+    """The table of the TOML file ``path`` (a ``what``: "sweep file", "study file" ...), or one
+    line naming the file (``label``: how to name it, default the path) and what is wrong with it:
+    missing, not TOML (with the parser's line and column), unreadable."""
+    name = label or str(path)
+    if not Path(path).is_file():
+        raise RhexError(f"{name}: no such {what}")
+    try:
+        return tomllib.loads(Path(path).read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise RhexError(f"{name}: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RhexError(f"{name}: cannot read it ({exc})") from None
 
 
 def _parse(text: str, convert, noun: str):

@@ -34,7 +34,6 @@ import difflib
 import hashlib
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -42,7 +41,7 @@ from typing import Any
 from optuna.distributions import (BaseDistribution, CategoricalDistribution, FloatDistribution,
                                   IntDistribution)
 
-from rhex_mj.errors import RhexError
+from rhex_mj.errors import RhexError, read_toml
 from rhex_mj.hardware.design import selected_design
 from rhex_mj.missions import registry
 from rhex_mj.missions.spec import Check, MissionSpec
@@ -264,14 +263,7 @@ def load_study(path: str | Path, *, check_fields: bool = True) -> StudySpec:
 
     ``check_fields`` (the default) runs each mission for 10 ms to learn the fields it reports."""
     path = Path(path)
-    if not path.is_file():
-        raise RhexError(f"{path}: no such study file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise RhexError(f"{path}: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RhexError(f"{path}: cannot read it ({exc})") from None
+    data = read_toml(path, "study file")
     _unknown_keys(path, data)
     head = data.get("study", {})
     name = head.get("name", path.stem)

@@ -15,13 +15,12 @@ from __future__ import annotations
 import difflib
 import math
 import os
-import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from rhex_mj.errors import RhexError
+from rhex_mj.errors import RhexError, read_toml
 from rhex_mj.missions.spec import Check, MissionSpec, declared_keys, mission_names
 from rhex_mj.physics.disturbances import DISTURBANCE_KEYS, DisturbanceRanges
 from rhex_mj.studies.margins import parse_margin
@@ -342,14 +341,7 @@ def check_variable_names(spec: SweepSpec) -> None:
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and check a sweep file; any mistake is one line naming the file and the key."""
     path = Path(path)
-    if not path.is_file():
-        raise RhexError(f"{path}: no such sweep file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise RhexError(f"{path}: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RhexError(f"{path}: cannot read it ({exc})") from None
+    data = read_toml(path, "sweep file")
     unknown = set(data) - set(SECTIONS)
     if unknown:
         raise _err(path, f"[{sorted(unknown)[0]}]", "is not a sweep section"
