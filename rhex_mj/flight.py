@@ -59,8 +59,9 @@ def outcome(s: dict) -> str:
 
 def report_lines(s: dict) -> list[str]:
     """The summary as the command prints it."""
-    yaw = f"{s['t_yaw45_s']:.3f} s" if s["t_yaw45_s"] is not None else "never"
-    pitch = f"{s['t_pitch90_s']:.2f} s" if s["t_pitch90_s"] is not None else "never"
+    yaw = f"yaw 45 deg at {s['t_yaw45_s']:.3f} s" if s["t_yaw45_s"] is not None else "never yaws 45 deg"
+    pitch = (f"pitch 90 deg at {s['t_pitch90_s']:.2f} s" if s["t_pitch90_s"] is not None
+             else "never pitches 90 deg")
     analytic = (f" (m z'' = T - m g - k z'|z'|: {s['z_end_analytic_m']:+.2f} m)"
                 if s["vertical_only"] else "")
     yaw_analytic = ("-" if s["t_yaw45_analytic_s"] is None
@@ -70,8 +71,8 @@ def report_lines(s: dict) -> list[str]:
             f"{s['trim_hip_angle_deg']:.1f} deg",
             f"  after {s['seconds']:g} s: z {s['z_end_m']:+.2f} m{analytic}, "
             f"vz {s['vz_end_mps']:+.2f} m/s, {outcome(s)}",
-            f"  yaw 45 deg at {yaw} (analytic {yaw_analytic}), max |yaw| "
-            f"{s['max_abs_yaw_deg']:.1f} deg; pitch 90 deg at {pitch}, max |pitch| "
+            f"  {yaw} (analytic {yaw_analytic}), max |yaw| "
+            f"{s['max_abs_yaw_deg']:.1f} deg; {pitch}, max |pitch| "
             f"{s['max_abs_pitch_deg']:.1f} deg"] + (
         [f"  3D: max |roll| {s['max_abs_roll_deg']:.1f} deg, y drift {s['final_y_m']:+.3f} m"]
         if s.get("model") == "3d" else [])
