@@ -39,7 +39,7 @@ from rhex_mj.hardware.charge import Charge, HipMeter, pack_energy_j
 from rhex_mj.hardware.fit import design_fit
 from rhex_mj.missions import hybrid
 from rhex_mj.missions.course import terrain
-from rhex_mj.missions.course.planner import SensingPlanner
+from rhex_mj.missions.course.planner import PilotChain, SensingPlanner
 from rhex_mj.missions.course.sensing import SensorRig
 from rhex_mj.missions.course.terrain import Course, CourseObstacle
 from rhex_mj.missions.ground import gait_from
@@ -123,7 +123,7 @@ def flight_plan(course: Course, flight: Flight, spec: MissionSpec, reach_m: floa
 
 # -- the controllers ---------------------------------------------------------------------------
 
-class FlightSequence:
+class FlightSequence(PilotChain):
     """One ``Pilot`` per planned flight, run one after the other: the next one starts (walking
     to its take-off point) once the present one has landed and walked on
     ``HANDOVER_PAST_LANDING_M``. With no flight, the gait alone walks the course."""
@@ -136,22 +136,6 @@ class FlightSequence:
     @property
     def pilot(self) -> Pilot | None:
         return self.pilots[self.index] if self.pilots else None
-
-    @property
-    def phase(self) -> Phase:
-        return self.pilot.phase if self.pilots else Phase.WALK
-
-    @property
-    def throttle(self) -> float:
-        return self.pilot.throttle if self.pilots else 0.0
-
-    @property
-    def flying(self) -> bool:
-        return not self.phase.on_ground
-
-    @property
-    def planned(self) -> int:
-        return len(self.pilots)
 
     def start(self, sim) -> None:
         (self.pilot or self.gait).start(sim)

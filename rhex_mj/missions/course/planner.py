@@ -219,7 +219,36 @@ def describe(det: sensing.Detection, level: float, tmap: sensing.TerrainMap) -> 
     return f"{what} {size} {det.distance_m:.1f} m ahead"
 
 
-class SensingPlanner:
+class PilotChain:
+    """What the course's watch and judge read of a controller that runs one ``Pilot`` per flight
+    (``pilots``; ``pilot`` is the one flying now or next): its phase, throttle, whether it flies,
+    how many flights it has planned. ``FlightSequence`` (told the course) and ``SensingPlanner``
+    (finding it out) share these."""
+
+    pilots: list[Pilot]
+
+    @property
+    def pilot(self) -> Pilot | None:
+        raise NotImplementedError
+
+    @property
+    def phase(self) -> Phase:
+        return self.pilot.phase if self.pilots else Phase.WALK
+
+    @property
+    def throttle(self) -> float:
+        return self.pilot.throttle if self.pilots else 0.0
+
+    @property
+    def flying(self) -> bool:
+        return not self.phase.on_ground
+
+    @property
+    def planned(self) -> int:
+        return len(self.pilots)
+
+
+class SensingPlanner(PilotChain):
     """The ``auto`` or ``fly`` planner as a controller (module doc). Offers what the course's
     watch and judge read of a planner: ``pilot``, ``pilots``, ``phase``, ``throttle``,
     ``flying``, ``planned``; and ``decisions``."""
@@ -242,22 +271,6 @@ class SensingPlanner:
     @property
     def pilot(self) -> Pilot | None:
         return self.pilots[-1] if self.pilots else None
-
-    @property
-    def phase(self) -> Phase:
-        return self.pilot.phase if self.pilots else Phase.WALK
-
-    @property
-    def throttle(self) -> float:
-        return self.pilot.throttle if self.pilots else 0.0
-
-    @property
-    def flying(self) -> bool:
-        return not self.phase.on_ground
-
-    @property
-    def planned(self) -> int:
-        return len(self.pilots)
 
     # -- controller protocol ----------------------------------------------------------------
     def start(self, sim) -> None:
