@@ -32,7 +32,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 from rhex_mj.control.attitude import RollKeeper, SteeredGait
 from rhex_mj.control.pilot import Airframe, FlightPlan, Gains, Pilot
@@ -48,7 +47,8 @@ from rhex_mj.missions.obstacles import Obstacle, Watch, box_extent, obstacle_of,
 from rhex_mj.missions.spec import MissionSpec, as_spec
 from rhex_mj.physics.aero import PlanarWindForces, Wind
 from rhex_mj.physics.forces import ForceModel
-from rhex_mj.physics.model import cached_model, compile_spec, included_files, robot_mass
+from rhex_mj.physics.model import (cached_model, compile_spec, included_files, robot_mass,
+                                   standing_mass_matrix)
 from rhex_mj.physics.sim import Simulation
 from rhex_mj.physics.model3d import RobotIndex3D
 from rhex_mj.physics.sim3d import Simulation3D
@@ -201,13 +201,7 @@ def airframe3d(spec, design: design_mod.Design, obstacle: Obstacle, model3d,
     slider and the centre-of-mass error included) and full thrust."""
     planar = compiled_world(as_spec(spec).mission.world, design, obstacle)
     air = Airframe.of(planar, ForceModel(planar, design_mod.thrusters_of(design)))
-    d = mujoco.MjData(model3d)
-    key = mujoco.mj_name2id(model3d, mujoco.mjtObj.mjOBJ_KEY, "stand")
-    if key >= 0:
-        mujoco.mj_resetDataKeyframe(model3d, d, key)
-    mujoco.mj_forward(model3d, d)
-    full = np.zeros((model3d.nv, model3d.nv))
-    mujoco.mj_fullM(model3d, d, full)
+    d, full = standing_mass_matrix(model3d)
     index = RobotIndex3D.of(model3d)
     return dataclasses.replace(air, mass_kg=robot_mass(model3d, index),
                                pitch_inertia=float(full[index.dof_pitch, index.dof_pitch]),

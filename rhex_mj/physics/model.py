@@ -198,3 +198,17 @@ def robot_mass(m: mujoco.MjModel, index: RobotIndex | None = None) -> float:
     """Total mass of the robot (the torso's subtree), kg."""
     index = index or RobotIndex.of(m)
     return float(m.body_subtreemass[index.torso])
+
+
+def standing_mass_matrix(model: mujoco.MjModel) -> tuple[mujoco.MjData, np.ndarray]:
+    """The robot posed at its ``stand`` keyframe (or the model's default pose if it has none),
+    forward-computed, and its full joint-space mass matrix there: what the pilot's airframe
+    reads its inertias from, for the planar and the 3D model alike."""
+    data = mujoco.MjData(model)
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "stand")
+    if key >= 0:
+        mujoco.mj_resetDataKeyframe(model, data, key)
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    return data, full

@@ -16,7 +16,7 @@ import numpy as np
 
 from rhex_mj.control.gait import TWO_PI
 from rhex_mj.physics.forces import GRAVITY_MPS2, ForceModel
-from rhex_mj.physics.model import RobotIndex
+from rhex_mj.physics.model import RobotIndex, standing_mass_matrix
 
 
 @dataclass(frozen=True)
@@ -71,13 +71,7 @@ class Airframe:
     @classmethod
     def of(cls, model: mujoco.MjModel, forces: ForceModel) -> "Airframe":
         idx = RobotIndex.of(model)
-        d = mujoco.MjData(model)
-        key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "stand")
-        if key >= 0:
-            mujoco.mj_resetDataKeyframe(model, d, key)
-        mujoco.mj_forward(model, d)
-        full = np.zeros((model.nv, model.nv))
-        mujoco.mj_fullM(model, d, full)
+        d, full = standing_mass_matrix(model)
         torso_pos = d.xpos[idx.torso].copy()
         mass = float(model.body_subtreemass[idx.torso])
         # CoM x in the torso frame (the keyframe's torso is level): fixed parts + legs(angles)
