@@ -55,6 +55,12 @@ CHANGED_ON_PURPOSE: dict[str, str] = {
     "final_y_m": "issue 11: new, lateral position at the end (0 in planar)",
     "max_lateral_m": "issue 11: new, largest |y| (0 in planar)",
     "heading_error_deg": "issue 11: new, final yaw less the start's (planar: its yaw hinge's)",
+    # issue 12: the battery pays for walking in the pond and wall too (hardware.charge.HipMeter,
+    # as in the course); the flight is bit for bit the same, only the charge's account moves
+    "battery_used_fraction": "issue 12: the fans' share plus the hips' energy / the packs' energy",
+    "battery_left": "issue 12: 1 - battery_used_fraction, the hips' draw included",
+    "battery_used": "issue 12: the log's charge used, the hips' draw included",
+    "walking_energy_j": "issue 12: new, the hip motors' electrical energy (pond and wall)",
 }
 """Field -> why it may differ from the recording (the issue that changed it)."""
 

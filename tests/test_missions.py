@@ -58,20 +58,66 @@ def test_pond_is_crossed_dry_and_the_robot_walks_on(pond):
     assert 0 < summary["battery_used_fraction"] < 0.5
 
 
-def test_pond_flight_follows_its_plan_and_the_battery_pays_for_it(pond):
+def _pack_energy_j(design) -> float:
+    """The packs' usable energy from the catalog's figures: packs x mAh x 3.6 (C per mAh) x V
+    x the 80 % eq. 52 leaves usable (thesis §3.4.1)."""
+    from rhex_mj.hardware.parts import resolve
+
+    pack = resolve(design).battery
+    return design.batteries * pack.capacity_mah * 3.6 * pack.voltage_v * 0.8
+
+
+@pytest.mark.parametrize("name", ["pond", "wall"])
+def test_the_charge_pays_for_the_fans_and_the_hips(pond, wall, name):
+    """The charge used is the fans' current integrated over the log (I ~ u^1.5 at the log's
+    100 Hz throttle, over the full-throttle endurance) plus the hip motors' electrical energy
+    over the packs' usable energy (capacity x voltage x 80 %, from the catalog): one pack pays
+    for flying and walking, as in the course mission (issue 12)."""
+    summary, log, sim = {"pond": pond, "wall": wall}[name]
+    ms = sim.mission
+    charge = ms.pilot.battery
+    u, t = log["throttle"], log["t"]
+    fans = float((u[:-1] ** 1.5 * np.diff(t)).sum()) / ms.endurance_s
+    hips = summary["walking_energy_j"] / _pack_energy_j(ms.design)
+    assert summary["walking_energy_j"] > 0  # the legs trim, walk and stand up on every mission
+    assert summary["battery_used_fraction"] == pytest.approx(fans + hips, rel=1e-6)
+    assert float(log["battery_used"][-1]) == pytest.approx(charge.used, rel=1e-3)
+    if name == "pond":  # it walks to its take-off point and on from its landing
+        assert hips > 1e-3 * fans
+
+
+def test_the_pond_meters_its_hips_torque_times_speed():
+    """The mission's hip meter against the hips' power summed at every 1 ms step from MuJoCo's
+    actuator torques and joint speeds (P = sum of positive tau omega / 0.5, the drive's
+    efficiency): within 1 % over the first 3 s of the pond's walk, and the walk's cost of
+    transport E / (m g d) is that of a legged robot of this size (about 1-3; RHex ~2.5)."""
+    sim = build(MissionSpec.load("pond"))
+    meter = sim.mission.meter
+    dof = sim.index.hip_dof
+    exact = 0.0
+    for _ in range(3000):
+        sim.advance(1)
+        tau, omega = sim.data.qfrc_actuator[dof], sim.data.qvel[dof]
+        exact += float(np.clip(tau * omega, 0.0, None).sum()) / 0.5 * sim.dt
+    assert meter.energy_j == pytest.approx(exact, rel=0.01)
+    assert sim.mission.pilot.battery.used == pytest.approx(
+        sim.mission.spec.battery.used_fraction + meter.energy_j / _pack_energy_j(sim.mission.design),
+        rel=1e-9)  # nothing flew yet: the hips alone
+    distance = sim.body_x() - sim.mission.spec.start.x_m
+    cot = meter.energy_j / (sim.mission.mass_kg * 9.81 * distance)
+    assert 0.3 < cot < 5.0, cot
+
+
+def test_pond_flight_follows_its_plan(pond):
     """The flight does what its plan says (peak at the cruise height, touchdown at the hover
-    point); the thrust is throttle x full thrust (T = u T_max) at every sample, and the charge
-    used is the integral of the current the throttle draws (I ~ u^1.5, from the log's 100 Hz
-    throttle, not from the pilot's own account)."""
+    point); the thrust is throttle x full thrust (T = u T_max) at every sample."""
     summary, log, sim = pond
     ms = sim.mission
-    plan, air, charge = ms.pilot.plan, ms.airframe, ms.pilot.battery
+    plan, air = ms.pilot.plan, ms.airframe
     assert summary["max_height_m"] == pytest.approx(plan.cruise_z_m, abs=0.1)
     assert abs(summary["touchdown_x_m"] - plan.descent_x_m) < ms.spec.pilot.hover_tolerance_m
-    u, t = log["throttle"], log["t"]
+    u = log["throttle"]
     np.testing.assert_allclose(log["thrust_n"], u * air.max_thrust_n, rtol=1e-12, atol=1e-12)
-    used = float((u[:-1] ** charge.exponent * np.diff(t)).sum()) / charge.endurance_s
-    assert summary["battery_used_fraction"] == pytest.approx(used, rel=1e-6)
     air_ = _airborne(log, summary)
     assert np.abs(log["pitch_target_deg"][air_]).max() <= ms.spec.pilot.max_pitch_deg + 1e-9
 

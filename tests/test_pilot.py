@@ -300,3 +300,31 @@ def test_preflight_estimate_integrates_the_descent_as_flown(robot):
     (_, _), (_, _), (t_sink, u), _ = preflight.flight_segments(air, gains, plan)
     assert t_sink == pytest.approx(2.0 / 0.25, abs=0.011)  # in 10 ms slices
     assert u == pytest.approx(air.weight_n / air.max_thrust_n)
+
+
+def test_the_pilot_walks_with_the_gait_it_is_given():
+    """``Pilot(walk=...)``: the gait it drives on the ground is the one passed (the 3D missions
+    pass a steered one), not one of its own; without it, a ``Gait`` of ``clock``. A slower clock
+    given as ``walk`` walks the pond's approach slower than the mission's own gait does."""
+    from rhex_mj.control.gait import Gait
+
+    def walked(walk):
+        sim = build_mission("pond")
+        ms = sim.mission
+        pilot = Pilot(ms.pilot.plan, ms.pilot.gains, ms.airframe, Charge(67.0),
+                      ms.pilot.clock, walk=walk)
+        sim.controllers = [pilot]
+        sim.reset()
+        pilot.start(sim)
+        sim.advance(3000)
+        return sim.body_x() - sim.log()["x"][0], pilot
+
+    clock = build_mission("pond").mission.pilot.clock
+    given = Gait(BuehlerClock(period_s=2 * clock.period_s, duty_factor=clock.duty_factor,
+                              sweep_rad=clock.sweep_rad))
+    slow, pilot = walked(given)
+    assert given.active and pilot.phase is Phase.WALK  # it is the gait that runs
+    own, _ = walked(None)
+    # each stride moves the body about one sweep of the stance legs: half the stride rate,
+    # about half the distance
+    assert 0.35 * own < slow < 0.7 * own, (slow, own)

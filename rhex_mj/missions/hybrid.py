@@ -7,8 +7,10 @@ parses them once into typed sections and this module turns those into the object
 - the design (``[design]``, absent keys from the design table's selection) and whether the design
   table's fit rules allow it (``hardware.fit.design_fit``: a mission still flies a design that
   does not fit, and says so),
-- the battery (``[battery]``), the pilot's gains and route (``[pilot]``, mapped onto the pilot's
-  typed ``Gains`` and ``FlightPlan``), and the obstacle's watch.
+- the battery (``[battery]``: one charge that pays for the fans, through the pilot, and for the
+  hips' walking, through ``hardware.charge.HipMeter``, as in the course mission: issue 12), the
+  pilot's gains and route (``[pilot]``, mapped onto the pilot's typed ``Gains`` and
+  ``FlightPlan``), and the obstacle's watch.
 
 ``robot.model = "3d"`` flies the same mission on the free-joint robot (``hardware.design3d``:
 the design with its ``design.roll_control`` actuator and ``design.com_offset_y_m``): the same
@@ -37,7 +39,7 @@ from rhex_mj.control.attitude import RollKeeper, SteeredGait
 from rhex_mj.control.pilot import Airframe, FlightPlan, Gains, Pilot
 from rhex_mj.hardware import design as design_mod
 from rhex_mj.hardware import endurance
-from rhex_mj.hardware.charge import Charge, current_share
+from rhex_mj.hardware.charge import Charge, HipMeter, current_share, pack_energy_j
 from rhex_mj.hardware.design3d import build3d, forces_of
 from rhex_mj.hardware.fit import design_fit
 from rhex_mj.hardware.roll import RollDesign
@@ -54,7 +56,8 @@ from rhex_mj.physics.model3d import RobotIndex3D
 from rhex_mj.physics.sim3d import Simulation3D
 
 __all__ = ["Mission", "build", "run", "judge", "design_from", "endurance_of", "gains_from",
-           "plan_from", "time_cap_s", "compiled_world", "box_extent", "robot_reach", "obstacle_of"]
+           "plan_from", "time_cap_s", "compiled_world", "box_extent", "robot_reach", "obstacle_of",
+           "summary_of"]
 
 CHUNK_S = 0.1
 """The run loop looks at the mission's progress this often (simulated time; results do not
@@ -149,6 +152,7 @@ class Mission:
     time_cap_s: float = math.inf
     time_cap_source: str = ""
     extras: dict = field(default_factory=dict)
+    meter: HipMeter | None = None  # the hips' draw on the pilot's charge (walking)
 
     @property
     def monitor(self) -> Watch:
@@ -230,13 +234,16 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
             forces = PlanarWindForces(model, design_mod.thrusters_of(design), wind=wind)
         air = Airframe.of(model, forces)
     endurance_s, source = endurance_of(spec, design)
-    battery = Charge(endurance_s, used=spec.battery.used_fraction)
+    # one pack pays for the fans (the pilot's draws) and for the hips (``HipMeter``: walking)
+    battery = Charge(endurance_s, used=spec.battery.used_fraction,
+                     usable_energy_j=pack_energy_j(design))
+    meter = HipMeter(battery)
     plan = plan_from(spec, obstacle, air)
     gait = gait_from(spec)
     gains = gains_from(spec)
     if three_d:  # the landing pose stands on two or three legs: ramp the thrust down briskly
         gains = dataclasses.replace(gains, land_ramp_s=spec.pilot.land_ramp_3d_s)
-    pilot = Pilot(plan, gains, air, battery, gait.clock, ramp_s=gait.ramp_s)
+    pilot: Pilot | None = None  # made once the start pose is known (the 3D walk's line)
     columns = [
         ("phase", lambda: float(pilot.phase)),  # Phase is an IntEnum: the index into PHASES
         ("throttle", lambda: pilot.throttle),
@@ -250,20 +257,20 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     else:
         sim = Simulation(model, forces, log_hz=log_hz, extra_columns=columns, **start)
     watch = obstacle.watch(model, sim.index, spec)
-    sim.controllers = [pilot, watch]
-    keeper = None
+    walk = keeper = None
     if three_d:
         line_y, heading = float(sim.body_pos()[1]), sim.yaw
         keeper = RollKeeper(sim, built, line_y_m=line_y, heading=heading)
-        sim.controllers = [pilot, keeper, watch]
         # on the ground the pilot drives a gait itself: the steered one (RHex's left/right
         # sweep difference) keeps its heading and line; it has Gait's interface
-        pilot._walk = SteeredGait(gait.clock, line_y_m=line_y, heading=heading,
-                                  ramp_s=gait.ramp_s)
+        walk = SteeredGait(gait.clock, line_y_m=line_y, heading=heading, ramp_s=gait.ramp_s)
+    pilot = Pilot(plan, gains, air, battery, gait.clock, ramp_s=gait.ramp_s, walk=walk)
+    sim.controllers = [pilot, *([keeper] if keeper else []), meter, watch]
     pilot.start(sim)
+    meter.start(sim)
     watch.start(sim)
     ms = Mission(spec, spec.kind, obstacle, design, fits, tuple(reasons), air, pilot, watch,
-                 endurance_s, source, robot_mass(model, sim.index))
+                 endurance_s, source, robot_mass(model, sim.index), meter=meter)
     ms.extras["model"] = spec.robot.model
     if keeper is not None:
         ms.extras["roll_keeper"] = keeper
@@ -335,7 +342,7 @@ def run(spec, *, seconds: float | None = None, progress: bool = False, on_sample
         on_sample(sim)
     log = sim.log()
     wall = time.perf_counter() - t0
-    summary = judge_mod.summary_of(ms, sim, log)
+    summary = summary_of(ms, sim, log)
     by_watch = watching.end_s is not None and round(watching.end_s / sim.dt) <= total
     summary["ended_because"] = ({"done": "job done", "failure": "failure certain"}[watching.why]
                                 if by_watch else "time cap")
@@ -347,5 +354,17 @@ def run(spec, *, seconds: float | None = None, progress: bool = False, on_sample
 def judge(spec, sim: Simulation, log) -> dict:
     """The summary of a flown mission (``missions.judge.summary_of``); ``spec`` is not read
     again: the simulation's mission holds it."""
-    return judge_mod.summary_of(sim.mission, sim, log)
+    return summary_of(sim.mission, sim, log)
+
+
+def summary_of(ms: Mission, sim: Simulation, log) -> dict:
+    """``missions.judge.summary_of`` with the hips' share of the charge beside the total:
+    ``walking_energy_j``, the electrical energy the hip motors drew (``HipMeter``), which
+    ``battery_used_fraction`` includes as walking_energy_j / the packs' usable energy."""
+    out = {}
+    for key, value in judge_mod.summary_of(ms, sim, log).items():
+        out[key] = value
+        if key == "battery_used_fraction":
+            out["walking_energy_j"] = ms.meter.energy_j if ms.meter is not None else None
+    return out
 

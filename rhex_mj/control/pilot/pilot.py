@@ -61,7 +61,7 @@ MIN_TILT_COS = 0.5
 
 
 class Pilot:
-    """The mission's controller: phases, thrust, pitch, legs and battery (see the module doc).
+    """The mission's controller (module doc); ``walk``, its ground gait, defaults to Gait(clock).
 
     What a mission reads back: ``phase`` (a ``Phase``), ``refusal`` and ``failure`` (sentences or
     None), ``touchdown`` and ``collision`` (dicts of the control event that saw them, or None),
@@ -69,7 +69,7 @@ class Pilot:
     flight's figures ``max_leg_speed``, ``flywheel_speed``, ``momentum``, ``trim_residual_m``."""
 
     def __init__(self, plan: FlightPlan, gains: Gains, airframe: Airframe, battery: Charge,
-                 clock: BuehlerClock, ramp_s: float = 0.3):
+                 clock: BuehlerClock, ramp_s: float = 0.3, walk: Gait | None = None):
         if plan.takeoff not in TAKEOFFS:
             raise RhexError(f"pilot.takeoff must be one of {', '.join(TAKEOFFS)}, got {plan.takeoff!r}")
         self.plan, self.gains, self.air, self.battery, self.clock = plan, gains, airframe, battery, clock
@@ -103,7 +103,7 @@ class Pilot:
         self._next = 0
         self._out = Command()  # this event's command, being filled
         # the legs
-        self._walk = Gait(clock, ramp_s=ramp_s)
+        self._walk = walk if walk is not None else Gait(clock, ramp_s=ramp_s)  # or a steered one
         self._gait: Gait | None = None  # the gait while it drives the legs
         self._legs: Glide | FlightLegs | None = None
         self._paired_up = False  # landing: the wheel pair's raised leg has joined its partner
