@@ -36,11 +36,13 @@ def build_parser() -> ArgumentParser:
                     " Saving the XML (or a file it includes, a mesh, the mission's TOML)"
                     " reloads it and restarts from the keyframe; a broken edit prints the"
                     " error and keeps the last good model.",
-        epilog=f"keys (both viewers; also buttons in the web viewer's 'RHex live' window):\n"
+        epilog=f"keys (both viewers, either --model; also buttons in the web viewer's 'RHex live'"
+               f" window):\n"
                f"{keys}\n"
                "Studio's own pause, reset, reload and step buttons work too; in the web viewer"
                " Esc frees the camera (orbit with the mouse), [ and ] step through the model's"
-               " cameras (the robot's 'side' camera follows it).\n"
+               " cameras (the robot's 'side' camera follows it; on the 3D robot 'behind' shows"
+               " its roll, and the status shows y, roll and yaw).\n"
                "Without a DISPLAY the web viewer is used: open the printed URL on this machine"
                " (or tunnel it: ssh -L PORT:127.0.0.1:PORT).",
         formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -22,6 +22,15 @@ _GLFW_KEYS = {32: "pause", 259: "reset", 55: "thrust", 56: "phase", 57: "reload"
 """GLFW key codes of the keys in ``KEYS``: Space, Backspace, 7, 8, 9."""
 
 
+def press_key(session: Session, keycode: int) -> bool:
+    """A GLFW key code from the viewer's key callback, passed on to the session if it is one of
+    ``KEYS`` (MuJoCo's viewer handles the others itself); True if it was."""
+    action = _GLFW_KEYS.get(keycode)
+    if action is not None:
+        session.press(action)
+    return action is not None
+
+
 def run_desktop(session: Session, seconds: float | None) -> None:
     """MuJoCo's passive viewer on a display copy of the model, reopened when the files change.
 
@@ -31,9 +40,6 @@ def run_desktop(session: Session, seconds: float | None) -> None:
     keys: queue.SimpleQueue[int] = queue.SimpleQueue()  # the callback runs on the viewer thread
     end = None if seconds is None else time.monotonic() + seconds
     sig = int(mujoco.mjtState.mjSTATE_INTEGRATION)
-    actions = {"pause": session.toggle_pause, "reset": session.reset,
-               "thrust": session.cycle_thrust, "phase": session.next_phase,
-               "reload": session.reload_now}
     camera = None
     while end is None or time.monotonic() < end:
         shown = session.file_reloads
@@ -51,9 +57,7 @@ def run_desktop(session: Session, seconds: float | None) -> None:
             while viewer.is_running() and (end is None or time.monotonic() < end):
                 t0 = time.monotonic()
                 while not keys.empty():
-                    action = _GLFW_KEYS.get(keys.get())
-                    if action:
-                        actions[action]()
+                    press_key(session, keys.get())
                 session.poll_files()
                 if session.file_reloads != shown:
                     break  # the model changed: reopen on the new one

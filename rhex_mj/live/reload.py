@@ -228,6 +228,7 @@ class Reloader:
             self.sim: Simulation = source.build(log_hz=log_hz)
         except ModelError as exc:
             raise ModelError(describe(exc, self._watch)) from None
+        self._spare = self._spare_build()
         self.generation = 1
         self._scan_files()
 
@@ -271,6 +272,7 @@ class Reloader:
             self.on_message(f"{reason}: {self.error} -- keeping the last good model")
             return False
         self.sim = sim
+        self._spare = self._spare_build()
         self.generation += 1
         was_broken, self.error = self.error is not None, None
         self._scan_files()
@@ -278,10 +280,26 @@ class Reloader:
         self.on_message(f"{reason}: reloaded {self.source.label}{fixed}, restarted from the keyframe")
         return True
 
+    def _spare_build(self) -> Simulation | None:
+        """A second simulation from the same files, never stepped: what a reset starts while
+        the files are broken (a built simulation's controllers keep state a ``start`` does not
+        clear: the pilot's phase and charge, the 3D roll keeper's line and integrals). None if
+        this build failed (the files changed in between)."""
+        try:
+            return self.source.build(log_hz=self.log_hz)
+        except Exception:  # noqa: BLE001 - the reset falls back to the running model
+            return None
+
     def restart(self) -> None:
-        """Back to the start: rebuilt from the files, or, while they are broken, the last good
+        """Back to the start: rebuilt from the files, or, while they are broken, the spare
+        built with the last good model (every controller new); once that is used, the last good
         model reset to its keyframe with its controllers started again."""
         if self.rebuild("reset"):
+            return
+        if self._spare is not None:
+            self.sim, self._spare = self._spare, None
+            self.generation += 1
+            self.on_message("reset: the last good model, built afresh from its keyframe")
             return
         sim = self.sim
         sim.reset()
@@ -289,7 +307,8 @@ class Reloader:
             start = getattr(c, "start", None)
             if callable(start):
                 start(sim)
-        self.on_message("reset: the last good model, from its keyframe")
+        self.on_message("reset: the last good model, from its keyframe (controllers restarted,"
+                        " not rebuilt: save a good file to start afresh)")
 
 
 def _short(path: Path) -> str:

@@ -8,8 +8,8 @@ rebuilds the simulation within about a second and restarts it from the keyframe
 keeps running.
 
 This module is what both front ends draw, testable without either: pause, reset, the thrust
-override, phase stepping, the status lines, the thrust arrows, the camera that follows the
-robot. The front ends are ``rhex_mj.live.web`` (MuJoCo Studio in a browser, loopback only) and
+override, phase stepping (``Session.press``: every key), the status lines (with y, roll and yaw
+on the 3D robot), the thrust arrows, the camera that follows the robot. The front ends are ``rhex_mj.live.web`` (MuJoCo Studio in a browser, loopback only) and
 ``rhex_mj.live.desktop`` (MuJoCo's desktop viewer, where there is a display).
 """
 
@@ -34,7 +34,12 @@ KEYS = (
     ("8", "next phase (asks each controller that has next_phase())"),
     ("9", "reload the files now"),
 )
-"""The same keys in both viewers (7-9 are free in MuJoCo's desktop viewer and in Studio)."""
+"""The same keys in both viewers (7-9 are free in MuJoCo's desktop viewer and in Studio), on
+either robot model (``--model planar`` or ``3d``)."""
+
+ACTIONS = ("pause", "reset", "thrust", "phase", "reload", "step")
+"""What a key or button asks of a ``Session`` (``Session.press``): the five keys, and Studio's
+single step."""
 
 THRUST_MODES = ("pilot", "off", "full")
 SIDE_CAMERA = "side"  # rhex.xml's camera that follows the robot's centre of mass
@@ -159,6 +164,15 @@ class Session:
         """One frame (1/60 s) forward, paused or not."""
         self._advance(max(1, round(1 / 60 / self.sim.dt)))
 
+    def press(self, action: str) -> None:
+        """Do what a key or button asks (one of ``ACTIONS``): the one place both front ends
+        send their keys to, so the desktop, the web viewer and the tests act alike."""
+        if action not in ACTIONS:
+            raise ValueError(f"unknown viewer action {action!r} (one of {', '.join(ACTIONS)})")
+        {"pause": self.toggle_pause, "reset": self.reset, "thrust": self.cycle_thrust,
+         "phase": self.next_phase, "reload": self.reload_now,
+         "step": self.single_step}[action]()
+
     # -- stepping ----------------------------------------------------------------------------
     def _advance(self, n: int) -> None:
         try:
@@ -185,9 +199,13 @@ class Session:
         sim, r = self.sim, self.reloader
         pos = sim.body_pos()
         f = sim.forces
-        lines = [f"{r.source.label}  (model #{r.generation})",
-                 f"t {sim.time:6.2f} s   x {pos[0]:+.2f} m   z {pos[2]:.2f} m   "
-                 f"pitch {np.degrees(sim.pitch):+.0f} deg",
+        where = (f"t {sim.time:6.2f} s   x {pos[0]:+.2f} m   z {pos[2]:.2f} m   "
+                 f"pitch {np.degrees(sim.pitch):+.0f} deg")
+        roll = getattr(sim, "roll", None)  # the 3D robot's (the planar one cannot roll)
+        if roll is not None:
+            where += (f"   y {pos[1]:+.2f} m   roll {np.degrees(roll):+.0f} deg   "
+                      f"yaw {np.degrees(sim.yaw):+.0f} deg")
+        lines = [f"{r.source.label}  (model #{r.generation})", where,
                  f"thrust {f.thrust_n:5.1f} N ({self.thrust})   "
                  f"{'STOPPED' if self.diverged else 'PAUSED' if self.paused else 'running'}"]
         phase = phase_name(sim)

@@ -21,7 +21,8 @@ from mujoco.studio import messages, plugin
 from mujoco.studio import sim as studio_sim
 
 from rhex_mj.errors import RhexError
-from rhex_mj.live.viewer import CAMERA_AFTER_JOIN_S, SIDE_CAMERA, Session, arrow_ends, arrow_geom
+from rhex_mj.live.viewer import (ACTIONS, CAMERA_AFTER_JOIN_S, SIDE_CAMERA, Session, arrow_ends,
+                                 arrow_geom)
 
 
 
@@ -142,10 +143,8 @@ class RhexSim(plugin.SimPlugin):
 
     @messages.handler
     def on_command(self, event: RhexCommand) -> bool:
-        s = self.session
-        actions = {"pause": s.toggle_pause, "reset": s.reset, "thrust": s.cycle_thrust,
-                   "phase": s.next_phase, "reload": s.reload_now, "step": s.single_step}
-        actions.get(event.action, lambda: None)()
+        if event.action in ACTIONS:
+            self.session.press(event.action)
         if event.action == "pause":
             self._tell_pause()
         return True
