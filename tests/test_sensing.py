@@ -213,3 +213,95 @@ def test_a_planner_given_the_sensor_view_cannot_reach_the_course_geometry():
 def test_the_view_refuses_a_model_without_the_rangefinders():
     with pytest.raises(ValueError, match="no sensor 'rf_body_pos'"):
         sensing.SensorRig(mujoco.MjModel.from_xml_path(str(MISSIONS_DIR / "pond.xml")))
+
+
+# -- the fast map is the plain one, to the bit ---------------------------------------------------
+# SensorView.ray_arrays turns every mount in one batched matmul and TerrainMap.add lowers every
+# crossed bin in one minimum.at; these are the plain ray-by-ray forms they replace (the readable
+# definition), and a planner's decisions hang on the numbers, so they must agree exactly.
+
+def _plain_rays(view: sensing.SensorView, rig: sensing.SensorRig) -> list[tuple]:
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, np.asarray(view.reading("rf_body_quat"), dtype=float))
+    rot = rot.reshape(3, 3)
+    pos = np.asarray(view.reading("rf_body_pos"), dtype=float)
+    out = []
+    for m in rig.mounts:
+        dist = float(view.reading(m.sensor)[0])
+        if not 0.0 <= dist <= sensing.MAX_RANGE_M:
+            continue
+        origin = pos + rot @ np.asarray(m.origin)
+        point = origin + dist * (rot @ np.asarray(m.direction))
+        out.append((m.sensor, float(origin[0]), float(origin[2]), float(point[0]), float(point[2])))
+    return out
+
+
+def _plain_add(tmap: sensing.TerrainMap, rays: list[tuple]) -> None:
+    for _, ox, oz, x, z in rays:
+        lo, hi = tmap.bin_of(min(ox, x)), tmap.bin_of(max(ox, x))
+        lo, hi = max(lo, 0), min(hi, len(tmap.height)) - (1 if x > ox else 0)
+        if hi > lo and abs(x - ox) > 1e-9:
+            centres = tmap.x0 + (np.arange(lo, hi) + 0.5) * sensing.BIN_M
+            z_ray = oz + (z - oz) * (centres - ox) / (x - ox)
+            tmap.ceiling[lo:hi] = np.minimum(tmap.ceiling[lo:hi], z_ray)
+        i = tmap.bin_of(x)
+        if not 0 <= i < len(tmap.height):
+            continue
+        if np.isnan(tmap.height[i]) or z > tmap.height[i]:
+            tmap.height[i], tmap.x_at_top[i] = z, x
+        tmap.x_lo[i] = min(tmap.x_lo[i], x)
+        tmap.x_hi[i] = max(tmap.x_hi[i], x)
+
+
+def _same_maps(a: sensing.TerrainMap, b: sensing.TerrainMap) -> None:
+    for name in ("height", "x_at_top", "x_lo", "x_hi", "ceiling"):
+        assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
+
+
+def test_the_map_of_random_views_is_the_ray_by_ray_map_to_the_bit():
+    """Views in any orientation, with readings in reach, beyond it, negative (nothing hit) and
+    NaN, some rays pointing back: the rays and the map agree with the plain forms exactly."""
+    model = mujoco.MjModel.from_xml_path(str(WORLD))
+    rig = sensing.SensorRig(model)
+    rng = np.random.default_rng(12)
+    fast, plain = sensing.TerrainMap(-2.0, 12.0), sensing.TerrainMap(-2.0, 12.0)
+    data = np.zeros(model.nsensordata)
+    rays_seen = misses = 0
+    for k in range(1500):
+        for name in ("rf_body_pos", "body_pos"):
+            lo, _ = rig.slices[name]
+            data[lo:lo + 3] = (rng.uniform(-1.0, 9.0), 0.0, rng.uniform(0.05, 1.5))
+        for name in ("rf_body_quat", "body_quat"):
+            lo, _ = rig.slices[name]
+            q = rng.normal(size=4) if k % 3 else np.array([np.cos(a := rng.uniform(-0.6, 0.6)),
+                                                           0.0, np.sin(a), 0.0])
+            data[lo:lo + 4] = q / np.linalg.norm(q)
+        for name in sensing.RANGEFINDERS:
+            lo, _ = rig.slices[name]
+            data[lo] = rng.choice([rng.uniform(0.0, 4.0), rng.uniform(4.0, 6.0), -1.0, np.nan,
+                                   sensing.MAX_RANGE_M], p=[0.7, 0.1, 0.1, 0.05, 0.05])
+        view = rig.view(data, 0.02 * k)
+        expected = _plain_rays(view, rig)
+        assert view.rays() == expected
+        rays_seen += len(expected)
+        misses += len(sensing.RANGEFINDERS) - len(expected)
+        fast.add(view)
+        _plain_add(plain, expected)
+    _same_maps(fast, plain)
+    assert rays_seen > 5000 and misses > 1000  # both kinds of reading were exercised
+    assert np.isfinite(fast.ceiling).sum() > 100  # and rays crossed bins on their way
+
+
+def test_the_map_of_a_walked_course_is_the_ray_by_ray_map_to_the_bit():
+    course = terrain.custom([("step", {"height": 0.07, "width": 0.0}),
+                             ("gap", {"height": -1.0, "width": 0.12}),
+                             ("wall", {"height": 0.4, "width": 0.3})], run_m=1.5)
+    sim, rig = _walker(course)
+    fast, plain = sensing.TerrainMap(-2.0, 12.0), sensing.TerrainMap(-2.0, 12.0)
+    for _ in range(300):
+        sim.advance(rig.every_steps)
+        view = rig.view(sim.data.sensordata, sim.time)
+        fast.add(view)
+        _plain_add(plain, _plain_rays(view, rig))
+    _same_maps(fast, plain)
+    assert np.count_nonzero(~np.isnan(fast.height)) > 100

@@ -143,10 +143,29 @@ def pack_energy_j(design: Design, catalog=None) -> float:
 def hip_power_w(torque_nm, speed_rad_s, efficiency: float = HIP_DRIVE_EFFICIENCY) -> float:
     """The hips' electrical power: sum of tau omega / eta over the hips that drive (tau omega >
     0); a braking hip returns nothing (module doc)."""
+    _check_efficiency(efficiency)
+    torque, speed = np.broadcast_arrays(np.asarray(torque_nm, dtype=float),
+                                        np.asarray(speed_rad_s, dtype=float))
+    return _driving_power(torque.ravel().tolist(), speed.ravel().tolist()) / efficiency
+
+
+def _check_efficiency(efficiency: float) -> None:
     if not 0.0 < efficiency <= 1.0:
         raise RhexError(f"hip drive efficiency must be in (0, 1], got {efficiency}")
-    shaft = np.asarray(torque_nm, dtype=float) * np.asarray(speed_rad_s, dtype=float)
-    return float(np.clip(shaft, 0.0, None).sum() / efficiency)
+
+
+def _driving_power(torque: list[float], speed: list[float]) -> float:
+    """Sum of tau omega over the hips with tau omega > 0, in hip order, on Python floats: the
+    same additions, in the same order from 0.0, as numpy's ``clip(tau * omega, 0).sum()`` on
+    the six hips (numpy sums fewer than eight numbers one after the other), so the number is the
+    same to the bit at a tenth of the cost (the meter runs 250 times a simulated second). A NaN
+    is kept (a diverged state stays visible)."""
+    total = 0.0
+    for tau, omega in zip(torque, speed):
+        shaft = tau * omega
+        if shaft > 0.0 or shaft != shaft:
+            total += shaft
+    return total
 
 
 class HipMeter:
@@ -159,6 +178,7 @@ class HipMeter:
                  efficiency: float = HIP_DRIVE_EFFICIENCY):
         if not rate_hz > 0:
             raise RhexError(f"the hip meter's rate must be > 0 Hz, got {rate_hz}")
+        _check_efficiency(efficiency)
         self.charge, self.rate_hz, self.efficiency = charge, rate_hz, efficiency
         self.energy_j = 0.0
         self.peak_w = 0.0
@@ -167,7 +187,11 @@ class HipMeter:
     def start(self, sim) -> None:
         self._every = max(1, round(1.0 / (self.rate_hz * sim.dt)))
         self._dt = self._every * sim.dt
-        self._dof = np.asarray(sim.index.hip_dof)
+        dof = [int(i) for i in sim.index.hip_dof]
+        # the hips' dofs as a slice where they are consecutive (the robot's build): a view
+        # costs less than a gather
+        consecutive = bool(dof) and dof == list(range(dof[0], dof[-1] + 1))
+        self._dof = slice(dof[0], dof[-1] + 1) if consecutive else np.asarray(dof, dtype=int)
         self._next = sim.step + self._every
 
     def next_event(self, step: int) -> int | None:
@@ -176,7 +200,8 @@ class HipMeter:
     def update(self, sim, step: int) -> None:
         self._next = step + self._every
         d = sim.data
-        power = hip_power_w(d.qfrc_actuator[self._dof], d.qvel[self._dof], self.efficiency)
+        power = _driving_power(d.qfrc_actuator[self._dof].tolist(),
+                               d.qvel[self._dof].tolist()) / self.efficiency
         joules = power * self._dt
         self.energy_j += joules
         self.peak_w = max(self.peak_w, power)

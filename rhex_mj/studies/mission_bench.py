@@ -23,7 +23,9 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from rhex_mj.errors import RhexError
 from rhex_mj.missions.registry import build_mission, run_mission
+from rhex_mj.missions.spec import MissionSpec, declared_keys
 
 INPUTS = mujoco.mjtState.mjSTATE_CTRL.value | mujoco.mjtState.mjSTATE_QFRC_APPLIED.value
 """What the native replay is fed each step: the controls and our forces as ``qfrc_applied``."""
@@ -91,8 +93,9 @@ def bench_mission(name: str, seconds: float | None = None, repeat: int = 3, *,
     """Our mission loop against native stepping: steps/s both ways, ratio, real-time factor.
 
     ``seconds`` caps the mission (default: as long as it runs by itself: the ground walk its
-    30 s, a flight until its job is done); ``overrides`` are added to ``robot.model``."""
-    overrides = {"robot.model": model, **(overrides or {})}
+    30 s, a flight until its job is done); ``overrides`` are added to ``robot.model`` (left out
+    for a mission without that key, the course: it has the planar model only)."""
+    overrides = {**_model_override(name, model), **(overrides or {})}
     summary, _, _ = run_mission(name, overrides, seconds=seconds)  # untimed: how many steps
     mjmodel, state, inputs, log = recorded_controls(name, summary["steps"], overrides)
     seconds = summary["steps"] * float(mjmodel.opt.timestep)
@@ -126,6 +129,16 @@ def bench_mission(name: str, seconds: float | None = None, repeat: int = 3, *,
         "replay_final_x_m": replay_x(mjmodel, states[0, -1]),
         "mission_final_x_m": float(log["x"][-1]),
     }
+
+
+def _model_override(name: str, model: str) -> dict:
+    """``{"robot.model": model}``, or {} for a planar run of a mission kind without that key."""
+    kind = MissionSpec.load(name).kind
+    if "robot.model" in {k.dotted for k in declared_keys(kind)}:
+        return {"robot.model": model}
+    if model != "planar":
+        raise RhexError(f"the {kind} mission has no robot.model: it runs the planar model only")
+    return {}
 
 
 def replay_x(model: mujoco.MjModel, state: np.ndarray) -> float:

@@ -82,6 +82,7 @@ class SensorRig:
             mounts.append(Mount(name, tuple(float(v) for v in model.site_pos[site]),
                                 tuple(float(v) for v in z_axis)))
         self.mounts: tuple[Mount, ...] = tuple(mounts)
+        self._geometry = RayGeometry.of(self.mounts, self.slices)
         self.interval_s = float(max(model.sensor_interval[
             mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, RANGEFINDERS[0])][0], 0.0))
         self.timestep_s = float(model.opt.timestep)
@@ -90,7 +91,7 @@ class SensorRig:
         """A read-only snapshot of ``sensordata`` (a copy: later steps do not change it)."""
         copy = np.array(sensordata, dtype=float, copy=True)
         copy.setflags(write=False)
-        return SensorView(copy, self.slices, self.mounts, time_s)
+        return SensorView(copy, self.slices, self.mounts, time_s, self._geometry)
 
     @property
     def every_steps(self) -> int:
@@ -98,17 +99,44 @@ class SensorRig:
         return max(1, round(self.interval_s / self.timestep_s)) if self.interval_s > 0 else 1
 
 
+@dataclass(frozen=True)
+class RayGeometry:
+    """The mounts as arrays (read-only numbers, made once per rig): where each rangefinder's
+    reading sits in ``sensordata`` and its origin and direction in the body frame, stacked as
+    (n, 3, 1) columns so that one batched ``matmul`` turns them all (numpy does each column as
+    the same matrix-vector product ``rot @ v`` a single one would: the same numbers to the bit,
+    which ``tests/test_sensing.py`` checks against a ray-by-ray reading)."""
+
+    names: tuple[str, ...]
+    reading_at: np.ndarray  # (n,) index of each rangefinder's distance in sensordata
+    origins: np.ndarray  # (n, 3, 1)
+    directions: np.ndarray  # (n, 3, 1)
+
+    @classmethod
+    def of(cls, mounts: tuple[Mount, ...], slices: dict[str, tuple[int, int]]) -> "RayGeometry":
+        def stacked(vectors) -> np.ndarray:
+            a = np.array([np.asarray(v) for v in vectors], dtype=float).reshape(-1, 3, 1)
+            a.setflags(write=False)
+            return a
+
+        at = np.array([slices[m.sensor][0] for m in mounts], dtype=int)
+        at.setflags(write=False)
+        return cls(tuple(m.sensor for m in mounts), at, stacked(m.origin for m in mounts),
+                   stacked(m.direction for m in mounts))
+
+
 class SensorView:
     """What a sensing planner may read (module doc): a frozen ``sensordata`` copy, the time,
     and the rig's tables. ``reading(name)``, ``pose()``, ``hits()``."""
 
-    __slots__ = ("_data", "_slices", "_mounts", "time_s")
+    __slots__ = ("_data", "_slices", "_mounts", "_geometry", "time_s")
 
     def __init__(self, data: np.ndarray, slices: dict[str, tuple[int, int]],
-                 mounts: tuple[Mount, ...], time_s: float):
+                 mounts: tuple[Mount, ...], time_s: float, geometry: RayGeometry | None = None):
         self._data = data
         self._slices = dict(slices)
         self._mounts = mounts
+        self._geometry = geometry if geometry is not None else RayGeometry.of(mounts, slices)
         self.time_s = float(time_s)
 
     def reading(self, name: str) -> np.ndarray:
@@ -131,20 +159,30 @@ class SensorView:
         the pose taken at the rays' instant (``SCAN_POSE_SENSORS``)."""
         return [(name, x, z) for name, _, _, x, z in self.rays()]
 
-    def rays(self) -> list[tuple[str, float, float, float, float]]:
-        """(sensor, origin x, origin z, hit x, hit z) of every ray that hit within reach."""
+    def ray_arrays(self) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+        """The rays that hit within reach, as arrays: (names, origins (k, 3), hit points (k, 3))
+        in the world, in mount order."""
+        g = self._geometry
         rot = self._rotation("rf_body_quat")
         pos = np.asarray(self.reading("rf_body_pos"), dtype=float)
-        out = []
-        for m in self._mounts:
-            dist = float(self.reading(m.sensor)[0])
-            if not 0.0 <= dist <= MAX_RANGE_M:
-                continue
-            origin = pos + rot @ np.asarray(m.origin)
-            point = origin + dist * (rot @ np.asarray(m.direction))
-            out.append((m.sensor, float(origin[0]), float(origin[2]), float(point[0]),
-                        float(point[2])))
-        return out
+        dist = self._data[g.reading_at]
+        hit = (dist >= 0.0) & (dist <= MAX_RANGE_M)  # NaN: neither
+        if not hit.all():
+            keep = np.flatnonzero(hit)
+            names = tuple(g.names[i] for i in keep.tolist())
+            dist, o, d = dist[keep], g.origins[keep], g.directions[keep]
+        else:
+            names, o, d = g.names, g.origins, g.directions
+        origin = pos + (rot @ o)[:, :, 0]
+        point = origin + dist[:, None] * (rot @ d)[:, :, 0]
+        return names, origin, point
+
+    def rays(self) -> list[tuple[str, float, float, float, float]]:
+        """(sensor, origin x, origin z, hit x, hit z) of every ray that hit within reach."""
+        names, origin, point = self.ray_arrays()
+        return [(name, ox, oz, x, z) for name, ox, oz, x, z in
+                zip(names, origin[:, 0].tolist(), origin[:, 2].tolist(), point[:, 0].tolist(),
+                    point[:, 2].tolist())]
 
 
 class TerrainMap:
@@ -167,20 +205,43 @@ class TerrainMap:
         return int(math.floor((x - self.x0) / BIN_M))
 
     def add(self, view: SensorView) -> None:
-        for _, ox, oz, x, z in view.rays():
-            lo, hi = self.bin_of(min(ox, x)), self.bin_of(max(ox, x))
-            lo, hi = max(lo, 0), min(hi, len(self.height)) - (1 if x > ox else 0)
-            if hi > lo and abs(x - ox) > 1e-9:  # the bins the ray crossed before its hit
-                centres = self.x0 + (np.arange(lo, hi) + 0.5) * BIN_M
-                z_ray = oz + (z - oz) * (centres - ox) / (x - ox)
-                self.ceiling[lo:hi] = np.minimum(self.ceiling[lo:hi], z_ray)
+        """Map one view's rays: lower the ceiling of the bins each crossed before its hit (the
+        ray's height at each bin's centre), then raise the hit bins' heights. All rays' crossed
+        bins are lowered in one ``minimum.at`` (the same minimum, ray after ray, as a slice a
+        ray would take: the numbers are those of mapping the rays one by one)."""
+        _, origin, point = view.ray_arrays()
+        if not len(origin):
+            return
+        ox, oz, hx, hz = origin[:, 0], origin[:, 2], point[:, 0], point[:, 2]
+        n = len(self.height)
+        rays, los, lengths = [], [], []
+        for k, (o, x) in enumerate(zip(ox.tolist(), hx.tolist())):
+            lo, hi = self.bin_of(min(o, x)), self.bin_of(max(o, x))
+            lo, hi = max(lo, 0), min(hi, n) - (1 if x > o else 0)
+            if hi > lo and abs(x - o) > 1e-9:  # the bins the ray crossed before its hit
+                rays.append(k)
+                los.append(lo)
+                lengths.append(hi - lo)
+        if rays:
+            lengths_a = np.asarray(lengths)
+            first = np.cumsum(lengths_a) - lengths_a  # where each ray's bins start in the run
+            ray = np.repeat(np.asarray(rays), lengths_a)
+            bins = np.arange(int(lengths_a.sum())) + np.repeat(np.asarray(los) - first, lengths_a)
+            centres = self.x0 + (bins + 0.5) * BIN_M
+            z_ray = oz[ray] + (hz[ray] - oz[ray]) * (centres - ox[ray]) / (hx[ray] - ox[ray])
+            np.minimum.at(self.ceiling, bins, z_ray)
+        height, top, x_lo, x_hi = self.height, self.x_at_top, self.x_lo, self.x_hi
+        for x, z in zip(hx.tolist(), hz.tolist()):
             i = self.bin_of(x)
-            if not 0 <= i < len(self.height):
+            if not 0 <= i < n:
                 continue
-            if np.isnan(self.height[i]) or z > self.height[i]:
-                self.height[i], self.x_at_top[i] = z, x
-            self.x_lo[i] = min(self.x_lo[i], x)
-            self.x_hi[i] = max(self.x_hi[i], x)
+            h = height[i]
+            if h != h or z > h:  # unseen (NaN) or higher
+                height[i], top[i] = z, x
+            if x < x_lo[i]:
+                x_lo[i] = x
+            if x > x_hi[i]:
+                x_hi[i] = x
 
 
 @dataclass(frozen=True)
