@@ -48,7 +48,7 @@ from rhex_mj.control.gait import BuehlerClock, Gait
 from rhex_mj.hardware.design3d import Build3D
 from rhex_mj.physics.forces import GRAVITY_MPS2
 from rhex_mj.physics.model import LEGS
-from rhex_mj.physics.model3d import euler_from_quat
+from rhex_mj.physics.model3d import roll_yaw_from_quat
 from rhex_mj.physics.sim3d import Command3D
 
 
@@ -103,6 +103,7 @@ class AttitudeController:
         self.targets_rad = (0.0, 0.0)
         k = built.yaw_pairs[0] if built.yaw_pairs else 0.0
         self._yaw_k = k
+        self._vanes_of = None  # the Build3D whose vane constants _vane_values holds
         self._packs_kg = sum(b.mass for b in built.spec.bodies if b.name.startswith("battery_"))
 
     def next_event(self, step: int) -> int:
@@ -179,18 +180,19 @@ class AttitudeController:
         if part is None or thrust_n <= 0:
             return out
         if part.kind == "vanes":
-            gain = self.built.vanes.gain_per_rad
-            lever = part.below_centre_m  # from the torso origin, where the torque demand acts
+            if self.built is not self._vanes_of:
+                self._take_vanes()
+            # gain, the lever from the torso origin (where the torque demand acts), the limit
+            gain, lever, lim = self._vane_values
             per_rad = gain * thrust_n * lever
-            lim = self.built.vanes.limit_rad
             want_roll, want_pitch = torque_nm[0] / per_rad, torque_nm[1] / per_rad
             roll = want_roll if want_roll < lim else lim
             roll = roll if roll > -lim else -lim
             pitch = want_pitch if want_pitch < lim else lim
             pitch = pitch if pitch > -lim else -lim
             out.vanes = (roll, pitch)
-            self._saturated = [0 if abs(want_roll) <= lim else (1 if want_roll > 0 else -1),
-                               0 if abs(want_pitch) <= lim else (1 if want_pitch > 0 else -1)]
+            self._saturated = [0 if -lim <= want_roll <= lim else (1 if want_roll > 0 else -1),
+                               0 if -lim <= want_pitch <= lim else (1 if want_pitch > 0 else -1)]
             k_t = gain * thrust_n
             a = dt / PUSH_FILTER_S
             old = self._vane_push or (0.0, 0.0)
@@ -205,6 +207,13 @@ class AttitudeController:
             self._slider = max(-travel, min(travel, self._slider))
             out.slider_m = self._slider
         return out
+
+    def _take_vanes(self) -> None:
+        """The vanes' gain, lever arm and limit as one tuple of floats (made again if ``built``
+        is replaced)."""
+        built = self._vanes_of = self.built
+        self._vane_values = (built.vanes.gain_per_rad, built.part.below_centre_m,
+                             built.vanes.limit_rad)
 
 
 KEEPER_GAINS = AttitudeGains(attitude_radps=16.0, attitude_integral_per_s=4.0)
@@ -275,7 +284,7 @@ class RollKeeper(AttitudeController):
             if self.line_at_liftoff:
                 self.line_y_m = y
         vy = qvel[iv + 1]
-        roll, _, yaw = euler_from_quat(qpos[iq], qpos[iq + 1], qpos[iq + 2], qpos[iq + 3])
+        roll, yaw = roll_yaw_from_quat(qpos[iq], qpos[iq + 1], qpos[iq + 2], qpos[iq + 3])
         wx, wz = qvel[ir], qvel[ir + 2]
         e = self.line_y_m - y
         i_y = self._int_pos[1] + e * dt
@@ -369,9 +378,11 @@ class SteeredGait:
         self.right.stop()
 
     def next_event(self, step: int) -> int | None:
-        events = [e for e in (self.left.next_event(step), self.right.next_event(step))
-                  if e is not None]
-        return min(events) if events else None
+        # the sooner of the two clocks' events (either may be None): asked at every chunk
+        left, right = self.left.next_event(step), self.right.next_event(step)
+        if left is None:
+            return right
+        return left if right is None or left <= right else right
 
     def update(self, sim, step: int) -> Command3D | None:
         out = Command3D()

@@ -70,6 +70,13 @@ def euler_from_quat(w: float, x: float, y: float, z: float) -> tuple[float, floa
     return roll, -theta, yaw
 
 
+def roll_yaw_from_quat(w: float, x: float, y: float, z: float) -> tuple[float, float]:
+    """(roll, yaw), rad: ``euler_from_quat``'s roll and yaw, the same numbers, without the pitch
+    (for a controller that needs only these, 200 times a second)."""
+    return (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
+
 def to_free_joint(spec: mujoco.MjSpec, label: str = "model") -> mujoco.MjSpec:
     """Replace the torso's four root joints by a free joint, in place; keyframes rewritten.
 

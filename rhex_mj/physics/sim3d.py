@@ -131,8 +131,11 @@ class Simulation3D(Simulation):
     def apply(self, command: Command) -> None:
         """``Simulation.apply``, then a ``Command3D``'s vanes, yaw split and slider. Plain floats
         are written element by element through the force model's views (the numbers numpy
-        would store; a few times cheaper at each control event), anything else through numpy."""
-        super().apply(command)
+        would store; a few times cheaper at each control event), anything else through numpy.
+        A command with no throttle and no hips (the roll keeper's, 200 times a second) skips
+        the planar part, which would do nothing with it."""
+        if command.throttle is not None or command.hips:
+            super().apply(command)
         if not isinstance(command, Command3D):
             return
         vanes, split = command.vanes, command.yaw_split
