@@ -293,7 +293,7 @@ def test_auto_walks_an_easy_course_on_its_sensors_alone():
                                              "pilot.planner": "auto"})
     assert summary["success"], summary["failure_reason"]
     assert summary["flights"] == 0 and summary["planner"] == "auto"
-    assert summary["decisions"] and all(d.endswith(": walk") for d in summary["decisions"])
+    assert summary["decisions"] and all(": walk (" in d for d in summary["decisions"])
 
 
 @pytest.mark.slow
@@ -306,7 +306,7 @@ def test_auto_flies_what_it_senses_it_cannot_walk_and_says_so():
     for o in summary["obstacles"]:
         if not o["walkable_by_legs"]:
             assert o["crossed_by"] == "fly", o
-    flies = [d for d in summary["decisions"] if d.endswith(": fly")]
+    flies = [d for d in summary["decisions"] if ": fly (" in d]
     assert len(flies) == summary["flights_planned"] >= summary["flights"] >= 3
     assert all(" m ahead: " in d for d in flies)
 

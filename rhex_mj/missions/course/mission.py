@@ -9,11 +9,10 @@ judges it obstacle by obstacle.
 
 Planners (``pilot.planner``):
 
-- ``oracle``: reads the generator's obstacle records (only it and the judge may) and flies every
-  obstacle the legs cannot cross (``walkable_by_legs`` false), obstacles with less than
-  ``pilot.min_flat_between_m`` of flat between them in one flight; it walks everything else.
-  It is the yardstick, not a planner a robot could run. (It does not yet choose the mode
-  sequence of least charge by dynamic programming: every flight it plans is one it needs.)
+- ``oracle``: reads the generator's obstacle records (only it and the judge may) and chooses
+  the mode sequence of least charge by dynamic programming (``oracle.least_charge``, priced by
+  ``cost.ChargeModel``); if even that needs more than the charge above the reserve it stops
+  before the first flight it cannot pay. It is the yardstick, not a planner a robot could run.
 - ``walk``: never flies.
 - ``auto`` and ``fly``: decide on the way from the rangefinders alone
   (``planner.SensingPlanner``: it is handed ``sensing.SensorView``s, never the course).
@@ -29,7 +28,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -39,8 +38,10 @@ from rhex_mj.hardware.charge import Charge, HipMeter, pack_energy_j
 from rhex_mj.hardware.fit import design_fit
 from rhex_mj.missions import hybrid
 from rhex_mj.missions.course import terrain
-from rhex_mj.missions.course.oracle import PLANNERS, Flight, clusters, flight_plan, oracle_flights  # noqa: F401
-from rhex_mj.missions.course.planner import PilotChain, SensingPlanner
+from rhex_mj.missions.course.cost import ChargeModel
+from rhex_mj.missions.course.oracle import (PLANNERS, Flight, OraclePlan, clusters,  # noqa: F401
+                                            flight_plan, least_charge, oracle_flights)
+from rhex_mj.missions.course.planner import Decision, PilotChain, SensingPlanner
 from rhex_mj.missions.course.sensing import SensorRig
 from rhex_mj.missions.course.terrain import Course, CourseObstacle
 from rhex_mj.missions.ground import gait_from
@@ -79,6 +80,7 @@ class FlightSequence(PilotChain):
         self.pilots = pilots
         self.gait = gait
         self.index = 0
+        self.decisions: list[Decision] = []  # the told plan in words (``told_decisions``)
 
     @property
     def pilot(self) -> Pilot | None:
@@ -273,21 +275,36 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     battery = Charge(endurance_s, used=spec.battery.used_fraction,
                      usable_energy_j=pack_energy_j(design))
     gait = gait_from(spec)
-    gains = hybrid.gains_from(spec)
+    # the planners check the charge before each flight with the course's charge model (cost.py),
+    # so the pilot's own, rougher battery check stands aside: one estimate decides
+    gains = replace(hybrid.gains_from(spec), battery_check=False)
+    charge_model = ChargeModel.of(air, gains, battery)
 
     def make_pilot(plan: FlightPlan) -> Pilot:
         return Pilot(plan, gains, air, battery, gait.clock, ramp_s=gait.ramp_s)
 
     planner = spec.pilot.planner
+    check = spec.battery.check_before_flight
     if planner in PLANNERS:  # told the course: the flights are planned before the start
-        flights = PLANNERS[planner](course, spec.pilot)
-        sequence = FlightSequence([make_pilot(flight_plan(course, f, spec, air.reach_m))
-                                   for f in flights], gait)
+        told = PLANNERS[planner](course, spec, charge_model, air.reach_m,
+                                 battery.remaining if check else math.inf)
+        flights = list(told.flights)
+        pilots = []
+        for k, f in enumerate(flights[:len(flights) if told.stop is None else told.stop + 1]):
+            pilot = make_pilot(flight_plan(course, f, spec, air.reach_m))
+            if k == told.stop:  # the charge cannot pay for it: halt before it (the oracle stops)
+                pilot.refusal = pilot.refusal or told.note
+            pilots.append(pilot)
+        sequence = FlightSequence(pilots, gait)
+        sequence.decisions = told_decisions(course, told, spec)
     else:  # sensing: flights are decided on the way, from the rangefinders
         flights = []
         sequence = SensingPlanner(planner, SensorRig(model), gait, make_pilot, spec.pilot,
                                   course.walkable, air.reach_m, -terrain.BEHIND_START_M,
-                                  course.length_m + terrain.RUN_OUT_M + terrain.BEHIND_START_M)
+                                  course.length_m + terrain.RUN_OUT_M + terrain.BEHIND_START_M,
+                                  charge_model=charge_model, battery=battery,
+                                  reserve=spec.battery.reserve_fraction if check else -math.inf,
+                                  margin=spec.battery.estimate_margin_factor)
     meter = HipMeter(battery)
     columns = [("phase", lambda: float(sequence.phase)),
                ("throttle", lambda: sequence.throttle),
@@ -303,6 +320,22 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     ms.time_cap_s, ms.time_cap_source = time_cap_s(ms, seconds)
     sim.mission = ms
     return sim
+
+
+def told_decisions(course: Course, told: OraclePlan, spec: MissionSpec) -> list[Decision]:
+    """The told plan in words, one line a flight ("fly over the pond 3.15 m wide at x = 3.0 m:
+    about 9 % charge"), and the stop if there is one; said at t = 0 at the take-off point."""
+    out = []
+    for k, (f, share) in enumerate(zip(told.flights, told.shares)):
+        if k == told.stop:
+            break
+        names = ", ".join(course.obstacles[i].describe() for i in range(f.first, f.last + 1))
+        x = course.obstacles[f.first].x0_m - spec.pilot.takeoff_before_edge_m
+        out.append(Decision(0.0, x, f"fly over the {names}: about {100 * share:.0f} % charge"))
+    if told.stop is not None:
+        x = course.obstacles[told.flights[told.stop].first].x0_m
+        out.append(Decision(0.0, x, told.note))
+    return out
 
 
 def time_cap_s(ms: CourseMission, seconds: float | None = None) -> tuple[float, str]:

@@ -1,28 +1,53 @@
 """The sensing planners of the course (issue 12): ``auto`` and ``fly``, deciding from the
-rangefinders alone.
+rangefinders and the robot's own state (its pose, its charge) alone.
 
 ``SensingPlanner`` is a controller. At each scan (the rangefinders' 50 Hz) it takes a
 ``sensing.SensorView`` (a frozen copy of sensordata) and passes it to the decision code, which
 reads nothing else: it adds the scan to its own ``TerrainMap``, finds the obstacle ahead
-(``detect_ahead``) and decides:
+(``detect_ahead``), reads it (``mapread``) and decides, pricing each choice in charge with the
+course's charge model (``cost.ChargeModel``, the oracle's too):
 
 - ``fly``: every obstacle it detects is flown;
-- ``auto``: an obstacle is walked when its sensed size is within the measured walkable limits
-  (``terrain.WALKABLE``: a step up or down, a gap, a bump, a slope), flown otherwise; while
-  a size is only a bound (a face whose top is not seen yet) it waits, and decides on the bound
-  once the obstacle is ``COMMIT_M`` away.
+- ``auto``: walk, fly or stop by expected charge, risk and reserve. A walk's price is its
+  expected cost of failure: the chance that a feature ``ratio`` of its measured walkable limit
+  (``terrain.WALKABLE``: a step, a gap, a bump, a slope) fails, a logistic in the ratio
+  (``failure_chance``), times ``FAILURE_COST`` (a failed walk ends the mission: the whole
+  charge); a flight's is its estimated charge. It walks when the walk's risk is below the
+  flight's charge: at a short flight's 5.5 % that is within about ``WALK_MARGIN`` of a limit, a
+  dearer flight walks a little closer to it. While a size is only a bound (a face whose top is
+  not seen yet) it waits, and decides on the bound once the obstacle is ``COMMIT_M`` away.
+- either: ``stop`` where the flight's estimate (times ``battery.estimate_margin_factor``) is
+  more than the charge left above the reserve: the robot halts before the obstacle and the
+  mission fails, saying why in charge ("needs about 8 %, only 5 % is left above the 15 %
+  reserve").
 
-A flight is a ``Pilot`` made for it (today one pilot flies one ``FlightPlan``): take off
+Each decision says its estimate: "wall 0.90 m 1.1 m ahead: fly (about 6 % charge)".
+
+A flight is a ``Pilot`` made for it (one pilot flies one ``FlightPlan``): take off
 ``pilot.takeoff_before_edge_m`` before the near edge (at once, if that is behind), climb clear of
 the highest ground seen, and land on the first flat stretch seen beyond the obstacle long
 enough to land on. The plan is re-made at every scan as the map grows (the climb lets the rays
-see over a wall and down a cliff), so the landing point and the heights follow what is seen:
-``Pilot.plan`` is read by the pilot at each of its events. The ground the pilot lands on
-(``FlightPlan.surface``) is the map's (``MapSurface``), not the course's.
+see over a wall and down a cliff): ``Pilot.plan`` is read by the pilot at each of its events.
+The ground the pilot lands on (``FlightPlan.surface``) is the map's (``MapSurface``).
 
-What it does not do yet (issue 12): weigh a flight's charge against a walk's risk and the
-reserve (it flies what it cannot walk; the pilot's pre-flight check refuses a flight the charge
-will not do), and go around (the course is planar: there is no around).
+- Until the landing patch is seen the pilot heads for the likely one (flat where seen, unseen
+  bins between) and is kept ``PROVISIONAL_LEAD_M`` short of reaching its target, so it closes
+  in slowly and never descends onto ground not yet seen; it lands ``LAND_INTO_PATCH_M`` into
+  a patch whose start lies past the obstacle's far edge plus ``land_beyond_edge_m`` (a wall's
+  shadow), not that again past it.
+- ``auto`` flies on (``_fly_on``): with the landing patch seen, if the next obstacle beyond it
+  is one to fly and one flight over both is estimated cheaper than landing, walking up to it
+  and taking off again, the flight goes on over it (said: "fly on (one flight about 11 %,
+  landing and taking off again about 14 %)").
+
+Why ``auto`` cost 1.28 times the oracle's charge with the same flights (seed 7, difficulty
+0.6, before this): not the cruise height or the take-off, but the cruise. With the landing
+unseen the landing point ran 1 m ahead of the last ground seen, so the pilot cruised at full
+speed, passed the true landing point before its 1.3 m patch was seen (by the ray 0.7 m ahead
+of the body) and came back: 3-4 s more hover on three flights in seven. A landing patch also
+had to be seen bin by bin, and a pitching body's rays skip a bin or two.
+
+What it does not do: go around (the course is planar: there is no around).
 """
 
 from __future__ import annotations
@@ -34,168 +59,106 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from rhex_mj.control.pilot import FlightPlan, Phase, Pilot
+from rhex_mj.hardware.charge import Charge
 from rhex_mj.missions.course import sensing
+from rhex_mj.missions.course.cost import ChargeModel
+from rhex_mj.missions.course.mapread import (FLAT_TOLERANCE_M, LOW_PATCH_M,  # noqa: F401
+                                             UNSEEN_IN_PATCH_M, MapSurface, describe,
+                                             landing_patch, last_seen_x, slope_deg)
 from rhex_mj.missions.course.terrain import Walkable
 
 DECIDE_M = 1.2
 """Obstacles are looked at once their near edge is this close to the body centre."""
 COMMIT_M = 0.75
 """... and decided on what is known by this distance (take-off 0.6 m before the edge)."""
-FLAT_TOLERANCE_M = 0.005
-"""Bins within this of each other are one flat surface (landing patches, step tops)."""
-SLOPE_STEP_M = 0.02
-"""A landing run reached from the take-off level with no jump larger than this between seen
-neighbours is reached by a ramp (``_smooth``)."""
-SLOPE_BEFORE_M = 0.6
-SLOPE_AFTER_M = 1.2
-SLOPE_SPAN_M = 0.06
-"""... measured over at most this much x: a ramp seen from in front of it is hit bin by bin, and
-the unseen stretch behind an edge going down (its shadow) is no ramp."""
-SLOPE_POINTS = 4
 COMMIT_RAMP_M = 0.35
 """Something that may be a ramp (``slope_deg`` NaN: too little seen) is waited for until this
 close; a ramp's near edge (3 cm up or down) is half a metre into it, so the robot is on it."""
-SLOPE_JUMP_DEG = 35.0
-"""A ramp never rises or falls steeper than this between two neighbouring seen points (the
-steepest the course lays is 23 deg); a face does."""
 LANDING_ROOM_M = 0.5
 """A landing patch runs at least this far past the landing point."""
 AHEAD_OF_SEEN_M = 1.0
 """Until a landing patch is seen, the landing point is kept this far past the last ground seen,
 so the pilot cruises on (its rays mapping ahead) instead of sinking into the unknown."""
-LOW_PATCH_M = 5.5
-"""A flat surface more than ``Walkable.step_down_m`` below the take-off level is landed on only
-if it runs at least this far: rays cannot tell a pond's water from lower ground, and the widest
-pond the course lays is 5 m (prior knowledge of the region, as a map's legend would give)."""
 WALK_MARGIN = 0.85
-"""``auto`` walks a size only within this share of its measured limit: the limits were measured
-walking straight at a feature from flat ground, and on a course the robot arrives pitched and
-yawed by what came before (the risk ``auto`` does not yet price)."""
+"""``auto`` walks a size only within about this share of its measured limit (at the reference
+flight's charge): the limits were measured walking straight at a feature from flat ground, and
+on a course the robot arrives pitched and yawed by what came before."""
+FAILURE_COST = 1.0
+"""A failed walk (a fall, a leg pair in a gap) ends the mission: it costs the whole charge."""
+REFERENCE_FLIGHT_SHARE = 0.055
+"""The charge of a short flight over one obstacle (``cost.ChargeModel``: about 5 s aloft at
+hover, 5-6 %): the walk's risk is priced against it where no estimate is given."""
+RISK_WIDTH = (WALK_MARGIN - 1.0) / math.log(REFERENCE_FLIGHT_SHARE / FAILURE_COST
+                                              / (1.0 - REFERENCE_FLIGHT_SHARE / FAILURE_COST))
+"""The failure chance's logistic width in the size/limit ratio (``failure_chance``): 0.053, so
+the chance is 5.5 % at 0.85 of a limit, 0.7 % at 0.75, 12 % at 0.9 and 50 % at the limit."""
+RAMP_SAME_M = 0.03
+"""A drop ahead whose foot is within this of the foot of the ramp being walked is that ramp, seen
+from on it (where its profile no longer reads as a ramp: the foot's corner in the window)."""
+PROVISIONAL_LEAD_M = 0.4
+"""Until its landing patch is seen, a flight's landing point is kept at least this far ahead of
+the body (more than the pilot's ``hover_tolerance_m``), so the pilot closes on it slowly and
+never descends onto ground not yet seen (module doc)."""
+LAND_INTO_PATCH_M = 0.4
+"""A landing patch that starts past the obstacle's far edge plus ``land_beyond_edge_m`` (the
+unseen shadow behind a wall) is landed on this far into it."""
 STEADY_SCANS = 3
 """A verdict to fly must come out the same this many scans in a row (60 ms): a scan taken as
 the body pitches can show an edge's shadow as a hole for one scan."""
 
 
-class MapSurface:
-    """The ground under x as the map has seen it (``FlightPlan.surface`` for a sensed flight):
-    the highest point seen in the nearest seen bin within 0.1 m, else ``default``."""
-
-    def __init__(self, tmap: sensing.TerrainMap, default: float):
-        self.tmap, self.default = tmap, default
-
-    def __call__(self, x: float) -> float:
-        t = self.tmap
-        i = t.bin_of(x)
-        for k in range(6):
-            for j in (i - k, i + k):
-                if 0 <= j < len(t.height) and not np.isnan(t.height[j]):
-                    return float(t.height[j])
-        return self.default
-
-
-def slope_deg(tmap: sensing.TerrainMap, det: sensing.Detection, level: float) -> float | None:
-    """The angle of a ramp at the detection; None where it is not a ramp; NaN where too little
-    is seen yet to tell.
-
-    The map is read from ``SLOPE_BEFORE_M`` before the near edge (a ramp leaves the level
-    gently, before it is 3 cm off) on, as far as it is seen without a gap longer than
-    ``SLOPE_SPAN_M`` (a ramp seen from in front of it is hit bin by bin; an edge's shadow, or
-    ground far ahead hit only by the high rays, is not read). A ramp has no hole, changes height
-    nowhere steeper than ``SLOPE_JUMP_DEG`` between neighbouring seen points, and shows at
-    least ``SLOPE_POINTS`` points off the level past its near edge, through which a line gives
-    the angle. A jump across a gap (an edge going down) is no ramp."""
-    if det.holes:
-        return None
-    i0 = tmap.bin_of(det.x0_m)
-    lo = max(i0 - int(SLOPE_BEFORE_M / sensing.BIN_M), 0)
-    h = tmap.height[lo:i0 + int(SLOPE_AFTER_M / sensing.BIN_M)]
-    idx = np.flatnonzero(~np.isnan(h))
-    if idx.size < 2:
-        return math.nan
-    z, xs = h[idx], idx * sensing.BIN_M
-    gaps = np.flatnonzero(np.diff(xs) > SLOPE_SPAN_M + 1e-9)
-    steep = math.tan(math.radians(SLOPE_JUMP_DEG))
-    if gaps.size:  # read only up to the first gap; a jump across it is an edge, not a ramp
-        g = int(gaps[0])
-        if abs(z[g + 1] - z[g]) > FLAT_TOLERANCE_M + steep * SLOPE_SPAN_M and z[g + 1] < z[g]:
-            return None
-        z, xs = z[:g + 1], xs[:g + 1]
-    if np.any(np.abs(np.diff(z)) > FLAT_TOLERANCE_M + steep * np.diff(xs)):
-        return None
-    off = np.abs(z - level) > FLAT_TOLERANCE_M
-    past = xs >= (i0 - lo) * sensing.BIN_M
-    if np.count_nonzero(off & past) < SLOPE_POINTS:
-        return math.nan
-    return math.degrees(math.atan(abs(np.polyfit(xs[off], z[off], 1)[0])))
-
-
-def walkable(det: sensing.Detection, tmap: sensing.TerrainMap, level: float,
-             limits: Walkable) -> bool | None:
-    """``auto``'s rule: True (walk), False (fly), None (not sized enough yet). Sizes are held
-    to ``WALK_MARGIN`` of ``limits``."""
-    limits = Walkable(**{f: WALK_MARGIN * getattr(limits, f) for f in limits.__dataclass_fields__})
+def limit_ratio(det: sensing.Detection, tmap: sensing.TerrainMap, level: float,
+                limits: Walkable) -> tuple[float, bool] | None:
+    """The sensed size over the measured limit it must be walked within (``terrain.WALKABLE``,
+    unmargined), and whether that figure is final (False: only a lower bound, a face whose top
+    or a hole whose bottom is not seen yet); None: not sized enough yet to say which limit."""
     angle = slope_deg(tmap, det, level)
     if angle is not None and math.isnan(angle):
         return None
     if angle is not None:
-        return angle <= (limits.slope_up_deg if det.up else limits.slope_down_deg)
+        return angle / (limits.slope_up_deg if det.up else limits.slope_down_deg), True
     if det.up:
-        if det.height_complete:
-            back_down = det.width_m is not None
-            return det.height_m <= (limits.bump_m if back_down and det.width_m < 0.4
-                                    else limits.step_up_m)
-        return False if det.height_m > limits.step_up_m else None
-    if det.width_m is not None and det.width_m > limits.gap_m:
-        return False
-    if det.width_m is not None:  # a narrow hole or dip, its far side seen
-        return True
-    if det.height_complete:  # a step down, its foot seen
-        return -det.height_m <= limits.step_down_m
-    return False if -det.height_m > limits.step_down_m else None
+        back_down = det.width_m is not None
+        bump = det.height_complete and back_down and det.width_m < 0.4
+        return det.height_m / (limits.bump_m if bump else limits.step_up_m), det.height_complete
+    if det.width_m is not None:  # a hole or dip, its far side seen: spanned (or not) by width
+        return det.width_m / limits.gap_m, True
+    return -det.height_m / limits.step_down_m, det.height_complete
 
 
-def _smooth(tmap: sensing.TerrainMap, lo: int, hi: int) -> bool:
-    """The seen bins from ``lo`` to ``hi`` change height gently (a ramp), most of them seen."""
-    h = tmap.height[max(lo, 0):max(hi, 0) + 1]
-    seen = h[~np.isnan(h)]
-    return (seen.size >= 0.5 * max(len(h), 1) and seen.size >= 2
-            and float(np.max(np.abs(np.diff(seen)))) <= SLOPE_STEP_M)
+def failure_chance(ratio: float) -> float:
+    """The chance that walking a feature ``ratio`` of its measured limit fails on a course: a
+    logistic in the ratio, 1/2 at the limit, its width ``RISK_WIDTH`` set so that the
+    reference flight's charge buys the walk exactly at ``WALK_MARGIN`` (module doc)."""
+    z = (ratio - 1.0) / RISK_WIDTH
+    return 1.0 / (1.0 + math.exp(-z)) if z > -700 else 0.0
 
 
-def landing_patch(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, level: float,
-                  low_m: float, edge_x: float) -> tuple[float, float] | None:
-    """(start x, height) of the first flat stretch seen beyond ``beyond_x`` at least ``room_m``
-    long (unseen bins inside it break it). One more than ``low_m`` below ``level`` that the
-    ground does not reach gently from ``edge_x`` (a ramp) must run ``LOW_PATCH_M`` (its doc)."""
-    h = tmap.height
-    i = max(tmap.bin_of(beyond_x), 0)
-    seen = np.flatnonzero(~np.isnan(h[i:]))
-    if seen.size == 0:
+def walk_risk(ratio: float) -> float:
+    """The expected charge a walk's failure costs: its chance times ``FAILURE_COST``."""
+    return failure_chance(ratio) * FAILURE_COST
+
+
+def walk_or_fly(sized: tuple[float, bool] | None, fly_share: float) -> bool | None:
+    """True (walk), False (fly), None (wait): walk when the walk's expected cost of failure is
+    below the flight's charge; a bound that already prices the walk above it flies; a bound
+    below it waits."""
+    if sized is None:
         return None
-    end = i + int(seen[-1]) + 1  # nothing is flat where nothing was seen
-    i += int(seen[0])
-    run_start, run_z, judged, low = None, None, None, False
-    while i < end:
-        z = h[i]
-        if np.isnan(z) or (run_z is not None and abs(z - run_z) > FLAT_TOLERANCE_M):
-            run_start, run_z = (None, None) if np.isnan(z) else (i, z)
-        elif run_z is None:
-            run_start, run_z = i, z
-        if run_start is not None and (i - run_start + 1) * sensing.BIN_M >= room_m:
-            if run_start != judged:  # is this run low water-like ground? (once per run)
-                judged = run_start
-                low = run_z < level - low_m and not _smooth(tmap, tmap.bin_of(edge_x) - 5,
-                                                              run_start)
-            if not low or (i - run_start + 1) * sensing.BIN_M >= LOW_PATCH_M:
-                return tmap.x0 + run_start * sensing.BIN_M, float(run_z)
-        i += 1
-    return None
+    ratio, final = sized
+    cheaper = walk_risk(ratio) < fly_share
+    if final:
+        return cheaper
+    return False if not cheaper else None
 
 
-def last_seen_x(tmap: sensing.TerrainMap) -> float:
-    """The x of the furthest bin any ray has hit."""
-    seen = np.flatnonzero(~np.isnan(tmap.height))
-    return tmap.x0 + (int(seen[-1]) + 1) * sensing.BIN_M if seen.size else tmap.x0
+def walkable(det: sensing.Detection, tmap: sensing.TerrainMap, level: float,
+             limits: Walkable, fly_share: float | None = None) -> bool | None:
+    """``auto``'s rule: True (walk), False (fly), None (not sized enough yet). With the
+    reference flight's charge (``fly_share`` None: ``REFERENCE_FLIGHT_SHARE``) sizes are held to
+    ``WALK_MARGIN`` of ``limits``; a dearer flight walks a little closer to them."""
+    return walk_or_fly(limit_ratio(det, tmap, level, limits),
+                       REFERENCE_FLIGHT_SHARE if fly_share is None else fly_share)
 
 
 @dataclass
@@ -205,18 +168,6 @@ class Decision:
     t_s: float
     x_m: float
     text: str
-
-
-def describe(det: sensing.Detection, level: float, tmap: sensing.TerrainMap) -> str:
-    angle = slope_deg(tmap, det, level)
-    what = ("slope" if angle is not None and not math.isnan(angle) else
-            ("wall" if det.up and det.width_m is not None else "step up") if det.up else
-            ("gap" if det.width_m is not None else "drop"))
-    if what in ("gap",):
-        size = f"{det.width_m:.2f} m"
-    else:
-        size = f"{abs(det.height_m):.2f} m" + ("" if det.height_complete else "+")
-    return f"{what} {size} {det.distance_m:.1f} m ahead"
 
 
 class PilotChain:
@@ -251,14 +202,22 @@ class PilotChain:
 class SensingPlanner(PilotChain):
     """The ``auto`` or ``fly`` planner as a controller (module doc). Offers what the course's
     watch and judge read of a planner: ``pilot``, ``pilots``, ``phase``, ``throttle``,
-    ``flying``, ``planned``; and ``decisions``."""
+    ``flying``, ``planned``; and ``decisions``.
+
+    ``charge_model`` prices flights and walks (``cost.ChargeModel``); ``battery`` is the
+    robot's own charge (how much is left: its state, not the course's); a flight whose estimate
+    times ``margin`` leaves less than ``reserve`` is not flown (a stop)."""
 
     def __init__(self, mode: str, rig: sensing.SensorRig, gait, make_pilot: Callable[[FlightPlan], Pilot],
-                 pilot_keys, limits: Walkable, reach_m: float, map_from_m: float, map_length_m: float):
+                 pilot_keys, limits: Walkable, reach_m: float, map_from_m: float, map_length_m: float,
+                 charge_model: ChargeModel | None = None, battery: Charge | None = None,
+                 reserve: float = 0.15, margin: float = 1.1):
         if mode not in ("auto", "fly"):
             raise ValueError(f"sensing planner mode must be auto or fly, got {mode!r}")
         self.mode, self.rig, self.gait, self.make_pilot = mode, rig, gait, make_pilot
         self.keys, self.limits, self.reach = pilot_keys, limits, reach_m
+        self.charge_model, self.battery = charge_model, battery
+        self.reserve, self.margin = reserve, margin
         self.tmap = sensing.TerrainMap(map_from_m, map_length_m)
         self.pilots: list[Pilot] = []
         self.decisions: list[Decision] = []
@@ -266,6 +225,8 @@ class SensingPlanner(PilotChain):
         self._last_said: tuple[str, float] | None = None
         self._next_scan = 0
         self._fly_scans = 0  # scans in a row whose verdict was to fly
+        self._stopped = False
+        self._ramp: tuple[float, float, bool] | None = None  # the ramp walked: far level, ratio, up
 
     # -- what the watch reads ---------------------------------------------------------------
     @property
@@ -296,13 +257,41 @@ class SensingPlanner(PilotChain):
             return walker.update(sim, step)
         return None
 
+    # -- pricing ------------------------------------------------------------------------------
+    def charge_left(self) -> float:
+        """The share of the charge left above the reserve (the robot's own battery state)."""
+        return (self.battery.remaining if self.battery is not None else 1.0) - self.reserve
+
+    def estimate(self, takeoff_x: float, level: float, top: float, landing_x: float,
+                 landing_level: float) -> float:
+        """The charge (share) of a flight from ``takeoff_x`` on ground at ``level`` over ground
+        up to ``top`` to ``landing_x`` on ground at ``landing_level`` (``cost.ChargeModel``);
+        the reference flight's where no model is given."""
+        if self.charge_model is None:
+            return REFERENCE_FLIGHT_SHARE
+        p = self.keys
+        high = max(top, level, landing_level) + self.reach
+        return self.charge_model.flight_between(
+            level, high + p.clearance_m, max(high + p.cruise_height_m, high + p.clearance_m),
+            landing_x - takeoff_x, landing_level).share
+
+    def _estimate_det(self, det: sensing.Detection, level: float, takeoff_x: float) -> float:
+        """A flight over ``det`` as sized now: landing ``land_beyond_edge_m`` past its far side
+        (its near edge where the far side is not seen yet), on the level it leads to."""
+        far = det.x0_m + (det.width_m or 0.0)
+        # a step or cliff, its far level seen: landed on it; else back on the level
+        after = level + det.height_m if det.width_m is None and det.height_complete else level
+        return self.estimate(takeoff_x, level, max(level, level + det.height_m),
+                             far + self.keys.land_beyond_edge_m, after)
+
     # -- deciding, from the view alone --------------------------------------------------------
-    def _say(self, view: sensing.SensorView, text: str, edge_x: float) -> None:
+    def _say(self, view: sensing.SensorView, said: str, verdict: str, edge_x: float,
+             why: str = "") -> None:
         """Log a decision once per obstacle and verdict (a new near edge, or a changed mind)."""
-        verdict = text.rsplit(":", 1)[-1]
         last = self._last_said
         if last is None or last[0] != verdict or abs(last[1] - edge_x) > 0.3:
-            self.decisions.append(Decision(view.time_s, view.pose()[0], text))
+            self.decisions.append(Decision(view.time_s, view.pose()[0],
+                                           f"{said}: {verdict}" + (f" ({why})" if why else "")))
         self._last_said = (verdict, edge_x)
 
     def scan(self, view: sensing.SensorView) -> None:
@@ -311,14 +300,15 @@ class SensingPlanner(PilotChain):
         pose = view.pose()
         flight = self._flight
         if flight is not None:
-            self._replan(flight)
+            flight["x"] = pose[0]
+            self._replan(flight, view)
             if flight.get("pilot") is not None and flight["pilot"].phase in (
                     Phase.WALK, Phase.STAND, Phase.REFUSED, Phase.FAILED) \
                     and flight["pilot"].touchdown is not None:
                 self._flight = None  # landed: walking on, looking again
             return
-        if self.pilot is not None and self.pilot.phase != Phase.WALK:
-            return  # a refused or failed flight: nothing more to decide
+        if self._stopped or (self.pilot is not None and self.pilot.phase != Phase.WALK):
+            return  # a stop, a refused or failed flight: nothing more to decide
         level = sensing.ground_level(self.tmap, pose[0])
         if level is None:
             return
@@ -326,9 +316,20 @@ class SensingPlanner(PilotChain):
         if det is None or det.distance_m > DECIDE_M:
             self._fly_scans = 0
             return
+        takeoff_x = max(pose[0], det.x0_m - self.keys.takeoff_before_edge_m)
+        fly_share = self._estimate_det(det, level, takeoff_x)
         verdict = False  # fly: every obstacle it sees
+        sized = None
         if self.mode == "auto":
-            verdict = walkable(det, self.tmap, level, self.limits)
+            sized = limit_ratio(det, self.tmap, level, self.limits)
+            angle = slope_deg(self.tmap, det, level)
+            ramp = self._ramp
+            if (angle is None and ramp is not None and det.up == ramp[2] and not det.holes
+                    and det.width_m is None and abs(level + det.height_m - ramp[0]) < RAMP_SAME_M):
+                sized = (ramp[1], True)  # the ramp it walks down (or up), seen from on it
+            verdict = walk_or_fly(sized, fly_share)
+            if verdict and angle is not None and not math.isnan(angle):
+                self._ramp = (level + det.height_m, sized[0], det.up)
             if verdict is None:  # not sized yet: wait, or fly on what is known by COMMIT_M
                 angle = slope_deg(self.tmap, det, level)
                 maybe_ramp = angle is not None and math.isnan(angle)
@@ -338,25 +339,54 @@ class SensingPlanner(PilotChain):
         said = describe(det, level, self.tmap)
         if verdict:
             self._fly_scans = 0
-            self._say(view, f"{said}: walk", det.x0_m)
+            risk = walk_risk(sized[0]) if sized is not None else 0.0
+            self._say(view, said, "walk", det.x0_m,
+                      f"risk about {100 * risk:.1f} % charge, a flight about"
+                      f" {100 * fly_share:.0f} %")
             return
         self._fly_scans += 1
         if self._fly_scans < STEADY_SCANS:
             return
         self._fly_scans = 0
-        self._say(view, f"{said}: fly", det.x0_m)
+        self._ramp = None
+        need, have = self.margin * fly_share, self.charge_left()
         self._flight = {"x0": det.x0_m, "level": level, "width": det.width_m,
-                        "takeoff_x": max(pose[0], det.x0_m - self.keys.takeoff_before_edge_m),
-                        "top": max(level, level + det.height_m)}
+                        "beyond": det.x0_m + (det.width_m or 0.0) + 0.05,
+                        "edge": det.x0_m + (det.width_m or 0.0), "x": pose[0],
+                        "takeoff_x": takeoff_x, "top": max(level, level + det.height_m),
+                        "merged": 0, "said": said, "ref": level, "smooth_from": det.x0_m}
+        if need > have:
+            why = (f"the flight needs about {100 * need:.0f} % of the charge, only"
+                   f" {100 * max(have, 0.0):.0f} % is left above the"
+                   f" {100 * self.reserve:.0f} % reserve")
+            self._say(view, said, "stop", det.x0_m, why)
+            self._flight["stop"] = f"stop before the {said}: {why}"
+            return
+        self._say(view, said, "fly", det.x0_m, f"about {100 * fly_share:.0f} % charge")
+
+    def _landing(self, flight: dict) -> tuple[float, float | None]:
+        """Where to land (x), and the ground there (None: no landing patch seen yet: the x is
+        only where to head for)."""
+        p = self.keys
+        beyond = flight["beyond"]
+        patch = landing_patch(self.tmap, beyond, p.land_beyond_edge_m + LANDING_ROOM_M,
+                              flight["ref"], self.limits.step_down_m, flight["smooth_from"])
+        if patch is not None:
+            start, z = patch
+            return max(start + LAND_INTO_PATCH_M,
+                       min(start + p.land_beyond_edge_m, flight["edge"] + p.land_beyond_edge_m)), z
+        likely = landing_patch(self.tmap, beyond, p.land_beyond_edge_m + LANDING_ROOM_M,
+                               flight["ref"], self.limits.step_down_m, flight["smooth_from"],
+                               unseen_ok=True)
+        head = (likely[0] + p.land_beyond_edge_m if likely is not None
+                else max(beyond, last_seen_x(self.tmap)) + AHEAD_OF_SEEN_M)
+        return max(head, flight["x"] + PROVISIONAL_LEAD_M), None
 
     def _plan(self, flight: dict) -> FlightPlan:
         p = self.keys
-        beyond = flight["x0"] + (flight["width"] or 0.0) + 0.05
-        patch = landing_patch(self.tmap, beyond, p.land_beyond_edge_m + LANDING_ROOM_M,
-                              flight["level"], self.limits.step_down_m, flight["x0"])
-        flight["landing_seen"] = patch is not None
-        landing = (patch[0] + p.land_beyond_edge_m if patch is not None
-                   else max(beyond, last_seen_x(self.tmap)) + AHEAD_OF_SEEN_M)
+        landing, landing_z = self._landing(flight)
+        flight["landing_seen"] = landing_z is not None
+        flight["landing"], flight["landing_z"] = landing, landing_z
         lo, hi = self.tmap.bin_of(flight["takeoff_x"]), self.tmap.bin_of(landing + 0.3)
         seen = self.tmap.height[max(lo, 0):max(hi, 0) + 1]
         top = float(np.nanmax(seen)) if np.isfinite(seen).any() else flight["top"]
@@ -370,22 +400,68 @@ class SensingPlanner(PilotChain):
                           description=f"the flight from x = {flight['takeoff_x']:.1f} m",
                           settle_s=p.settle_s, walk_on=True)
 
-    def _replan(self, flight: dict) -> None:
+    def _replan(self, flight: dict, view: sensing.SensorView | None = None) -> None:
         """The flight's plan from the map as it is now (while the pilot has not descended):
-        higher heights as more is seen, the landing point on the first patch seen."""
+        higher heights as more is seen, the landing point on the first patch seen; ``auto``
+        flies on over the next obstacle when one flight is cheaper than landing and taking off
+        again (``_fly_on``)."""
         pilot = flight.get("pilot")
         if pilot is None or pilot.phase not in (Phase.WALK, Phase.STAND, Phase.TAKEOFF,
                                                 Phase.CLIMB, Phase.CRUISE):
             return
         new = self._plan(flight)
+        if (self.mode == "auto" and flight["landing_seen"] and view is not None
+                and pilot.phase in (Phase.CLIMB, Phase.CRUISE) and self._fly_on(flight, view)):
+            new = self._plan(flight)
         old = pilot.plan
         pilot.plan = replace(old, safe_z_m=max(old.safe_z_m, new.safe_z_m),
                              cruise_z_m=max(old.cruise_z_m, new.cruise_z_m),
                              descent_x_m=new.descent_x_m)
 
+    def _fly_on(self, flight: dict, view: sensing.SensorView) -> bool:
+        """With the landing patch seen: is the next obstacle beyond it one to fly, and is one
+        flight over both cheaper than landing, walking up to it and taking off again? Then the
+        flight goes on over it (True)."""
+        p = self.keys
+        landing, z = flight["landing"], flight["landing_z"]
+        det = sensing.detect_ahead(self.tmap, (landing - 0.15, 0.0, 0.0), z)
+        if det is None:
+            return False
+        sized = limit_ratio(det, self.tmap, z, self.limits)
+        takeoff2 = max(landing, det.x0_m - p.takeoff_before_edge_m)
+        second = self._estimate_det(det, z, takeoff2)
+        if walk_or_fly(sized, second) is not False:
+            return False  # walkable, or not sized yet: land, and decide on the ground
+        top = max(flight["top"], z + max(det.height_m, 0.0))
+        far = det.x0_m + (det.width_m or 0.0) + p.land_beyond_edge_m
+        after = z + det.height_m if det.width_m is None and det.height_complete else z
+        level = flight["level"]
+        merged = self.estimate(flight["takeoff_x"], level, top, far, after)
+        first = self.estimate(flight["takeoff_x"], level, flight["top"], landing, z)
+        split = first + second - (self.charge_model.walk(takeoff2 - landing)
+                                  if self.charge_model is not None else 0.0)
+        if merged >= split:
+            return False
+        if self.margin * (merged - first) > self.charge_left() - self.margin * first \
+                and self.battery is not None:
+            return False  # the charge will not do the longer flight: land
+        flight["beyond"] = det.x0_m + (det.width_m or 0.0) + 0.05
+        flight["edge"] = det.x0_m + (det.width_m or 0.0)
+        flight["merged"] += 1
+        # water lies below the bank before it: lower ground is judged from the lowest bank seen
+        flight["ref"], flight["smooth_from"] = min(flight["ref"], z), det.x0_m
+        said = describe(det, z, self.tmap)
+        self._say(view, said, "fly on", det.x0_m,
+                  f"one flight about {100 * merged:.0f} % charge, landing and taking off again"
+                  f" about {100 * split:.0f} %")
+        return True
+
     def _start_flight(self, sim) -> None:
         flight = self._flight
         pilot = self.make_pilot(self._plan(flight))
+        if flight.get("stop"):  # the charge will not do it: halt before it, the mission ends
+            pilot.refusal = pilot.refusal or flight["stop"]
+            self._stopped = True
         if self.pilot is None:
             self.gait.stop()
         flight["pilot"] = pilot

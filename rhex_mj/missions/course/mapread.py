@@ -1,0 +1,173 @@
+"""Reading the sensing planner's terrain map (``sensing.TerrainMap``): is the feature ahead a
+ramp and how steep (``slope_deg``), where is the first flat stretch to land on
+(``landing_patch``), the ground under a flight as the map has seen it (``MapSurface``), and a
+feature in words (``describe``). ``planner`` decides with these; they read the map alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rhex_mj.missions.course import sensing
+
+FLAT_TOLERANCE_M = 0.005
+"""Bins within this of each other are one flat surface (landing patches, step tops)."""
+SLOPE_STEP_M = 0.02
+"""A landing run reached from the take-off level with no jump larger than this between seen
+neighbours is reached by a ramp (``_smooth``)."""
+SLOPE_BEFORE_M = 0.6
+SLOPE_AFTER_M = 1.2
+SLOPE_SPAN_M = 0.06
+"""... measured over at most this much x: a ramp seen from in front of it is hit bin by bin, and
+the unseen stretch behind an edge going down (its shadow) is no ramp."""
+SLOPE_POINTS = 4
+SLOPE_JUMP_DEG = 35.0
+"""A ramp never rises or falls steeper than this between two neighbouring seen points (the
+steepest the course lays is 23 deg); a face does."""
+LOW_PATCH_M = 5.5
+"""A flat surface more than ``Walkable.step_down_m`` below the take-off level is landed on only
+if it runs at least this far: rays cannot tell a pond's water from lower ground, and the widest
+pond the course lays is 5 m (prior knowledge of the region, as a map's legend would give)."""
+UNSEEN_IN_PATCH_M = 0.06
+"""A landing patch may hold unseen stretches this short (between seen bins at its height, no
+ray passed under them): the rays of a pitching body skip a bin or two; the narrowest gap the
+course lays is 0.04 m and any under 0.12 m the legs span."""
+
+
+class MapSurface:
+    """The ground under x as the map has seen it (``FlightPlan.surface`` for a sensed flight):
+    the highest point seen in the nearest seen bin within 0.1 m, else ``default``."""
+
+    def __init__(self, tmap: sensing.TerrainMap, default: float):
+        self.tmap, self.default = tmap, default
+
+    def __call__(self, x: float) -> float:
+        t = self.tmap
+        i = t.bin_of(x)
+        for k in range(6):
+            for j in (i - k, i + k):
+                if 0 <= j < len(t.height) and not np.isnan(t.height[j]):
+                    return float(t.height[j])
+        return self.default
+
+
+def slope_deg(tmap: sensing.TerrainMap, det: sensing.Detection, level: float) -> float | None:
+    """The angle of a ramp at the detection; None where it is not a ramp; NaN where too little
+    is seen yet to tell.
+
+    The map is read from ``SLOPE_BEFORE_M`` before the near edge (a ramp leaves the level
+    gently, before it is 3 cm off) on, as far as it is seen without a gap longer than
+    ``SLOPE_SPAN_M`` (a ramp seen from in front of it is hit bin by bin; an edge's shadow, or
+    ground far ahead hit only by the high rays, is not read). A ramp has no hole, changes height
+    nowhere steeper than ``SLOPE_JUMP_DEG`` between neighbouring seen points, and shows at
+    least ``SLOPE_POINTS`` points off the level past its near edge, through which a line gives
+    the angle. A jump across a gap (an edge going down) is no ramp."""
+    if det.holes:
+        return None
+    i0 = tmap.bin_of(det.x0_m)
+    lo = max(i0 - int(SLOPE_BEFORE_M / sensing.BIN_M), 0)
+    h = tmap.height[lo:i0 + int(SLOPE_AFTER_M / sensing.BIN_M)]
+    idx = np.flatnonzero(~np.isnan(h))
+    if idx.size < 2:
+        return math.nan
+    z, xs = h[idx], idx * sensing.BIN_M
+    gaps = np.flatnonzero(np.diff(xs) > SLOPE_SPAN_M + 1e-9)
+    steep = math.tan(math.radians(SLOPE_JUMP_DEG))
+    if gaps.size:  # read only up to the first gap; a jump across it is an edge, not a ramp
+        g = int(gaps[0])
+        if abs(z[g + 1] - z[g]) > FLAT_TOLERANCE_M + steep * SLOPE_SPAN_M and z[g + 1] < z[g]:
+            return None
+        z, xs = z[:g + 1], xs[:g + 1]
+    if np.any(np.abs(np.diff(z)) > FLAT_TOLERANCE_M + steep * np.diff(xs)):
+        return None
+    off = np.abs(z - level) > FLAT_TOLERANCE_M
+    past = xs >= (i0 - lo) * sensing.BIN_M
+    if np.count_nonzero(off & past) < SLOPE_POINTS:
+        return math.nan
+    return math.degrees(math.atan(abs(np.polyfit(xs[off], z[off], 1)[0])))
+
+
+def _smooth(tmap: sensing.TerrainMap, lo: int, hi: int) -> bool:
+    """The seen bins from ``lo`` to ``hi`` change height gently (a ramp), most of them seen."""
+    h = tmap.height[max(lo, 0):max(hi, 0) + 1]
+    seen = h[~np.isnan(h)]
+    return (seen.size >= 0.5 * max(len(h), 1) and seen.size >= 2
+            and float(np.max(np.abs(np.diff(seen)))) <= SLOPE_STEP_M)
+
+
+def _unseen_breaks(tmap: sensing.TerrainMap, i: int, window: np.ndarray, z: float) -> np.ndarray:
+    """Which unseen bins of ``window`` (the map from bin ``i``) break a flat stretch at ``z``:
+    those in an unseen run longer than ``UNSEEN_IN_PATCH_M`` (or reaching the window's end), or
+    with a ray passed under ``z`` there."""
+    unseen = np.isnan(window)
+    if not unseen.any():
+        return unseen
+    n = len(window)
+    idx = np.arange(n)
+    prev_seen = np.maximum.accumulate(np.where(~unseen, idx, -1))
+    next_seen = np.minimum.accumulate(np.where(~unseen, idx, n)[::-1])[::-1]
+    long_run = (next_seen - prev_seen - 1) * sensing.BIN_M > UNSEEN_IN_PATCH_M + 1e-9
+    hole = tmap.ceiling[i:i + n] < z - sensing.HOLE_M
+    return unseen & (long_run | (next_seen >= n) | hole)
+
+
+def landing_patch(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, level: float,
+                  low_m: float, edge_x: float, unseen_ok: bool = False
+                  ) -> tuple[float, float] | None:
+    """(start x, height) of the first flat stretch seen beyond ``beyond_x`` at least ``room_m``
+    long. Unseen bins inside it break it, but for a run of at most ``UNSEEN_IN_PATCH_M`` with no
+    ray passed under the stretch's height there (no hole's evidence): anything that narrow the
+    legs span. One more than ``low_m`` below ``level`` that the ground does not reach gently
+    from ``edge_x`` (a ramp) must run ``LOW_PATCH_M`` (its doc).
+
+    ``unseen_ok``: unseen bins never break a stretch (a likely patch, seen only here and there:
+    where to head for, never where to land). A stretch is the bins within ``FLAT_TOLERANCE_M``
+    of its first; each is found with one vectorised look at the next ``LOW_PATCH_M`` of map."""
+    h = tmap.height
+    i = max(tmap.bin_of(beyond_x), 0)
+    seen = np.flatnonzero(~np.isnan(h[i:]))
+    if seen.size == 0:
+        return None
+    end = i + int(seen[-1]) + 1  # nothing is flat where nothing was seen
+    i += int(seen[0])
+    need = max(1, int(math.ceil(room_m / sensing.BIN_M - 1e-9)))
+    need_low = max(need, int(math.ceil(LOW_PATCH_M / sensing.BIN_M - 1e-9)))
+    while i < end:
+        z = h[i]
+        window = h[i:min(end, i + need_low)]
+        off = np.abs(window - z) > FLAT_TOLERANCE_M  # NaN compares False
+        breaks = np.flatnonzero(off if unseen_ok else off | _unseen_breaks(tmap, i, window, z))
+        length = int(breaks[0]) if breaks.size else len(window)
+        if length >= need:
+            low = z < level - low_m and not _smooth(tmap, tmap.bin_of(edge_x) - 5, i)
+            if not low or length >= need_low:
+                return tmap.x0 + i * sensing.BIN_M, float(z)
+        if not breaks.size:
+            return None  # flat to the end of what is seen, but not long enough
+        i += length
+        if np.isnan(h[i]):  # the next stretch starts at the next seen bin
+            nxt = np.flatnonzero(~np.isnan(h[i:end]))
+            if nxt.size == 0:
+                return None
+            i += int(nxt[0])
+    return None
+
+
+def last_seen_x(tmap: sensing.TerrainMap) -> float:
+    """The x of the furthest bin any ray has hit."""
+    seen = np.flatnonzero(~np.isnan(tmap.height))
+    return tmap.x0 + (int(seen[-1]) + 1) * sensing.BIN_M if seen.size else tmap.x0
+
+
+def describe(det: sensing.Detection, level: float, tmap: sensing.TerrainMap) -> str:
+    angle = slope_deg(tmap, det, level)
+    what = ("slope" if angle is not None and not math.isnan(angle) else
+            ("wall" if det.up and det.width_m is not None else "step up") if det.up else
+            ("gap" if det.width_m is not None else "drop"))
+    if what in ("gap",):
+        size = f"{det.width_m:.2f} m"
+    else:
+        size = f"{abs(det.height_m):.2f} m" + ("" if det.height_complete else "+")
+    return f"{what} {size} {det.distance_m:.1f} m ahead"
