@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from rhex_mj.errors import ArgumentParser, RhexError, nonnegative_float, positive_float, run_cli
 from rhex_mj.live.desktop import run_desktop
 from rhex_mj.live.reload import Reloader, Source
-from rhex_mj.live.viewer import KEYS, Session
+from rhex_mj.live.viewer import KEYS, Session, model_name
 from rhex_mj.live.web import run_web
 from rhex_mj.missions.spec import Override, parse_set
 
@@ -94,7 +94,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     session = Session(Reloader(source, on_message=print), on_message=_print_flush)
     session.speed = args.speed
     session.paused = args.paused
-    print(f"watching {len(session.reloader.files)} files of {source.label}", flush=True)
+    print(f"watching {len(session.reloader.files)} files of {source.label}"
+          f" ({model_name(session.sim)} robot)", flush=True)
     web = args.web or not has_display()
     if not args.web and not has_display():
         print("no DISPLAY: MuJoCo's desktop viewer needs one (without it, it ends the process);"

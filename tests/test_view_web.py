@@ -6,8 +6,10 @@ files), opens it in Debian's ``chromium`` through the DevTools protocol, screens
 the robot's shell red in the copied ``rhex.xml`` and checks that the viewer reports the reload,
 the page is told to reload and fetches the new model, and the new screenshot is red where the robot is. A broken edit is
 reported with its line and does not reload the page; keys typed into the page reach the
-simulation (thrust override, pause). Everything has a timeout; the server and
-the browser are killed in ``finally``.
+simulation (thrust override, pause). The 3D robot (``--model 3d``, issue 11) gets the same in
+both viewers: the page reloads it on an edit and takes every key; keys typed into the desktop
+viewer's window on Xvfb (xdotool) reach it. Everything has a timeout; the server, the browser
+and the display are killed in ``finally``.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rhex_mj.paths import ASSETS_DIR
+from rhex_mj.paths import ASSETS_DIR, MISSIONS_DIR
 
 CHROMIUM = shutil.which("chromium")
 CHROMIUM_FLAGS = [
@@ -161,7 +163,7 @@ class Browser:
         for kind in ("keyDown", "keyUp"):
             params = dict(type=kind, key=key, code=code, windowsVirtualKeyCode=keycode,
                           nativeVirtualKeyCode=keycode)
-            if kind == "keyDown":
+            if kind == "keyDown" and len(key) == 1:  # a printable key types its character
                 params["text"] = key
             self.call("Input.dispatchKeyEvent", **params)
             self.pump(0.15)
@@ -298,6 +300,67 @@ def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
         shutil.rmtree(profile, ignore_errors=True)
 
 
+@needs_chromium
+def test_web_viewer_runs_the_3d_wall_with_the_same_keys(tmp_path):
+    """``view missions/wall.toml --model 3d --web`` (issue 11): the free-joint robot is served,
+    an edit of the robot's XML reloads the 3D model into the page, and the keys typed into the
+    page reach it: 7 (thrust off, full), 8 (phase), 9 (reload), Space (pause) and Backspace
+    (Studio's reset: our restart)."""
+    shutil.copytree(ASSETS_DIR, tmp_path / "assets")
+    shutil.copytree(MISSIONS_DIR, tmp_path / "missions")
+    robot = tmp_path / "assets" / "rhex.xml"
+    original = robot.read_text()
+    port = free_port()
+    env = dict(os.environ, PYTHONUNBUFFERED="1", HOME=str(tmp_path))
+    viewer = subprocess.Popen(
+        [sys.executable, "-m", "rhex_mj.view", str(tmp_path / "missions" / "wall.toml"),
+         "--model", "3d", "--web", "--port", str(port), "--seconds", "240"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=tmp_path)
+    out = Output(viewer)
+    browser = None
+    profile = Path(tempfile.mkdtemp(prefix="rhex-chromium-"))
+    try:
+        out.wait_for("watching", "(3d robot)", timeout=60)
+        out.wait_for(f"http://127.0.0.1:{port}/", timeout=60)
+        url = f"http://127.0.0.1:{port}/"
+        browser = Browser(profile)
+        browser.call("Page.navigate", url=url)
+        drew = browser.wait_console(LOADED, timeout=90)
+        browser.pump(1.5)
+        why_not = _cannot_draw(browser, browser.screenshot(tmp_path / "3d.png"), drew)
+
+        mark, printed = len(browser.events), len(out.lines)
+        robot.write_text(original.replace(SHELL, RED_SHELL))
+        out.wait_for("rhex.xml changed", "reloaded", timeout=15, start=printed)
+        if drew:
+            assert browser.wait_console(RELOADING, timeout=30, start=mark), \
+                "the page was not told to reload:\n" + "\n".join(browser.console(mark)[-20:])
+            assert browser.wait_console(LOADED, timeout=90, start=mark) or why_not, \
+                "the page did not load the new model:\n" + "\n".join(browser.console(mark)[-20:])
+            browser.call("Input.dispatchMouseEvent", type="mouseMoved", x=500, y=200)
+            printed = len(out.lines)
+            for key, code, keycode, said in (("7", "Digit7", 55, "thrust: off"),
+                                             ("7", "Digit7", 55, "thrust: full"),
+                                             ("8", "Digit8", 56, "phase:"),
+                                             ("9", "Digit9", 57, "reload: reloaded")):
+                browser.key(key, code, keycode)
+                out.wait_for(said, timeout=15, start=printed)
+            browser.key("Backspace", "Backspace", 8)
+            out.wait_for("reset: reloaded", timeout=15, start=printed)
+            browser.key(" ", "Space", 32)
+            out.wait_for("paused", timeout=15, start=printed)
+        assert viewer.poll() is None, "the viewer exited:\n" + "\n".join(out.lines[-30:])
+        assert not any("Traceback" in line for line in out.lines), "\n".join(out.lines[-30:])
+        if not drew:
+            pytest.skip(f"this machine's Chromium cannot draw the page's WebGL ({why_not}); "
+                        "checked: the 3D model served and reloaded on an edit")
+    finally:
+        if browser is not None:
+            browser.close()
+        stop(viewer)
+        shutil.rmtree(profile, ignore_errors=True)
+
+
 def _cannot_draw(browser: Browser, shot: np.ndarray, loaded: bool) -> str:
     """Why the page shows no 3-D scene, or '' when it does."""
     if not loaded:
@@ -376,6 +439,66 @@ def test_desktop_viewer_reloads_on_an_edit(tmp_path):
         robot.write_text(original)
         out.wait_for("(fixed)", timeout=20, start=printed)
         time.sleep(1.0)
+        assert viewer.poll() is None, "the viewer exited:\n" + "\n".join(out.lines[-20:])
+        assert not any("Traceback" in line for line in out.lines), "\n".join(out.lines)
+    finally:
+        if viewer is not None:
+            stop(viewer)
+        xvfb.kill()
+        xvfb.wait(timeout=10)
+
+
+XDOTOOL = shutil.which("xdotool")
+
+
+@pytest.mark.skipif(XVFB is None or XDOTOOL is None,
+                    reason="Xvfb and xdotool are not installed (apt-get install -y xvfb xdotool):"
+                    " no display to open MuJoCo's desktop viewer on and type into")
+def test_desktop_viewer_takes_the_keys_on_the_3d_wall(tmp_path):
+    """MuJoCo's desktop viewer on a virtual display with ``--model 3d``: keys typed into its
+    window (xdotool, through the X server as a keyboard would) reach the 3D simulation, 9
+    reopens the window on the rebuilt 3D model, and an edit of the robot's XML reloads it."""
+    display = f":{free_port() % 400 + 500}"
+    xvfb = subprocess.Popen([XVFB, display, "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    shutil.copytree(ASSETS_DIR, tmp_path / "assets")
+    shutil.copytree(MISSIONS_DIR, tmp_path / "missions")
+    robot = tmp_path / "assets" / "rhex.xml"
+    viewer = None
+    env = dict(os.environ, DISPLAY=display, HOME=str(tmp_path), PYTHONUNBUFFERED="1")
+
+    def type_key(name: str) -> None:
+        """Focus the viewer's window and press ``name`` (an X keysym) in it."""
+        found = subprocess.run([XDOTOOL, "search", "--sync", "--name", "MuJoCo"], env=env,
+                               capture_output=True, text=True, timeout=20)
+        window = found.stdout.split()[-1]
+        subprocess.run([XDOTOOL, "windowfocus", "--sync", window], env=env, timeout=10,
+                       capture_output=True)
+        subprocess.run([XDOTOOL, "key", name], env=env, timeout=10, check=True)
+
+    try:
+        time.sleep(1.0)
+        assert xvfb.poll() is None, "Xvfb did not start"
+        viewer = subprocess.Popen([sys.executable, "-m", "rhex_mj.view",
+                                   str(tmp_path / "missions" / "wall.toml"), "--model", "3d",
+                                   "--seconds", "90"], stdout=subprocess.PIPE,
+                                  stderr=subprocess.STDOUT, text=True, env=env, cwd=tmp_path)
+        out = Output(viewer)
+        out.wait_for("watching", "(3d robot)", timeout=30)
+        time.sleep(3.0)  # the window opens and the robot stands
+        printed = len(out.lines)
+        for key, said in (("7", "thrust: off"), ("7", "thrust: full"), ("8", "phase:"),
+                          ("space", "paused"), ("space", "running"), ("BackSpace", "reset: reloaded"),
+                          ("9", "reload: reloaded")):
+            type_key(key)
+            out.wait_for(said, timeout=15, start=printed)
+        time.sleep(2.0)  # 9 reopened the window on the new model
+        printed = len(out.lines)
+        robot.write_text(robot.read_text().replace(SHELL, RED_SHELL))
+        out.wait_for("rhex.xml changed", "reloaded", timeout=20, start=printed)
+        time.sleep(2.0)
+        type_key("space")  # the reopened window takes keys too
+        out.wait_for("paused", timeout=15, start=printed)
         assert viewer.poll() is None, "the viewer exited:\n" + "\n".join(out.lines[-20:])
         assert not any("Traceback" in line for line in out.lines), "\n".join(out.lines)
     finally:

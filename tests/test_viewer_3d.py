@@ -252,10 +252,11 @@ def test_status_camera_and_arrows_on_the_3d_robot():
     follow camera tracks the 3D torso; the thrust arrow starts at the thruster, along its axis,
     1 cm per newton."""
     s, clock = session("pond", "3d", "start.roll_deg=4")
+    assert "(3d robot" in s.status()[0]
     line = s.status()[1]
     assert "roll +4 deg" in line and "y +0.00 m" in line and "yaw" in line
     planar, _ = session("pond", "planar")
-    assert "roll" not in planar.status()[1]
+    assert "roll" not in planar.status()[1] and "(planar robot" in planar.status()[0]
     press(s, "7")
     press(s, "7")
     run_for(s, clock, 0.2)

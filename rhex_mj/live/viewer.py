@@ -53,6 +53,11 @@ def phase_name(sim: Simulation) -> str | None:
     return phase_of(sim)
 
 
+def model_name(sim: Simulation) -> str:
+    """``"3d"`` for the free-joint robot (it has a roll), ``"planar"`` for the planar one."""
+    return "3d" if getattr(sim, "roll", None) is not None else "planar"
+
+
 class Session:
     """What the user sees, headless: the reloader's simulation stepped in real time, with pause,
     reset, thrust override and phase stepping. Both viewers only draw it and pass keys on."""
@@ -205,7 +210,7 @@ class Session:
         if roll is not None:
             where += (f"   y {pos[1]:+.2f} m   roll {np.degrees(roll):+.0f} deg   "
                       f"yaw {np.degrees(sim.yaw):+.0f} deg")
-        lines = [f"{r.source.label}  (model #{r.generation})", where,
+        lines = [f"{r.source.label}  ({model_name(sim)} robot, model #{r.generation})", where,
                  f"thrust {f.thrust_n:5.1f} N ({self.thrust})   "
                  f"{'STOPPED' if self.diverged else 'PAUSED' if self.paused else 'running'}"]
         phase = phase_name(sim)
