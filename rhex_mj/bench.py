@@ -10,6 +10,13 @@ slows both of a pair alike), the speeds are the fastest runs'. ``--envs`` adds t
 envs' agent steps per second (``rhex_mj.envs.env_steps_per_second``), ``--render`` and
 ``--sweep`` the video path's and the sweeps' benchmarks (``rhex_mj.studies.benchmarks``), ``--model 3d``
 the 3D missions against native stepping of the 3D model (``rhex_mj.studies.mission_bench``).
+
+``--courses`` (issue 12) times ``--course-seeds`` K development seeds x 5 difficulties of the
+``auto`` planner through the sweep's process pool (``--workers``, default 2) and projects the
+issue's 100 seeds x 5 difficulties from it (a projection, labelled so: measured wall x 500 / 5K),
+then the course mission (seed 7, difficulty 0.6, ``auto``) against native stepping of the same
+compiled course model with the same controls; given alone it runs only these (``--missions``
+adds the others).
 """
 
 from __future__ import annotations
@@ -22,17 +29,21 @@ from rhex_mj.envs import env_steps_per_second, format_speed
 from rhex_mj.errors import ArgumentParser, positive_float, positive_int, run_cli
 from rhex_mj.missions.registry import MISSIONS
 from rhex_mj.output import write_json
-from rhex_mj.studies.benchmarks import render_benchmark, sweep_benchmark
+from rhex_mj.studies.benchmarks import (course_pool_benchmark, format_course_pool,
+                                       render_benchmark, sweep_benchmark)
 from rhex_mj.studies.mission_bench import MODELS, bench_mission, format_row
 
 MISSIONS_3D = ("ground", "pond", "wall")
 """The missions that have a 3D model (the course does not yet)."""
+COURSE_BENCH = {"course.seed": 7, "course.difficulty": 0.6, "pilot.planner": "auto"}
+"""The course the mission loop is timed on against native stepping (a development seed)."""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     p = ArgumentParser(prog="python -m rhex_mj.bench", description=__doc__.splitlines()[0])
-    p.add_argument("--missions", nargs="+", default=[m for m in ("ground", "wall", "pond") if m in MISSIONS],
-                   choices=sorted(MISSIONS), help="missions to time (default: all)")
+    p.add_argument("--missions", nargs="+", default=None,
+                   choices=sorted(MISSIONS), help="missions to time (default: ground, wall, pond;"
+                   " none with --courses alone)")
     p.add_argument("--seconds", type=positive_float, default=None,
                    help="cap on simulated seconds per mission (default: as long as each runs by itself)")
     p.add_argument("--repeat", type=positive_int, default=3, help="pairs of runs (ours, native) per mission; the ratio is the median of the pairs'")
@@ -44,11 +55,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--model", choices=(*MODELS, "both"), default="planar",
                    help="the robot model to time: planar (default), 3d (robot.model = \"3d\", against "
                         "native stepping of the 3D model) or both")
+    p.add_argument("--courses", action="store_true",
+                   help="time K development seeds x 5 difficulties of the course's auto planner"
+                        " through the sweep's pool, project 100 seeds, and the course mission"
+                        " against native stepping")
+    p.add_argument("--course-seeds", type=positive_int, default=10, metavar="K",
+                   help="development seeds for --courses (from seed 0; default 10)")
+    p.add_argument("--workers", type=positive_int, default=2,
+                   help="worker processes for --courses (default 2)")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
     args = p.parse_args(argv)
+    if args.course_seeds > 200:
+        p.error("--course-seeds must be at most 200 (development seeds are 0-199; 1000 and up"
+                " are held out for the benchmark)")
+    if args.missions is None:
+        args.missions = [] if args.courses else [m for m in ("ground", "wall", "pond") if m in MISSIONS]
     results = {"missions": []}
     models = MODELS if args.model == "both" else (args.model,)
-    print("mission model  sim time  our loop (forces + control + log)   MuJoCo alone (rollout)   ratio")
+    if args.missions:
+        print("mission model  sim time  our loop (forces + control + log)   MuJoCo alone (rollout)   ratio")
     for model in models:
         for name in args.missions:
             if model == "3d" and name not in MISSIONS_3D:
@@ -56,6 +81,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             row = bench_mission(name, args.seconds, args.repeat, model=model)
             results["missions"].append(row)
             print(format_row(row), flush=True)
+    if args.courses:
+        results["courses"] = course_pool_benchmark(args.course_seeds, args.workers)
+        print(format_course_pool(results["courses"]), flush=True)
+        row = bench_mission("course", args.seconds, args.repeat, overrides=COURSE_BENCH)
+        results["missions"].append(row | {"overrides": COURSE_BENCH})
+        print("course mission (seed 7, difficulty 0.6, auto), ours against native:")
+        print(format_row(row), flush=True)
     if args.render:
         results["render"] = render_benchmark()
         print("render:", results["render"])

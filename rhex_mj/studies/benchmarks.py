@@ -5,7 +5,10 @@
   runs in a fresh process) and ``python -m rhex_mj.mission MISSION --video`` end to end, and
   their ratio (``format_result`` words it);
 - ``sweep_benchmark``: runs per second through the sweep's process pool against workers, and
-  the per-run overhead (``python -m rhex_mj.bench_sweep`` says what each figure means).
+  the per-run overhead (``python -m rhex_mj.bench_sweep`` says what each figure means);
+- ``course_pool_benchmark``: K development seeds x the five difficulties of one course planner
+  through the sweep's process pool, timed, and the time of issue 12's 100 seeds x 5
+  difficulties projected from it (``python -m rhex_mj.bench --courses``).
 
 Here, in a layer, rather than in the commands, so that one command (``bench``) can use another's
 benchmark without importing a command.
@@ -30,7 +33,7 @@ from rhex_mj.errors import RhexError
 from rhex_mj.media.frames import FAST, QUALITY, FrameRenderer, VideoSettings, caption_of
 from rhex_mj.media.video import VideoRecorder
 from rhex_mj.missions.registry import MISSIONS, build_mission, mission_time_cap_s, run_mission
-from rhex_mj.studies.sweep import run_local
+from rhex_mj.studies.sweep import run_id, run_local
 
 # -- the video path ------------------------------------------------------------------------------
 
@@ -237,3 +240,82 @@ def sweep_benchmark(mission: str | None = None, runs: int = 16, workers: Sequenc
     out["overhead_fraction"] = overhead / ref["run_s"]
     out["setup_fraction"] = ref["setup_s"] / ref["run_s"]
     return out
+
+
+# -- courses -------------------------------------------------------------------------------------
+
+COURSE_DIFFICULTIES = (0.0, 0.25, 0.5, 0.75, 1.0)
+COURSE_PROJECTED_SEEDS = 100
+"""Issue 12: 100 seeds x 5 difficulties of ``auto`` in <= 20 minutes on the 2-core machine."""
+COURSE_TARGET_S = 20 * 60.0
+
+
+def _course_tasks(seeds: Sequence[int], difficulties: Sequence[float], planner: str) -> list[dict]:
+    tasks = []
+    for seed in seeds:
+        for d in difficulties:
+            overrides = {"course.seed": int(seed), "course.difficulty": float(d),
+                         "pilot.planner": planner}
+            tasks.append({"run_id": run_id("course", overrides, None, None), "mission": "course",
+                          "overrides": overrides, "seconds": None, "seed": None,
+                          "disturbance": None, "source": "the course benchmark"})
+    return tasks
+
+
+def course_pool_benchmark(seeds: int = 10, workers: int = 2, planner: str = "auto",
+                          difficulties: Sequence[float] = COURSE_DIFFICULTIES,
+                          first_seed: int = 0) -> dict:
+    """``seeds`` development courses (from ``first_seed``; 0-199 are the development seeds) x
+    ``difficulties`` of ``planner`` on a fresh pool of ``workers`` processes: the wall time of
+    the whole (the pool's start-up included), each run's wall and CPU time, and the time of
+    ``COURSE_PROJECTED_SEEDS`` seeds x the same difficulties projected from it (wall x
+    projected runs / runs: the same mix of difficulties, the start-up counted as often)."""
+    tasks = _course_tasks(range(first_seed, first_seed + seeds), difficulties, planner)
+    load = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    rows = list(run_local(tasks, workers))
+    wall = time.perf_counter() - t0
+    failed = [r for r in rows if r["status"] != "ok"]
+    if failed:
+        raise RhexError(f"course benchmark run failed: {failed[0]['error']}")
+    projected_runs = COURSE_PROJECTED_SEEDS * len(difficulties)
+    projected = wall * projected_runs / len(rows)
+    by_d = {}
+    for r in rows:
+        by_d.setdefault(r["course_difficulty"], []).append(r)
+    return {
+        "planner": planner, "seeds": [first_seed, first_seed + seeds - 1],
+        "difficulties": list(difficulties), "workers": workers, "runs": len(rows),
+        "cores": os.cpu_count(), "load_average_at_start": load,
+        "wall_s": wall, "run_wall_s_mean": statistics.mean(r["run_wall_s"] for r in rows),
+        "run_cpu_s_total": sum(r["run_cpu_s"] for r in rows),
+        "cores_used": sum(r["run_cpu_s"] for r in rows) / wall,
+        "sim_s_total": sum(r["sim_time_s"] for r in rows),
+        "realtime_factor_per_run": (sum(r["sim_time_s"] for r in rows)
+                                    / sum(r["wall_time_s"] for r in rows)),
+        "successes": sum(bool(r["success"]) for r in rows),
+        "per_difficulty": {str(d): {"runs": len(rs),
+                                    "run_wall_s_mean": statistics.mean(r["run_wall_s"] for r in rs),
+                                    "successes": sum(bool(r["success"]) for r in rs)}
+                           for d, rs in sorted(by_d.items())},
+        "projected_runs": projected_runs, "projected_wall_s": projected,
+        "projected_meets_target": projected <= COURSE_TARGET_S, "target_s": COURSE_TARGET_S,
+    }
+
+
+def format_course_pool(r: dict) -> str:
+    verdict = "within" if r["projected_meets_target"] else "OVER"
+    return "\n".join([
+        f"courses: {r['planner']}, development seeds {r['seeds'][0]}-{r['seeds'][1]} x"
+        f" {len(r['difficulties'])} difficulties = {r['runs']} runs on {r['workers']} workers"
+        f" ({r['cores']} cores, load average {r['load_average_at_start']:.1f} at the start)",
+        f"  measured   {r['wall_s']:7.1f} s wall ({r['run_wall_s_mean']:.2f} s a run,"
+        f" {r['cores_used']:.2f} cores used, {r['realtime_factor_per_run']:.0f}x real time a run,"
+        f" {r['successes']}/{r['runs']} succeeded)",
+        "  per difficulty (s a run): " + ", ".join(
+            f"{d}: {v['run_wall_s_mean']:.2f}" for d, v in r["per_difficulty"].items()),
+        f"  projection {r['projected_wall_s']:7.1f} s ({r['projected_wall_s'] / 60:.1f} min) for"
+        f" {r['projected_runs'] // len(r['difficulties'])} seeds x {len(r['difficulties'])}"
+        f" difficulties (measured x {r['projected_runs']}/{r['runs']}; {verdict} the issue's"
+        f" {r['target_s'] / 60:.0f} min)",
+    ])
