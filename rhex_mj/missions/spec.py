@@ -269,6 +269,22 @@ class Gait(Section):
 
 
 @dataclass(frozen=True)
+class CourseGait(Gait):
+    """``[gait]`` of the course: the clock, and its heading hold on the ground
+    (``control.heading.HeadingGait``: a left/right stance-sweep difference from the measured yaw)."""
+
+    heading_hold: bool = flag(True, "hold the course's heading with a left/right sweep difference"
+                              " (false: the open-loop clock)")
+    heading_sweep_per_rad: float = number(1.0, "sweep difference per radian of heading error", ge=0)
+    heading_sweep_per_radps: float = number(0.05, "sweep difference per rad/s of yaw rate (the"
+                                            " gyro's damping)", ge=0)
+    max_sweep_difference_rad: float = number(0.6, "the sweep difference's limit either way", ge=0)
+    heading_deadband_deg: float = number(10.0, "heading errors within this are left to the open"
+                                         " clock (it turns itself back from a few degrees)",
+                                         ge=0, lt=180)
+
+
+@dataclass(frozen=True)
 class PondWorld(Section):
     """``[world]`` of the pond: a pit of water between two banks (sizes ``pond.xml`` by geom name)."""
 
@@ -529,9 +545,10 @@ class WallSuccess(FlightSuccess):
 
 
 PLANNERS = ("oracle", "walk", "auto", "fly")
-"""``pilot.planner`` of the course: oracle (knows the course's records: flies every obstacle the
-legs cannot cross, the yardstick), walk (never flies), auto (from the rangefinders: walks what
-it senses within the walkable limits, flies the rest), fly (flies everything it senses)."""
+"""``pilot.planner`` of the course: oracle (knows the course's records: the mode sequence of
+least charge by dynamic programming, the yardstick), walk (never flies), auto (from the
+rangefinders: walk, fly, fly on or stop by expected charge, risk and reserve), fly (flies
+everything it senses)."""
 
 
 @dataclass(frozen=True)
@@ -550,9 +567,9 @@ class CoursePilot(FlightPilot):
 
     takeoff: str = choice("halt", TAKEOFFS, "halt: walk to the take-off point, stop, take off"
                           " standing; walk: fans on while walking")
-    planner: str = choice("oracle", PLANNERS, "oracle: fly what the course's records say the legs"
-                          " cannot cross (the yardstick); walk: never fly; auto: from the"
-                          " rangefinders, walk what is within the walkable limits, fly the rest;"
+    planner: str = choice("oracle", PLANNERS, "oracle: told the course, the mode sequence of"
+                          " least charge (the yardstick); walk: never fly; auto: from the"
+                          " rangefinders, walk, fly or stop by expected charge, risk and reserve;"
                           " fly: fly everything the rangefinders show")
     takeoff_before_edge_m: float = number(0.6, "stop (or switch the fans on) this far before an"
                                           " obstacle the route flies", ge=0)
@@ -636,7 +653,7 @@ KINDS: dict[str, Kind] = {
     "wall": Kind({**_FLYING, "start": Start3D, "design": HybridDesign, "world": WallWorld, "pilot": WallPilot,
                   "success": WallSuccess, "robot": RobotSection, "wind": WindSection},
                  (_wall_route,)),
-    "course": Kind({**_FLYING, "course": CourseSection, "pilot": CoursePilot,
+    "course": Kind({**_FLYING, "gait": CourseGait, "course": CourseSection, "pilot": CoursePilot,
                     "success": CourseSuccess}),
 }
 """Mission kind (``[mission] name``) -> its sections. Add a section here, a kind here."""

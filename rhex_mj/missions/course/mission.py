@@ -32,6 +32,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from rhex_mj.control.gait import Gait
+from rhex_mj.control.heading import HeadingGains, HeadingGait
 from rhex_mj.control.pilot import Airframe, FlightPlan, Phase, Pilot, geom_bounds
 from rhex_mj.hardware import design as design_mod
 from rhex_mj.hardware.charge import Charge, HipMeter, pack_energy_j
@@ -61,6 +63,18 @@ landing, standing up), on top of walking the course at ``mission.slowest_walk_mp
 HANDOVER_PAST_LANDING_M = 0.3
 """A flight's pilot hands over to the next flight's once it walks on this far past its landing
 point."""
+
+
+def course_gait(spec) -> Gait | HeadingGait:
+    """``[gait]`` as the course walks it: the clock holding the course's heading (+x) by a
+    left/right sweep difference (``control.heading``), or the open-loop clock with
+    ``gait.heading_hold = false``."""
+    g = as_spec(spec).gait
+    if not g.heading_hold:
+        return gait_from(spec)
+    gains = HeadingGains(g.heading_sweep_per_rad, g.heading_sweep_per_radps,
+                         g.max_sweep_difference_rad, math.radians(g.heading_deadband_deg))
+    return HeadingGait(gait_from(spec).clock, heading=0.0, gains=gains, ramp_s=g.ramp_s)
 
 
 def course_of(spec) -> Course:
@@ -274,14 +288,15 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     endurance_s, source = hybrid.endurance_of(spec, design)
     battery = Charge(endurance_s, used=spec.battery.used_fraction,
                      usable_energy_j=pack_energy_j(design))
-    gait = gait_from(spec)
+    gait = course_gait(spec)
     # the planners check the charge before each flight with the course's charge model (cost.py),
     # so the pilot's own, rougher battery check stands aside: one estimate decides
     gains = replace(hybrid.gains_from(spec), battery_check=False)
     charge_model = ChargeModel.of(air, gains, battery)
 
-    def make_pilot(plan: FlightPlan) -> Pilot:
-        return Pilot(plan, gains, air, battery, gait.clock, ramp_s=gait.ramp_s)
+    def make_pilot(plan: FlightPlan) -> Pilot:  # walking on after landing: the held heading too
+        return Pilot(plan, gains, air, battery, gait.clock, ramp_s=gait.ramp_s,
+                     walk=course_gait(spec))
 
     planner = spec.pilot.planner
     check = spec.battery.check_before_flight

@@ -1,7 +1,7 @@
 """How big an obstacle the legs cross: short open-loop walks at one feature (issue 12).
 
 ``walk_at(kind, size)`` lays a course of that one feature (``terrain.custom``) and walks the
-Buehler clock at it from ``STARTS`` start points a fifth of a stride apart (where the feet meet
+course's gait (the Buehler clock with its heading hold, ``control.heading``) at it from ``STARTS`` start points a fifth of a stride apart (where the feet meet
 an edge in the stride changes the outcome); ``measure()`` runs every limit of
 ``terrain.Walkable`` at its value and at the failing size in ``terrain.BEYOND``. A walk crosses
 when the body centre is 1 m past the feature's end within ``SECONDS`` and its pitch never went
@@ -17,7 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rhex_mj.control.gait import BuehlerClock, Gait
+from rhex_mj.control.gait import BuehlerClock
+from rhex_mj.control.heading import HeadingGait
 from rhex_mj.hardware.parts import Design
 from rhex_mj.missions import hybrid
 from rhex_mj.missions.course import terrain
@@ -71,11 +72,13 @@ def course_design() -> Design:
 def walk_course(course: terrain.Course, start_x_m: float = 0.0, seconds: float = SECONDS,
                 clock: BuehlerClock = CLOCK, design: Design | None = None
                 ) -> tuple[Simulation, object]:
-    """Walk ``course`` open loop for ``seconds`` carrying ``design`` (default
-    ``course_design()``): (simulation, log)."""
+    """Walk ``course`` for ``seconds`` carrying ``design`` (default ``course_design()``) with
+    the course's gait, the clock holding its heading (``missions/course.toml``'s ``[gait]``
+    defaults: within 10 deg of +x, where a straight walk at a feature stays, it is the open
+    clock): (simulation, log)."""
     world = MISSIONS_DIR / "course.xml"
     model = hybrid.compiled_world(world, design or course_design(), course)
-    gait = Gait(clock, ramp_s=0.3)
+    gait = HeadingGait(clock, heading=0.0, ramp_s=0.3)
     sim = Simulation(model, controllers=[gait], start_x_m=start_x_m)
     gait.start(sim)
     return sim, sim.run(seconds)
