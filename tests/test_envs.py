@@ -182,7 +182,7 @@ def test_pilot_policy_lands_the_flying_missions(mission):
     progress = d0 - ref.distance(base.sim.body_x(), base.sim.body_height())
     used = info["charge_used"] - base.mission_spec.battery.used_fraction
     assert sum(rewards) == pytest.approx(progress + d0 - d0 * used, abs=1e-9)
-    assert used == pytest.approx(summary["battery_used_fraction"], rel=0.01)
+    assert used == pytest.approx(summary["battery_used_fraction"] - summary["walking_energy_j"] / base.mission.pilot.battery.usable_energy_j, rel=0.01)  # the env's charge pays the fans only, the mission's the hips too
 
 
 def test_a_failure_ends_the_episode_with_the_judges_reason_and_the_penalty():
