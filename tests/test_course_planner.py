@@ -219,3 +219,68 @@ def test_a_landing_patch_may_skip_a_bin_or_two_but_not_a_stretch_or_a_hole():
     sparse = _map(lambda x: 0.0 if int(x * 50) % 6 == 0 else None)  # 10 cm unseen runs
     assert planner.landing_patch(sparse, 2.0, 1.3, 0.0, 0.15, 2.0) is None
     assert planner.landing_patch(sparse, 2.0, 1.3, 0.0, 0.15, 2.0, unseen_ok=True) is not None
+
+
+def _landing_patch_bin_by_bin(tmap, beyond_x, room_m, level, low_m, edge_x):
+    """The landing patch as first written: bin by bin, any unseen bin breaking a stretch."""
+    from rhex_mj.missions.course import mapread, sensing
+
+    h = tmap.height
+    i = max(tmap.bin_of(beyond_x), 0)
+    seen = np.flatnonzero(~np.isnan(h[i:]))
+    if seen.size == 0:
+        return None
+    end = i + int(seen[-1]) + 1
+    i += int(seen[0])
+    run_start, run_z, judged, low = None, None, None, False
+    while i < end:
+        z = h[i]
+        if np.isnan(z) or (run_z is not None and abs(z - run_z) > mapread.FLAT_TOLERANCE_M):
+            run_start, run_z = (None, None) if np.isnan(z) else (i, z)
+        elif run_z is None:
+            run_start, run_z = i, z
+        if run_start is not None and (i - run_start + 1) * sensing.BIN_M >= room_m:
+            if run_start != judged:
+                judged = run_start
+                low = run_z < level - low_m and not mapread._smooth(
+                    tmap, tmap.bin_of(edge_x) - 5, run_start)
+            if not low or (i - run_start + 1) * sensing.BIN_M >= mapread.LOW_PATCH_M:
+                return tmap.x0 + run_start * sensing.BIN_M, float(run_z)
+        i += 1
+    return None
+
+
+def test_the_vectorised_landing_patch_finds_what_the_bin_by_bin_search_finds(monkeypatch):
+    """With no unseen bin allowed inside a patch, the vectorised search gives the first
+    writing's answer on random maps of flats, ramps, rough bits, drops and unseen runs."""
+    from rhex_mj.missions.course import mapread
+
+    monkeypatch.setattr(mapread, "UNSEEN_IN_PATCH_M", -1.0)
+    rng = np.random.default_rng(12)
+    found = 0
+    for _ in range(60):
+        pieces, z = [], 0.0
+        while sum(len(p) for p in pieces) < 600:
+            kind = rng.integers(5)
+            n = int(rng.integers(3, 120))
+            if kind == 0:  # flat
+                pieces.append(np.full(n, z))
+            elif kind == 1:  # ramp
+                seg = z + np.arange(n) * 0.02 * rng.uniform(-0.2, 0.2)
+                pieces.append(seg)
+                z = float(seg[-1])
+            elif kind == 2:  # rough
+                pieces.append(z + rng.uniform(0.0, 0.02, n))
+            elif kind == 3:  # a drop or rise
+                z += float(rng.choice([-0.4, -0.1, 0.05, 0.3]))
+                pieces.append(np.full(n, z))
+            else:  # unseen
+                pieces.append(np.full(int(rng.integers(1, 10)), np.nan))
+        tmap = _map(lambda x: None, length=14.0)
+        h = np.concatenate(pieces)[:len(tmap.height)]
+        tmap.height[:len(h)] = h
+        for room in (0.6, 1.3):
+            want = _landing_patch_bin_by_bin(tmap, 0.5, room, 0.0, 0.15, 0.3)
+            assert planner.landing_patch(tmap, 0.5, room, 0.0, 0.15, 0.3) == want
+            found += want is not None
+    assert 20 < found < 120  # the maps hold patches to find, and some with none

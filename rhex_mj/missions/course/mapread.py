@@ -30,6 +30,9 @@ LOW_PATCH_M = 5.5
 """A flat surface more than ``Walkable.step_down_m`` below the take-off level is landed on only
 if it runs at least this far: rays cannot tell a pond's water from lower ground, and the widest
 pond the course lays is 5 m (prior knowledge of the region, as a map's legend would give)."""
+QUICK_LOOK = 12
+"""``landing_patch`` looks at a stretch's first bins one by one (a ramp's or rough ground's
+stretches end within a few), and at the rest in one vectorised look."""
 UNSEEN_IN_PATCH_M = 0.06
 """A landing patch may hold unseen stretches this short (between seen bins at its height, no
 ray passed under them): the rays of a pitching body skip a bin or two; the narrowest gap the
@@ -97,20 +100,15 @@ def _smooth(tmap: sensing.TerrainMap, lo: int, hi: int) -> bool:
             and float(np.max(np.abs(np.diff(seen)))) <= SLOPE_STEP_M)
 
 
-def _unseen_breaks(tmap: sensing.TerrainMap, i: int, window: np.ndarray, z: float) -> np.ndarray:
-    """Which unseen bins of ``window`` (the map from bin ``i``) break a flat stretch at ``z``:
-    those in an unseen run longer than ``UNSEEN_IN_PATCH_M`` (or reaching the window's end), or
-    with a ray passed under ``z`` there."""
-    unseen = np.isnan(window)
-    if not unseen.any():
-        return unseen
-    n = len(window)
+def _unseen_runs(unseen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each bin: whether it lies in an unseen run longer than ``UNSEEN_IN_PATCH_M`` (such a
+    run breaks a flat stretch), and the index of the next seen bin at or after it."""
+    n = len(unseen)
     idx = np.arange(n)
     prev_seen = np.maximum.accumulate(np.where(~unseen, idx, -1))
     next_seen = np.minimum.accumulate(np.where(~unseen, idx, n)[::-1])[::-1]
-    long_run = (next_seen - prev_seen - 1) * sensing.BIN_M > UNSEEN_IN_PATCH_M + 1e-9
-    hole = tmap.ceiling[i:i + n] < z - sensing.HOLE_M
-    return unseen & (long_run | (next_seen >= n) | hole)
+    long_run = unseen & ((next_seen - prev_seen - 1) * sensing.BIN_M > UNSEEN_IN_PATCH_M + 1e-9)
+    return long_run, next_seen
 
 
 def landing_patch(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, level: float,
@@ -124,34 +122,60 @@ def landing_patch(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, leve
 
     ``unseen_ok``: unseen bins never break a stretch (a likely patch, seen only here and there:
     where to head for, never where to land). A stretch is the bins within ``FLAT_TOLERANCE_M``
-    of its first; each is found with one vectorised look at the next ``LOW_PATCH_M`` of map."""
+    of its first. Its first ``QUICK_LOOK`` bins are looked at one by one (a ramp's or rough
+    ground's stretches end within a few), the rest in one vectorised look; the unseen runs are
+    found once for the whole search."""
     h = tmap.height
     i = max(tmap.bin_of(beyond_x), 0)
     seen = np.flatnonzero(~np.isnan(h[i:]))
     if seen.size == 0:
         return None
     end = i + int(seen[-1]) + 1  # nothing is flat where nothing was seen
-    i += int(seen[0])
+    lo = i + int(seen[0])
+    n_all = end - lo
     need = max(1, int(math.ceil(room_m / sensing.BIN_M - 1e-9)))
     need_low = max(need, int(math.ceil(LOW_PATCH_M / sensing.BIN_M - 1e-9)))
-    while i < end:
-        z = h[i]
-        window = h[i:min(end, i + need_low)]
-        off = np.abs(window - z) > FLAT_TOLERANCE_M  # NaN compares False
-        breaks = np.flatnonzero(off if unseen_ok else off | _unseen_breaks(tmap, i, window, z))
-        length = int(breaks[0]) if breaks.size else len(window)
+    seg, ceiling = h[lo:end], tmap.ceiling[lo:end]
+    unseen = np.isnan(seg)
+    long_unseen, next_seen = _unseen_runs(unseen)
+    if unseen_ok:
+        long_unseen[:] = False
+    near, near_ceiling, near_long = seg.tolist(), ceiling.tolist(), long_unseen.tolist()
+    hole_m, tol = sensing.HOLE_M, FLAT_TOLERANCE_M
+
+    def stretch(j: int, z: float, n: int) -> int:
+        """Bins from ``j`` (local) the stretch at ``z`` runs, looking ``n`` bins on."""
+        stop = min(n_all, j + n)
+        for k in range(j + 1, min(stop, j + QUICK_LOOK)):
+            v = near[k]
+            if v != v:  # unseen: a break in a long run or over a hole's evidence
+                if not unseen_ok and (near_long[k] or near_ceiling[k] < z - hole_m):
+                    return k - j
+            elif abs(v - z) > tol:
+                return k - j
+        if stop <= j + QUICK_LOOK:
+            return stop - j
+        w = slice(j, stop)
+        brk = np.abs(seg[w] - z) > tol  # NaN compares False
+        if not unseen_ok:
+            brk |= long_unseen[w] | (unseen[w] & (ceiling[w] < z - hole_m))
+        hit = np.flatnonzero(brk)
+        return int(hit[0]) if hit.size else stop - j
+
+    j = 0
+    while j < n_all:
+        z = near[j]
+        length = stretch(j, z, need)
         if length >= need:
-            low = z < level - low_m and not _smooth(tmap, tmap.bin_of(edge_x) - 5, i)
+            low = z < level - low_m and not _smooth(tmap, tmap.bin_of(edge_x) - 5, lo + j)
+            if low:  # water-like: it must run LOW_PATCH_M
+                length = stretch(j, z, need_low)
             if not low or length >= need_low:
-                return tmap.x0 + i * sensing.BIN_M, float(z)
-        if not breaks.size:
+                return tmap.x0 + (lo + j) * sensing.BIN_M, float(z)
+        j += length
+        if j >= n_all:
             return None  # flat to the end of what is seen, but not long enough
-        i += length
-        if np.isnan(h[i]):  # the next stretch starts at the next seen bin
-            nxt = np.flatnonzero(~np.isnan(h[i:end]))
-            if nxt.size == 0:
-                return None
-            i += int(nxt[0])
+        j = int(next_seen[j])  # the next stretch starts at the next seen bin
     return None
 
 

@@ -111,10 +111,13 @@ def limit_ratio(det: sensing.Detection, tmap: sensing.TerrainMap, level: float,
                 limits: Walkable) -> tuple[float, bool] | None:
     """The sensed size over the measured limit it must be walked within (``terrain.WALKABLE``,
     unmargined), and whether that figure is final (False: only a lower bound, a face whose top
-    or a hole whose bottom is not seen yet); None: not sized enough yet to say which limit."""
-    angle = slope_deg(tmap, det, level)
-    if angle is not None and math.isnan(angle):
-        return None
+    or a hole whose bottom is not seen yet); None: not sized enough yet to say which limit.
+    ``tmap`` None: the detection as an edge (a step, a bump, a gap), never a ramp."""
+    angle = slope_deg(tmap, det, level) if tmap is not None else None
+    if angle is not None and math.isnan(angle):  # maybe a ramp: too little seen to tell
+        as_edge = limit_ratio(det, None, level, limits)
+        # a ramp whose whole rise (or fall) is a step the legs take is no harder than that step
+        return as_edge if as_edge[1] and as_edge[0] <= 1.0 else None
     if angle is not None:
         return angle / (limits.slope_up_deg if det.up else limits.slope_down_deg), True
     if det.up:
