@@ -267,9 +267,13 @@ class Detection:
 def ground_level(tmap: TerrainMap, x: float, half_length_m: float = 0.15) -> float | None:
     """The level the robot stands on: the median of the map under its body (None: unseen)."""
     lo, hi = tmap.bin_of(x - half_length_m), tmap.bin_of(x + half_length_m)
-    seen = tmap.height[max(lo, 0):max(hi, 0) + 1]
-    seen = seen[~np.isnan(seen)]
-    return float(np.median(seen)) if seen.size else None
+    # numpy's median, on the few bins under the body, in Python (a tenth of the cost): the
+    # middle value, or the two middle ones' sum over 2 as numpy's mean takes it
+    seen = sorted(v for v in tmap.height[max(lo, 0):max(hi, 0) + 1].tolist() if v == v)
+    if not seen:
+        return None
+    mid = len(seen) // 2
+    return seen[mid] if len(seen) % 2 else (seen[mid - 1] + seen[mid]) / 2
 
 
 def detect_ahead(tmap: TerrainMap, pose: tuple[float, float, float], level: float | None = None,
@@ -300,14 +304,18 @@ def detect_ahead(tmap: TerrainMap, pose: tuple[float, float, float], level: floa
     rel = np.where(seen, h[start:stop + 1] - level, np.nan)
     # a hole: unseen, and a ray passed under the ground seen on both sides of it (not merely
     # under the level: beside a ramp going down, a skimming ray passes under the level too)
-    hs = h[start:stop + 1]
-    idx = np.arange(len(hs))
-    prev_i = np.maximum.accumulate(np.where(seen, idx, -1))
-    next_i = np.minimum.accumulate(np.where(seen, idx, len(hs))[::-1])[::-1]
-    prev_h = np.where(prev_i >= 0, hs[np.clip(prev_i, 0, None)], level)
-    next_h = np.where(next_i < len(hs), hs[np.clip(next_i, None, len(hs) - 1)], level)
-    beside = np.minimum(np.minimum(prev_h, next_h), level)
-    hole = ~seen & (ceiling[start:stop + 1] < beside - HOLE_M)
+    # (beside is at most the level, so only a bin passed over below the level can be one: the
+    # neighbours are looked up only when there is such a bin)
+    hole = ~seen & (ceiling[start:stop + 1] < level - HOLE_M)
+    if hole.any():
+        hs = h[start:stop + 1]
+        idx = np.arange(len(hs))
+        prev_i = np.maximum.accumulate(np.where(seen, idx, -1))
+        next_i = np.minimum.accumulate(np.where(seen, idx, len(hs))[::-1])[::-1]
+        prev_h = np.where(prev_i >= 0, hs[np.clip(prev_i, 0, None)], level)
+        next_h = np.where(next_i < len(hs), hs[np.clip(next_i, None, len(hs) - 1)], level)
+        beside = np.minimum(np.minimum(prev_h, next_h), level)
+        hole &= ceiling[start:stop + 1] < beside - HOLE_M
     high = seen & (rel > DETECT_M)
     low = (seen & (rel < -DETECT_M)) | hole
     flat = seen & ~high & ~low
