@@ -6,8 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from rhex_mj.control.attitude import (KEEPER_GAINS, AttitudeController, AttitudeGains, Leg3D,
-                                      RollKeeper, SteeredGait, SteeringGains, WaypointPilot)
+from rhex_mj.control.attitude import (KEEPER_GAINS, SLIDER_SWING_RAD, AttitudeController,
+                                      AttitudeGains, Leg3D, RollKeeper, SteeredGait,
+                                      SteeringGains, WaypointPilot, slider_gains)
 from rhex_mj.control.gait import Gait
 from rhex_mj.hardware.design import selected_design
 from rhex_mj.hardware.design3d import build_model3d, forces_of
@@ -88,6 +89,50 @@ def test_slider_set_point_moves_no_faster_than_the_slider():
     sim, ctrl, log, _ = hover("slider", 0.002, seconds=0.3)
     part = ctrl.part
     assert abs(ctrl._slider) <= part.speed_mmps / 1000.0 * 0.3 + 1e-9
+
+
+def test_slider_loop_is_as_fast_as_the_slider_can_follow_a_roll_limit_swing():
+    """A swing phi sin(w t) held by a loop at w asks a torque of peak rate I phi w^3; the
+    slider gives at most m g v (its torque T m s / M at hover, moved at v): at the loop's w
+    the two are equal. A slower slider, a slower loop; the integral and the line follow it."""
+    gains = slider_gains(0.04, 0.64, 0.008)
+    w = gains.attitude_radps
+    assert 0.008 * SLIDER_SWING_RAD * w ** 3 == pytest.approx(0.64 * GRAVITY_MPS2 * 0.04)
+    assert gains.attitude_integral_per_s == pytest.approx(w / 4.0)
+    assert gains.position_radps == pytest.approx(w / 5.0)
+    assert slider_gains(0.32, 0.64, 0.008).attitude_radps == pytest.approx(2.0 * w)  # v x 8
+    assert gains.yaw_radps == AttitudeGains().yaw_radps  # yaw is the pair's, not the slider's
+
+
+def test_a_slider_design_gets_slider_gains_and_the_vanes_keep_theirs():
+    model, built = build_model3d(selected_design(), RollDesign("slider"), ROBOT_XML)
+    sim = Simulation3D(model, forces_of(model, built))
+    keeper = RollKeeper(sim, built)
+    packs = sum(b.mass for b in built.spec.bodies if b.name.startswith("battery_"))
+    assert keeper.gains == slider_gains(built.part.speed_mmps / 1000.0, packs,
+                                        keeper.inertia[0], KEEPER_GAINS)
+    assert AttitudeController(sim, built, (0, 0, 1)).gains == slider_gains(
+        built.part.speed_mmps / 1000.0, packs, keeper.inertia[0])
+    stiff = AttitudeGains(attitude_radps=9.0)
+    assert RollKeeper(sim, built, gains=stiff).gains is stiff  # given gains are used as given
+    model, built = build_model3d(selected_design(), RollDesign("vanes"), ROBOT_XML)
+    sim = Simulation3D(model, forces_of(model, built))
+    assert RollKeeper(sim, built).gains is KEEPER_GAINS
+    assert AttitudeController(sim, built, (0, 0, 1)).gains == AttitudeGains()
+
+
+def test_slider_integral_stops_at_the_travel_end():
+    model, built = build_model3d(selected_design(), RollDesign("slider"), ROBOT_XML)
+    sim = Simulation3D(model, forces_of(model, built))
+    ctrl = AttitudeController(sim, built, (0, 0, 1))
+    thrust = 47.0
+    for _ in range(400):  # a torque the slider cannot make: it goes to its end and stays
+        out = ctrl.allocate((1.0, 0.0, 0.0), thrust, Command3D())
+    assert out.slider_m == pytest.approx(-built.part.travel_mm / 1000.0)
+    assert ctrl._saturated[0] == 1
+    for _ in range(100):  # no torque asked: once its low-passed set-point is back within
+        out = ctrl.allocate((0.0, 0.0, 0.0), thrust, Command3D())  # the travel, it integrates
+    assert ctrl._saturated[0] == 0 and abs(out.slider_m) < built.part.travel_mm / 1000.0
 
 
 def walk(steering, seconds):

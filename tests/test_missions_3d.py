@@ -82,6 +82,18 @@ def test_pond_in_a_2_mps_quartering_wind_succeeds_with_the_vanes():
     assert abs(summary["final_y_m"]) < 0.5
 
 
+@pytest.mark.parametrize("name", ["wall", "pond"])
+def test_battery_slider_flies_the_wall_and_the_pond_without_wind(name):
+    """The slider holds the roll on its own, slower loop (``control.attitude.slider_gains``)
+    through the legs' spin, the climb, the cruise and the landing."""
+    summary, _, sim = run(name, "robot.model=3d", "design.roll_control=slider")
+    assert summary["success"], summary["failure_reason"]
+    assert summary["max_abs_roll_in_flight_deg"] <= 15.0
+    assert summary["touchdown_speed_mps"] <= 1.5
+    keeper = sim.mission.extras["roll_keeper"]
+    assert keeper.gains.attitude_radps < 6.0  # not the vanes' 16 rad/s
+
+
 def test_no_roll_control_and_a_2_mm_offset_fails_the_wall_naming_roll():
     summary, _, _ = run("wall", "robot.model=3d", "design.roll_control=none",
                         "design.com_offset_y_m=0.002")

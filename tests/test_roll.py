@@ -4,17 +4,20 @@ formulas, and what each puts into the 3D model."""
 import math
 
 import mujoco
+import numpy as np
 import pytest
 
 from rhex_mj.errors import RhexError
 from rhex_mj.hardware.catalog import CatalogError, default_roll_actuators, load_roll_actuators
 from rhex_mj.hardware.design import selected_design
-from rhex_mj.hardware.design3d import build_model3d
+from rhex_mj.hardware.design3d import build_model3d, forces_of
 from rhex_mj.hardware.roll import (RollDesign, com_offset_roll_torque_nm,
                                    roll_authority_at_hover_nm, roll_cost_eur, roll_mass_kg,
                                    slider_roll_authority_nm, vane_roll_authority_nm)
 from rhex_mj.paths import ROBOT_XML
+from rhex_mj.physics.forces import GRAVITY_MPS2, installed
 from rhex_mj.physics.model3d import SLIDER_ACTUATOR
+from rhex_mj.physics.sim3d import Simulation3D
 
 
 def test_catalog_has_vanes_and_a_slider_with_their_fields():
@@ -112,3 +115,36 @@ def test_com_offset_without_packs_moves_the_body_frame():
     assert d.subtree_com[model.body("torso").id][1] == pytest.approx(-0.003, abs=1e-9)
     with pytest.raises(RhexError, match="slider' moves the packs"):
         build_model3d(bare, RollDesign("slider"), ROBOT_XML)
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_slider_at_full_travel_rolls_the_hovering_robot_at_its_authority(side):
+    """Packs at +/- full travel, thrust = weight, body level in the air: the model's roll
+    acceleration about the centre of mass is the authority T m s_max / M over the roll inertia,
+    and packs toward +y (the left) roll it right side down (negative roll)."""
+    model, built = build_model3d(selected_design(), RollDesign("slider"), ROBOT_XML)
+    model.opt.gravity[:] = (0.0, 0.0, -GRAVITY_MPS2)
+    forces = forces_of(model, built)
+    sim = Simulation3D(model, forces, start_dz_m=10.0)
+    d, index = sim.data, sim.index
+    part = built.part
+    travel = side * part.travel_mm / 1000.0
+    joint = model.joint(SLIDER_ACTUATOR)
+    d.qpos[joint.qposadr[0]] = travel
+    d.ctrl[model.actuator(SLIDER_ACTUATOR).id] = travel
+    torso = index.torso
+    total = float(model.body_subtreemass[torso])
+    packs = sum(b.mass for b in built.spec.bodies if b.name.startswith("battery_"))
+    forces.throttle[:] = total * GRAVITY_MPS2 / forces.max_thrust_n
+    with installed(forces):
+        mujoco.mj_forward(model, d)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, d, full)
+    r = index.dof_roll
+    arm = d.subtree_com[torso] - d.xpos[torso]
+    inertia = full[r, r] - total * (arm[1] ** 2 + arm[2] ** 2)  # about the centre of mass
+    assert arm[1] == pytest.approx(packs * travel / total, rel=1e-3)  # the CoM moved m s / M
+    authority = roll_authority_at_hover_nm(part, total, -arm[2], packs)
+    assert authority == pytest.approx(forces.thrust_n * packs * abs(travel) / total)
+    # within 5 %: the legs hang on their servos, and their swing takes a little of the roll
+    assert d.qacc[r] == pytest.approx(-side * authority / inertia, rel=0.05)

@@ -18,8 +18,9 @@ controller (``next_event`` / ``update`` returning a ``physics.sim3d.Command3D``)
   + k_i int e) (I from the model's mass matrix; no integration while the actuator is at its
   limit in the error's direction); carried out by the design's roll actuator:
   exit vanes (deflection = torque / (k T h), both axes), a battery slider (roll only: set-point
-  = torque M / (T m_packs), moved at most at the slider's speed) or nothing ("none": no
-  command; the torque demand is still computed, for the log);
+  = torque M / (T m_packs), low-passed, moved at most at the slider's speed; its own, slower
+  gains: ``slider_gains``) or nothing ("none": no command; the torque demand is still
+  computed, for the log);
 - yaw: a PD as a torque demand, carried out by the contra-rotating pair's thrust split
   s = torque / (k T) (its thrust cost is ``ForceModel3D``'s: a rotor at its cap).
 
@@ -73,23 +74,53 @@ class AttitudeGains:
     period_s: float = 0.005
 
 
+SLIDER_SWING_RAD = math.radians(15.0)
+"""The roll swing a battery slider's loop must be able to follow at its speed: the missions'
+in-flight roll limit (``success.max_roll_deg``'s default)."""
+
+
+def slider_gains(speed_mps: float, packs_kg: float, roll_inertia: float,
+                 base: AttitudeGains | None = None, g: float = GRAVITY_MPS2) -> AttitudeGains:
+    """``base`` (the vanes' gains) with the roll loop made as fast as a battery slider can follow.
+
+    The slider's torque is T m s / M, so its speed caps the torque's rate at m g v at hover. A
+    roll swing phi sin(w t) held by a loop at w needs a torque I phi w^2 sin(w t), whose rate
+    peaks at I phi w^3: the loop is w = (m g v / (I phi))^(1/3) for phi = ``SLIDER_SWING_RAD``
+    (4.9 rad/s for the catalog's 40 mm/s slider and the selected design's packs; the vanes'
+    16 rad/s asked the 40 mm/s slider for a torque rate it could not give, and the set-point's
+    lag turned into a growing oscillation: a roll-over within 2 s of lift-off). The integral
+    and the line follow that loop (a quarter and a fifth of it) so they do not outrun it."""
+    base = base or AttitudeGains()
+    w = (packs_kg * g * speed_mps / (roll_inertia * SLIDER_SWING_RAD)) ** (1.0 / 3.0)
+    return dataclasses.replace(base, attitude_radps=w, attitude_integral_per_s=w / 4.0,
+                               position_radps=min(base.position_radps, w / 5.0))
+
+
 class AttitudeController:
     """Hold ``target`` (x, y, z, m) and ``heading`` (rad) with the design's actuators (module
-    docstring). ``sim`` must be a ``Simulation3D`` of ``built``'s model."""
+    docstring). ``sim`` must be a ``Simulation3D`` of ``built``'s model. Without ``gains``: the
+    class's ``default_gains``, or for a battery slider ``slider_gains`` made from them."""
+
+    default_gains = AttitudeGains()
 
     def __init__(self, sim, built: Build3D, target: tuple[float, float, float],
                  heading: float = 0.0, gains: AttitudeGains | None = None):
-        self.built, self.gains = built, gains or AttitudeGains()
-        self.target = np.array(target, dtype=float)
-        self.target_velocity = np.zeros(3)
-        """The target's own velocity (a moving target: ``WaypointPilot``), m/s, world."""
-        self.heading = heading
         m = sim.model
-        self.mass_kg = float(m.body_subtreemass[sim.index.torso])
         full = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, sim.data, full)
         r = sim.index.dof_roll
         self.inertia = (float(full[r, r]), float(full[r + 1, r + 1]), float(full[r + 2, r + 2]))
+        self._packs_kg = sum(b.mass for b in built.spec.bodies if b.name.startswith("battery_"))
+        part = built.part
+        if gains is None and part is not None and part.kind == "slider":
+            gains = slider_gains(part.speed_mmps / 1000.0, self._packs_kg, self.inertia[0],
+                                 self.default_gains)
+        self.built, self.gains = built, gains or self.default_gains
+        self.target = np.array(target, dtype=float)
+        self.target_velocity = np.zeros(3)
+        """The target's own velocity (a moving target: ``WaypointPilot``), m/s, world."""
+        self.heading = heading
+        self.mass_kg = float(m.body_subtreemass[sim.index.torso])
         self.part = built.part
         self.every = max(1, round(self.gains.period_s / sim.dt))
         self.dt = self.every * sim.dt
@@ -98,13 +129,13 @@ class AttitudeController:
         self._int_att = [0.0, 0.0]
         self._saturated = [0, 0]  # roll, pitch: +1 / -1 while the actuator is at its limit
         self._slider = 0.0
+        self._slider_want = 0.0  # the set-point the torque demand asks for, low-passed
         self._vane_push: tuple[float, float] | None = None  # (y, x) body-frame side forces, N
         self.torque_demand = (0.0, 0.0, 0.0)
         self.targets_rad = (0.0, 0.0)
         k = built.yaw_pairs[0] if built.yaw_pairs else 0.0
         self._yaw_k = k
         self._vanes_of = None  # the Build3D whose vane constants _vane_values holds
-        self._packs_kg = sum(b.mass for b in built.spec.bodies if b.name.startswith("battery_"))
 
     def next_event(self, step: int) -> int:
         return self._next
@@ -202,10 +233,18 @@ class AttitudeController:
             travel = part.travel_mm / 1000.0
             # a positive roll torque wants the centre of mass toward -y: the packs to -y
             want = -torque_nm[0] * self.mass_kg / (thrust_n * self._packs_kg)
+            # low-passed at twice the roll loop: the legs' spin rocks the body faster than the
+            # slider can follow, and chasing it only saturates the slider's speed
+            a = 1.0 - math.exp(-2.0 * self.gains.attitude_radps * dt)
+            self._slider_want += a * (want - self._slider_want)
+            want = self._slider_want
             step_m = part.speed_mmps / 1000.0 * dt
             self._slider += max(-step_m, min(step_m, want - self._slider))
             self._slider = max(-travel, min(travel, self._slider))
             out.slider_m = self._slider
+            # no integration past the travel's end (anti-windup, as for the vanes; the sign is
+            # the torque's, which is the set-point's opposite)
+            self._saturated = [0 if -travel <= want <= travel else (-1 if want > 0 else 1), 0]
         return out
 
     def _take_vanes(self) -> None:
@@ -236,10 +275,12 @@ class RollKeeper(AttitudeController):
     level: no line, no integrals, the split even (a CoM offset would roll the body as the legs
     unload and it would leave the ground tilted and sliding sideways)."""
 
+    default_gains = KEEPER_GAINS
+
     def __init__(self, sim, built: Build3D, line_y_m: float = 0.0, heading: float = 0.0,
                  gains: AttitudeGains | None = None, line_at_liftoff: bool = True):
         super().__init__(sim, built, target=(0.0, line_y_m, 0.0), heading=heading,
-                         gains=gains or KEEPER_GAINS)
+                         gains=gains)
         self.line_y_m = line_y_m
         self.line_at_liftoff = line_at_liftoff
         self._airborne = False

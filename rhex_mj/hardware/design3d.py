@@ -41,8 +41,12 @@ from rhex_mj.physics.model3d import SLIDER_ACTUATOR, to_free_joint
 SLIDER_BODY = "battery_carriage"
 VANES_BODY = "roll_vanes"
 
-SLIDER_STIFFNESS_NPM = 400.0
-"""The slider servo's stiffness: with 0.64 kg of packs, a 25 rad/s (4 Hz) position loop."""
+SLIDER_BANDWIDTH_RADPS = 100.0
+"""The slider servo's position loop (16 Hz): its stiffness is m w^2 for the packs' mass m. A
+lead screw does not yield to the load, so the carriage goes where the nut is driven, at most at
+the drive's speed (the set-point's rate, ``control.attitude``) and force (``SLIDER_FORCE_N``);
+the loop only has to be well above the roll loop. (It was a 400 N/m spring, 25 rad/s with the
+selected design's 0.64 kg: its lag alone made a 16 rad/s roll loop oscillate.)"""
 SLIDER_DAMPING_RATIO = 0.9
 SLIDER_FORCE_N = 10.0
 """The slider drive's force limit (a small lead screw's)."""
@@ -141,8 +145,8 @@ def _on_carriage(spec: mujoco.MjSpec, torso, packs, part: RollActuatorPart, visu
     mass = sum(b.mass for b in moved)
     servo = spec.add_actuator(name=SLIDER_ACTUATOR, target=SLIDER_ACTUATOR,
                               trntype=mujoco.mjtTrn.mjTRN_JOINT)
-    kv = 2.0 * SLIDER_DAMPING_RATIO * (SLIDER_STIFFNESS_NPM * mass) ** 0.5
-    servo.set_to_position(kp=SLIDER_STIFFNESS_NPM, kv=kv)
+    kp = mass * SLIDER_BANDWIDTH_RADPS ** 2
+    servo.set_to_position(kp=kp, kv=2.0 * SLIDER_DAMPING_RATIO * SLIDER_BANDWIDTH_RADPS * mass)
     servo.ctrlrange = [-travel, travel]
     servo.forcerange = [-SLIDER_FORCE_N, SLIDER_FORCE_N]
     return moved
