@@ -580,6 +580,7 @@ class CoursePilot(FlightPilot):
     min_flat_between_m: float = number(2.0, "obstacles with less flat than this between them are"
                                        " flown in one flight (room to land and take off again)",
                                        ge=0)
+    land_ramp_3d_s: float = number(0.3, LAND_RAMP_3D_DOC, gt=0)
 
 
 @dataclass(frozen=True)
@@ -595,6 +596,11 @@ class CourseSuccess(FlightSuccess):
                                  " fell in", gt=0)
     max_abs_yaw_deg: float = number(90.0, "turned this far from the course's direction, the robot"
                                     " has turned away (beyond 90 deg forward is backward)", gt=0)
+    max_abs_roll_deg: float = number(45.0, "3D: on the ground, beyond this the robot tipped over"
+                                     " sideways (past its static tip angle, about atan(0.09 m"
+                                     " foot half-track / 0.1 m CoM height); stepping down rolls"
+                                     " it past 30 deg and back)", gt=0)
+    max_abs_roll_in_flight_deg: float = number(15.0, ROLL_LIMIT_DOC, gt=0)
 
 
 # -- mission kinds ------------------------------------------------------------------------------
@@ -654,7 +660,8 @@ KINDS: dict[str, Kind] = {
                   "success": WallSuccess, "robot": RobotSection, "wind": WindSection},
                  (_wall_route,)),
     "course": Kind({**_FLYING, "gait": CourseGait, "course": CourseSection, "pilot": CoursePilot,
-                    "success": CourseSuccess}),
+                    "success": CourseSuccess, "start": Start3D, "design": HybridDesign,
+                    "robot": RobotSection}),
 }
 """Mission kind (``[mission] name``) -> its sections. Add a section here, a kind here."""
 

@@ -22,6 +22,11 @@ planned before the start (``FlightSequence``, each started once the last one wal
 sensing planners' made when they decide.
 
 The battery pays for the fans (the pilot) and for the hips (``hardware.charge.HipMeter``).
+
+``robot.model = "3d"`` runs the same course on the free-joint robot, as ``missions.hybrid`` flies
+the pond and the wall: the design with its roll actuator, a ``control.attitude.RollKeeper``
+beside the planar pilot in the air, ``SteeredGait`` on the ground (heading and the line y = 0);
+the course is uniform across y (boxes 3 m wide) and the watch reads the quaternion's attitude.
 """
 
 from __future__ import annotations
@@ -32,11 +37,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from rhex_mj.control.attitude import RollKeeper, SteeredGait, SteeringGains
 from rhex_mj.control.gait import Gait
 from rhex_mj.control.heading import HeadingGains, HeadingGait
 from rhex_mj.control.pilot import Airframe, FlightPlan, Phase, Pilot, geom_bounds
 from rhex_mj.hardware import design as design_mod
 from rhex_mj.hardware.charge import Charge, HipMeter, pack_energy_j
+from rhex_mj.hardware.design3d import forces_of
 from rhex_mj.hardware.fit import design_fit
 from rhex_mj.missions import hybrid
 from rhex_mj.missions.course import terrain
@@ -52,6 +59,7 @@ from rhex_mj.missions.spec import MissionSpec, as_spec
 from rhex_mj.physics.forces import ForceModel
 from rhex_mj.physics.model import robot_mass
 from rhex_mj.physics.sim import Simulation
+from rhex_mj.physics.sim3d import Simulation3D
 
 CHUNK_S = 0.1
 """The run loop looks at the judge this often (simulated time)."""
@@ -65,11 +73,20 @@ HANDOVER_PAST_LANDING_M = 0.3
 point."""
 
 
-def course_gait(spec) -> Gait | HeadingGait:
+def course_gait(spec) -> Gait | HeadingGait | SteeredGait:
     """``[gait]`` as the course walks it: the clock holding the course's heading (+x) by a
     left/right sweep difference (``control.heading``), or the open-loop clock with
-    ``gait.heading_hold = false``."""
-    g = as_spec(spec).gait
+    ``gait.heading_hold = false``. The 3D robot holds its heading and the line y = 0 with
+    ``control.attitude.SteeredGait`` (as the 3D pond and wall do)."""
+    spec = as_spec(spec)
+    g = spec.gait
+    if spec.robot.model == "3d":
+        steering = SteeringGains(sweep_per_rad=g.heading_sweep_per_rad,
+                                 max_sweep_difference_rad=g.max_sweep_difference_rad)
+        steered = SteeredGait(gait_from(spec).clock, line_y_m=0.0, heading=0.0, gains=steering,
+                              ramp_s=g.ramp_s)
+        steered.ramp_s = g.ramp_s  # what a pilot's own default gait would glide with
+        return steered
     if not g.heading_hold:
         return gait_from(spec)
     gains = HeadingGains(g.heading_sweep_per_rad, g.heading_sweep_per_radps,
@@ -137,8 +154,10 @@ class ObstacleRecord:
 class CourseWatch:
     """A controller that only reads, at ``LOOK_HZ``: which obstacles the robot is past and how
     (walking or flying when its body centre crossed each one's middle), and the first failure:
-    into a pond's water, fallen into a gap, tipped past ``success.max_abs_pitch_deg``, stuck, a
-    pilot's refusal or failure, the charge gone. Failures name the obstacle."""
+    into a pond's water, fallen into a gap, tipped past ``success.max_abs_pitch_deg``, turned
+    past ``max_abs_yaw_deg``, on the 3D robot rolled past ``max_abs_roll_deg`` on the ground or
+    ``max_abs_roll_in_flight_deg`` in the air, stuck, a pilot's refusal or failure, the charge
+    gone. Failures name the obstacle."""
 
     def __init__(self, course: Course, sequence: FlightSequence, meter: HipMeter, model, index,
                  success):
@@ -155,6 +174,7 @@ class CourseWatch:
         self._progress = (0.0, -math.inf)  # (time, x) of the last real progress
 
     def start(self, sim) -> None:
+        self._rolls = hasattr(sim, "roll")  # the 3D robot
         self._every = max(1, round(1.0 / (LOOK_HZ * sim.dt)))
         self._next = sim.step
         self._progress = (sim.time, sim.body_x())
@@ -207,18 +227,29 @@ class CourseWatch:
             if z < min(here.ground_before_m, here.ground_after_m) - self.ok.fall_below_m:
                 self._fail(sim, f"fell in (t = {t:.1f} s, body {z:.2f} m up)", here)
                 return
-        yaw = math.degrees(float(sim.data.qpos[sim.index.qpos_yaw]))
+        # the attitude as the robot's model has it: the planar root's hinges, or the 3D free
+        # joint's quaternion (``Simulation3D``: roll too)
+        yaw = math.degrees(float(sim.yaw))
         if abs(yaw) > self.ok.max_abs_yaw_deg:
             self._fail(sim, f"turned away (yaw {yaw:+.0f} deg at t = {t:.1f} s, x = {x:.2f} m)",
                        self.near(x))
             return
         # tipping comes after the water and the gaps: falling into one tips the robot too
-        pitch = math.degrees(float(sim.data.qpos[sim.index.qpos_pitch]))  # nose up +
+        pitch = math.degrees(float(sim.pitch))  # nose up +
         if abs(pitch) > self.ok.max_abs_pitch_deg:
             self._fail(sim, f"fell over (pitch {pitch:+.0f} deg at t = {t:.1f} s, x = {x:.2f} m)",
                        self.near(x))
             return
         pilot = self.sequence.pilot
+        if self._rolls:
+            roll = math.degrees(float(sim.roll))
+            aloft = (pilot is not None and pilot.liftoff_t is not None and pilot.touchdown is None)
+            limit = self.ok.max_abs_roll_in_flight_deg if aloft else self.ok.max_abs_roll_deg
+            if abs(roll) > limit:
+                what = "rolled past the limit in flight" if aloft else "tipped sideways"
+                self._fail(sim, f"{what} (roll {roll:+.0f} deg at t = {t:.1f} s, x = {x:.2f} m;"
+                           f" limit {limit:g})", self.near(x))
+                return
         if pilot is not None and (pilot.failure or pilot.refusal):
             flight_first = self.course.next_obstacle(pilot.plan.takeoff_x_m)
             self._fail(sim, f"the pilot: {pilot.failure or pilot.refusal}", flight_first)
@@ -282,9 +313,16 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     course = course_of(spec)
     design = hybrid.design_from(spec)
     fits, reasons = design_fit(design)
-    model = hybrid.compiled_world(spec.mission.world, design, course)
-    forces = ForceModel(model, design_mod.thrusters_of(design))
-    air = Airframe.of(model, forces)
+    three_d, built = spec.robot.model == "3d", None
+    if three_d:  # the free-joint robot on the same course (missions.hybrid's 3D plumbing)
+        model, built = hybrid.compiled_world3d(spec.mission.world, design,
+                                               hybrid.roll_design_of(spec), course)
+        forces = forces_of(model, built)
+        air = hybrid.airframe3d(spec, design, course, model, forces)
+    else:
+        model = hybrid.compiled_world(spec.mission.world, design, course)
+        forces = ForceModel(model, design_mod.thrusters_of(design))
+        air = Airframe.of(model, forces)
     endurance_s, source = hybrid.endurance_of(spec, design)
     battery = Charge(endurance_s, used=spec.battery.used_fraction,
                      usable_energy_j=pack_energy_j(design))
@@ -292,6 +330,8 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     # the planners check the charge before each flight with the course's charge model (cost.py),
     # so the pilot's own, rougher battery check stands aside: one estimate decides
     gains = replace(hybrid.gains_from(spec), battery_check=False)
+    if three_d:  # the landing pose stands on two or three legs: ramp the thrust down briskly
+        gains = replace(gains, land_ramp_s=spec.pilot.land_ramp_3d_s)
     charge_model = ChargeModel.of(air, gains, battery)
 
     def make_pilot(plan: FlightPlan) -> Pilot:  # walking on after landing: the held heading too
@@ -324,12 +364,18 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     columns = [("phase", lambda: float(sequence.phase)),
                ("throttle", lambda: sequence.throttle),
                ("battery_used", lambda: battery.used)]
-    sim = Simulation(model, forces, log_hz=log_hz, extra_columns=columns,
-                     start_x_m=spec.start.x_m, start_dz_m=spec.start.z_m)
+    start = {"start_x_m": spec.start.x_m, "start_dz_m": spec.start.z_m}
+    if three_d:
+        sim = Simulation3D(model, forces, log_hz=log_hz, extra_columns=columns,
+                           start_roll_deg=spec.start.roll_deg, **start)
+    else:
+        sim = Simulation(model, forces, log_hz=log_hz, extra_columns=columns, **start)
     watch = CourseWatch(course, sequence, meter, model, sim.index, spec.success)
     sim.controllers = [sequence, meter, watch]
     for c in sim.controllers:
         c.start(sim)
+    if three_d:  # roll, heading and the line y = 0 in the air, beside the planar pilot
+        sim.controllers.insert(1, RollKeeper(sim, built, line_y_m=0.0, heading=0.0))
     ms = CourseMission(spec, course, flights, design, fits, tuple(reasons), air, sequence, watch,
                        meter, battery, endurance_s, source, robot_mass(model, sim.index))
     ms.time_cap_s, ms.time_cap_source = time_cap_s(ms, seconds)
