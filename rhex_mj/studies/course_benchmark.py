@@ -132,7 +132,8 @@ def markdown(data: dict) -> str:
     for planner, r in data["overall"].items():
         lines.append(f"- {planner}: " + ("no course both complete" if not r["courses"] else
                                          f"{r['pooled']:.2f}x the oracle's charge pooled,"
-                                         f" {r['median']:.2f}x median, {r['courses']} courses"))
+                                         f" {r['median']:.2f}x median, over {r['courses']}"
+                                         f" course{'s' if r['courses'] > 1 else ''}"))
     lines += ["", "## Why runs failed", "", "| difficulty | planner | reason | runs |",
               "|---|---|---|---|"]
     for c in data["cells"]:
