@@ -232,3 +232,16 @@ def test_roll_keeper_aloft_demands_the_pd_torque_and_follows_replaced_gains():
     fresh.update(sim, sim.step)
     assert keeper.torque_demand == fresh.torque_demand
     assert keeper.torque_demand[0] != pytest.approx(expected, rel=0.1)
+
+
+def test_roll_keeper_with_no_thrust_straightens_the_vanes_once_then_commands_nothing():
+    model, built = build_model3d(selected_design(), RollDesign("vanes"), SCENE_XML)
+    sim = Simulation3D(model, forces_of(model, built))
+    keeper = RollKeeper(sim, built)
+    sim.apply(Command3D(vanes=(0.1, -0.1), yaw_split=0.3))
+    command = keeper.update(sim, sim.step)
+    assert command.vanes == (0.0, 0.0) and command.yaw_split == 0.0
+    sim.apply(command)
+    assert keeper.update(sim, sim.step) is None  # straight and even already
+    sim.forces.yaw_split = np.array([0.2])  # a new array, not even: straightened again
+    assert keeper.update(sim, sim.step).yaw_split == 0.0

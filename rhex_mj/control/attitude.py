@@ -270,7 +270,7 @@ class RollKeeper(AttitudeController):
     ``line_at_liftoff``, the y where the robot left the ground, so a walk's drift is not
     corrected at full tilt just after lift-off), heading held by the pair's split; x, z and
     pitch are another pilot's (module docstring). With no thrust it commands the vanes straight
-    and the split even, and forgets its integrals. On the ground with thrust on (the take-off
+    and the split even (nothing, once they are), and forgets its integrals. On the ground with thrust on (the take-off
     and landing ramps, and any bounce after a landing) the roll loop's PD alone holds the body
     level: no line, no integrals, the split even (a CoM offset would roll the body as the legs
     unload and it would leave the ground tilted and sliding sideways)."""
@@ -286,7 +286,7 @@ class RollKeeper(AttitudeController):
         self._airborne = False
         self._landing = False
         self._air_s = 0.0  # time in the air since the thrust came on
-        self._gains_of = self._sim_of = None
+        self._gains_of = self._sim_of = self._idle_of = None
 
     def update(self, sim, step: int) -> Command3D:
         self._next = step + self.every
@@ -304,6 +304,8 @@ class RollKeeper(AttitudeController):
             if thrust <= 0.0:
                 self._landing = False
                 self._air_s = 0.0
+                if self._straight_and_even(sim.forces):
+                    return None  # already so (walking, standing): nothing to command
                 return Command3D(vanes=(0.0, 0.0), yaw_split=0.0)
             roll = sim.attitude()[0]
             wa, zeta = self.gains.attitude_radps, self.gains.damping
@@ -351,6 +353,17 @@ class RollKeeper(AttitudeController):
         tau = (self.inertia[0] * roll_acc, 0.0, self.inertia[2] * yaw_acc)
         self.torque_demand = tau
         return self.allocate(tau, thrust, Command3D())
+
+    def _straight_and_even(self, forces) -> bool:
+        """Whether the vanes are commanded straight and every split even already (read through
+        views on the force model's arrays, made again if one is replaced)."""
+        arrays = (forces.vane_command, forces.yaw_split)
+        if self._idle_of is None or arrays[0] is not self._idle_of[0] \
+                or arrays[1] is not self._idle_of[1]:
+            self._idle_of = arrays
+            self._idle_views = (memoryview(arrays[0]), memoryview(arrays[1]))
+        vanes, split = self._idle_views
+        return vanes[0] == 0.0 and vanes[1] == 0.0 and not any(split)
 
     def _take_gains(self) -> None:
         """The gains the flight branch uses, as one tuple of floats (made again if ``gains`` is
