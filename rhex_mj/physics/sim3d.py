@@ -167,8 +167,9 @@ class Simulation3D(Simulation):
     # -- logging -----------------------------------------------------------------------------
     def sample(self) -> None:
         """Append one log row (``columns``): the planar columns, then y, vy, roll."""
-        f, qvel, xpos, j = self.forces, self._qvel, self._xpos, self._torso_x
-        roll, pitch, yaw = self.attitude()
+        f, qpos, qvel, xpos, j = self.forces, self._qpos, self._qvel, self._xpos, self._torso_x
+        q = self.index.qpos_quat
+        roll, pitch, yaw = euler_from_quat(qpos[q], qpos[q + 1], qpos[q + 2], qpos[q + 3])
         v = self.index.dof_x
         row = (self.step * self.dt, xpos[j], xpos[j + 2], math.degrees(pitch), math.degrees(yaw),
                qvel[v], qvel[v + 2], f.thrust_n, f.drag_n, 1.0 if f.ground_contact else 0.0,
