@@ -45,7 +45,7 @@ import numpy as np
 from rhex_mj.errors import ModelError
 from rhex_mj.physics.aero import (BODY_FRONT_M2, BODY_SIDE_M2, SIDE_DRAG_COEFFICIENT, Wind,
                                   horizontal_resistance_n)
-from rhex_mj.physics.forces import ForceModel
+from rhex_mj.physics.forces import RESISTANCE_LINEAR_NSPM, RESISTANCE_QUADRATIC_NS2PM2, ForceModel
 from rhex_mj.physics.model3d import RobotIndex3D
 
 SAMEFRAME_BODY = 1
@@ -416,7 +416,7 @@ class ForceModel3D(ForceModel):
         vane_at = flat(data.site_xpos)[3 * self._vane_site:3 * self._vane_site + 3] \
             if has_vanes else None
         contact_begin = fm._contact_begin
-        resistance = horizontal_resistance_n
+        r_quad, r_lin = RESISTANCE_QUADRATIC_NS2PM2, RESISTANCE_LINEAR_NSPM  # as aero's
         hypot = math.hypot
 
         def step(m: mujoco.MjModel, d: mujoco.MjData) -> None:
@@ -444,10 +444,17 @@ class ForceModel3D(ForceModel):
             if d.ncon > 0:
                 if not fm.ground_contact:
                     contact_begin(m, d)
-                rx, ry = resistance(vx, vy)
-                fx += rx
-                fy += ry
-                fm.resistance_n = hypot(rx, ry)
+                # aero.horizontal_resistance_n, inlined (the same operations): R(|v_h|) = a s^2
+                # + b s opposing the horizontal velocity (s >= 0: |s| is s)
+                speed = hypot(vx, vy)
+                if speed == 0.0:
+                    fm.resistance_n = 0.0
+                else:
+                    r = (r_quad * speed * speed + r_lin * speed) / speed
+                    rx, ry = -r * vx, -r * vy
+                    fx += rx
+                    fy += ry
+                    fm.resistance_n = hypot(rx, ry)
             elif fm.ground_contact:
                 fm.ground_contact = False
                 fm.resistance_n = 0.0
