@@ -251,11 +251,13 @@ def _landing_patch_bin_by_bin(tmap, beyond_x, room_m, level, low_m, edge_x):
 
 
 def test_the_vectorised_landing_patch_finds_what_the_bin_by_bin_search_finds(monkeypatch):
-    """With no unseen bin allowed inside a patch, the vectorised search gives the first
-    writing's answer on random maps of flats, ramps, rough bits, drops and unseen runs."""
+    """With no unseen bin allowed inside a patch (and no low ground taken for ground by what
+    lies past it), the vectorised search gives the first writing's answer on random maps of
+    flats, ramps, rough bits, drops and unseen runs."""
     from rhex_mj.missions.course import mapread
 
     monkeypatch.setattr(mapread, "UNSEEN_IN_PATCH_M", -1.0)
+    monkeypatch.setattr(mapread, "BANK_SEEN_SHARE", 2.0)  # never seen enough: the old rule
     rng = np.random.default_rng(12)
     found = 0
     for _ in range(60):
@@ -284,3 +286,21 @@ def test_the_vectorised_landing_patch_finds_what_the_bin_by_bin_search_finds(mon
             assert planner.landing_patch(tmap, 0.5, room, 0.0, 0.15, 0.3) == want
             found += want is not None
     assert 20 < found < 120  # the maps hold patches to find, and some with none
+
+
+def test_low_ground_that_ends_in_no_bank_is_landed_on_and_water_between_banks_is_not():
+    """Past a cliff down the lower ground (2 m of it, then a gap) is ground: nothing past it
+    rises to a bank. A pond's water (0.3 m below the banks, 3 m across) is not landed on."""
+    def cliff_then_gap(x):
+        if x < 2.0:
+            return 0.0
+        if 4.0 <= x < 4.2:
+            return None  # the gap, unseen
+        return -0.5
+    start, z = planner.landing_patch(_map(cliff_then_gap), 2.05, 1.3, 0.0, 0.15, 2.0)
+    assert z == -0.5 and start == pytest.approx(2.05, abs=0.021)
+    pond = _map(lambda x: -0.3 if 2.0 <= x < 5.0 else 0.0)
+    start, z = planner.landing_patch(pond, 2.05, 1.3, 0.0, 0.15, 2.0)
+    assert z == 0.0 and start == pytest.approx(5.0, abs=0.021)  # the far bank
+    unseen_end = _map(lambda x: 0.0 if x < 2.0 else (-0.5 if x < 4.0 else None))
+    assert planner.landing_patch(unseen_end, 2.05, 1.3, 0.0, 0.15, 2.0) is None  # not known yet

@@ -28,8 +28,15 @@ SLOPE_JUMP_DEG = 35.0
 steepest the course lays is 23 deg); a face does."""
 LOW_PATCH_M = 5.5
 """A flat surface more than ``Walkable.step_down_m`` below the take-off level is landed on only
-if it runs at least this far: rays cannot tell a pond's water from lower ground, and the widest
-pond the course lays is 5 m (prior knowledge of the region, as a map's legend would give)."""
+if it runs at least this far, or ends in no bank (``BANK_LOOK_M``): rays cannot tell a pond's
+water from lower ground, the widest pond the course lays is 5 m, and a pond's water lies 0.3 m
+below the banks on both sides (prior knowledge of the region, as a map's legend would give)."""
+BANK_LOOK_M = 0.5
+BANK_SEEN_SHARE = 0.6
+"""A low flat stretch is lower ground, not water, where the ground seen over this much past its
+end (this share of the bins seen at least) nowhere rises more than ``Walkable.step_down_m``
+above it: the lower ground past a cliff goes on, or drops into a gap, or meets a small step;
+a pond's water meets its far bank, 0.3 m up."""
 QUICK_LOOK = 12
 """``landing_patch`` looks at a stretch's first bins one by one (a ramp's or rough ground's
 stretches end within a few), and at the rest in one vectorised look."""
@@ -111,6 +118,16 @@ def _unseen_runs(unseen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return long_run, next_seen
 
 
+def _no_bank_after(near: list, k: int, z: float, low_m: float) -> bool:
+    """The ground seen from bin ``k`` on (where a low flat stretch at ``z`` ends) is no pond's
+    far bank: over ``BANK_LOOK_M`` at least ``BANK_SEEN_SHARE`` of the bins are seen and none
+    rises more than ``low_m`` above ``z`` (a bank stands 0.3 m above its water)."""
+    window = near[k:k + int(round(BANK_LOOK_M / sensing.BIN_M))]
+    seen = [v for v in window if v == v]
+    return (len(window) > 0 and len(seen) >= BANK_SEEN_SHARE * round(BANK_LOOK_M / sensing.BIN_M)
+            and max(seen) - z <= low_m)
+
+
 def landing_patch(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, level: float,
                   low_m: float, edge_x: float, unseen_ok: bool = False
                   ) -> tuple[float, float] | None:
@@ -168,9 +185,9 @@ def landing_patch(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, leve
         length = stretch(j, z, need)
         if length >= need:
             low = z < level - low_m and not _smooth(tmap, tmap.bin_of(edge_x) - 5, lo + j)
-            if low:  # water-like: it must run LOW_PATCH_M
+            if low:  # water-like: it must run LOW_PATCH_M, or end in no bank
                 length = stretch(j, z, need_low)
-            if not low or length >= need_low:
+            if not low or length >= need_low or _no_bank_after(near, j + length, z, low_m):
                 return tmap.x0 + (lo + j) * sensing.BIN_M, float(z)
         j += length
         if j >= n_all:
