@@ -92,6 +92,12 @@ RISK_WIDTH = (WALK_MARGIN - 1.0) / math.log(REFERENCE_FLIGHT_SHARE / FAILURE_COS
                                               / (1.0 - REFERENCE_FLIGHT_SHARE / FAILURE_COST))
 """The failure chance's logistic width in the size/limit ratio (``failure_chance``): 0.053, so
 the chance is 5.5 % at 0.85 of a limit, 0.7 % at 0.75, 12 % at 0.9 and 50 % at the limit."""
+LATE_TAKEOFF_M = 0.5
+LATE_TAKEOFF_RISK = 0.3
+"""An obstacle first judged closer than this to the body centre leaves no room to halt before
+its edge (the walk carries the robot on 0.3-0.4 m while it stops: seed 6 at difficulty 0.6 stood
+up with its front legs in a 9 cm gap and fell): a flight from there is priced with this chance
+of failing too, so a feature within the legs' limits is walked rather than taken off from."""
 RAMP_SAME_M = 0.03
 """A drop ahead whose foot is within this of the foot of the ramp being walked is that ramp, seen
 from on it (where its profile no longer reads as a ramp: the foot's corner in the window)."""
@@ -330,7 +336,9 @@ class SensingPlanner(PilotChain):
             if (angle is None and ramp is not None and det.up == ramp[2] and not det.holes
                     and det.width_m is None and abs(level + det.height_m - ramp[0]) < RAMP_SAME_M):
                 sized = (ramp[1], True)  # the ramp it walks down (or up), seen from on it
-            verdict = walk_or_fly(sized, fly_share)
+            late = det.distance_m < LATE_TAKEOFF_M  # no room left to halt before its edge
+            verdict = walk_or_fly(sized, fly_share + (LATE_TAKEOFF_RISK * FAILURE_COST
+                                                      if late else 0.0))
             if verdict and angle is not None and not math.isnan(angle):
                 self._ramp = (level + det.height_m, sized[0], det.up)
             if verdict is None:  # not sized yet: wait, or fly on what is known by COMMIT_M
@@ -343,9 +351,12 @@ class SensingPlanner(PilotChain):
         if verdict:
             self._fly_scans = 0
             risk = walk_risk(sized[0]) if sized is not None else 0.0
+            late = det.distance_m < LATE_TAKEOFF_M
             self._say(view, said, "walk", det.x0_m,
                       f"risk about {100 * risk:.1f} % charge, a flight about"
-                      f" {100 * fly_share:.0f} %")
+                      f" {100 * fly_share:.0f} %" + (f" and a late take-off's risk"
+                                                     f" {100 * LATE_TAKEOFF_RISK:.0f} %"
+                                                     if late else ""))
             return
         self._fly_scans += 1
         if self._fly_scans < STEADY_SCANS:
