@@ -13,7 +13,8 @@ the 3D missions against native stepping of the 3D model (``rhex_mj.studies.missi
 
 ``--courses`` (issue 12) times ``--course-seeds`` K development seeds x 5 difficulties of the
 ``auto`` planner through the sweep's process pool (``--workers``, default 2) and projects the
-issue's 100 seeds x 5 difficulties from it (a projection, labelled so: measured wall x 500 / 5K),
+issue's 100 seeds x 5 difficulties from it (projections, labelled so: the measured wall x 500 /
+5K, and the runs' CPU time over the workers, the figure a loaded machine does not inflate),
 then the course mission (seed 7, difficulty 0.6, ``auto``) against native stepping of the same
 compiled course model with the same controls; given alone it runs only these (``--missions``
 adds the others).

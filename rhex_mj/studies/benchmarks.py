@@ -268,8 +268,11 @@ def course_pool_benchmark(seeds: int = 10, workers: int = 2, planner: str = "aut
     """``seeds`` development courses (from ``first_seed``; 0-199 are the development seeds) x
     ``difficulties`` of ``planner`` on a fresh pool of ``workers`` processes: the wall time of
     the whole (the pool's start-up included), each run's wall and CPU time, and the time of
-    ``COURSE_PROJECTED_SEEDS`` seeds x the same difficulties projected from it (wall x
-    projected runs / runs: the same mix of difficulties, the start-up counted as often)."""
+    ``COURSE_PROJECTED_SEEDS`` seeds x the same difficulties projected from it two ways: from
+    the wall time (x projected runs / runs: the same mix of difficulties, the start-up counted
+    as often), which a loaded machine inflates, and from the runs' CPU time over the workers
+    (what the same pool takes when its workers have their cores: on a shared machine the
+    figure to compare with the target, and ``cores_used`` says how far the two part)."""
     tasks = _course_tasks(range(first_seed, first_seed + seeds), difficulties, planner)
     load = os.getloadavg()[0]
     t0 = time.perf_counter()
@@ -280,6 +283,8 @@ def course_pool_benchmark(seeds: int = 10, workers: int = 2, planner: str = "aut
         raise RhexError(f"course benchmark run failed: {failed[0]['error']}")
     projected_runs = COURSE_PROJECTED_SEEDS * len(difficulties)
     projected = wall * projected_runs / len(rows)
+    cpu = sum(r["run_cpu_s"] for r in rows)
+    projected_cpu = cpu * projected_runs / len(rows) / min(workers, os.cpu_count() or 1)
     by_d = {}
     for r in rows:
         by_d.setdefault(r["course_difficulty"], []).append(r)
@@ -288,8 +293,7 @@ def course_pool_benchmark(seeds: int = 10, workers: int = 2, planner: str = "aut
         "difficulties": list(difficulties), "workers": workers, "runs": len(rows),
         "cores": os.cpu_count(), "load_average_at_start": load,
         "wall_s": wall, "run_wall_s_mean": statistics.mean(r["run_wall_s"] for r in rows),
-        "run_cpu_s_total": sum(r["run_cpu_s"] for r in rows),
-        "cores_used": sum(r["run_cpu_s"] for r in rows) / wall,
+        "run_cpu_s_total": cpu, "cores_used": cpu / wall,
         "sim_s_total": sum(r["sim_time_s"] for r in rows),
         "realtime_factor_per_run": (sum(r["sim_time_s"] for r in rows)
                                     / sum(r["wall_time_s"] for r in rows)),
@@ -300,11 +304,14 @@ def course_pool_benchmark(seeds: int = 10, workers: int = 2, planner: str = "aut
                            for d, rs in sorted(by_d.items())},
         "projected_runs": projected_runs, "projected_wall_s": projected,
         "projected_meets_target": projected <= COURSE_TARGET_S, "target_s": COURSE_TARGET_S,
+        "projected_from_cpu_s": projected_cpu,
+        "projected_from_cpu_meets_target": projected_cpu <= COURSE_TARGET_S,
     }
 
 
 def format_course_pool(r: dict) -> str:
     verdict = "within" if r["projected_meets_target"] else "OVER"
+    cpu_verdict = "within" if r["projected_from_cpu_meets_target"] else "OVER"
     return "\n".join([
         f"courses: {r['planner']}, development seeds {r['seeds'][0]}-{r['seeds'][1]} x"
         f" {len(r['difficulties'])} difficulties = {r['runs']} runs on {r['workers']} workers"
@@ -317,5 +324,9 @@ def format_course_pool(r: dict) -> str:
         f"  projection {r['projected_wall_s']:7.1f} s ({r['projected_wall_s'] / 60:.1f} min) for"
         f" {r['projected_runs'] // len(r['difficulties'])} seeds x {len(r['difficulties'])}"
         f" difficulties (measured x {r['projected_runs']}/{r['runs']}; {verdict} the issue's"
+        f" {r['target_s'] / 60:.0f} min)",
+        f"  projection {r['projected_from_cpu_s']:7.1f} s ({r['projected_from_cpu_s'] / 60:.1f} min)"
+        f" from the runs' CPU time ({r['run_cpu_s_total'] / r['runs']:.2f} CPU s a run) over"
+        f" {min(r['workers'], r['cores'])} workers with their cores ({cpu_verdict} the"
         f" {r['target_s'] / 60:.0f} min)",
     ])
