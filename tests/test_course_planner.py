@@ -251,13 +251,14 @@ def _landing_patch_bin_by_bin(tmap, beyond_x, room_m, level, low_m, edge_x):
 
 
 def test_the_vectorised_landing_patch_finds_what_the_bin_by_bin_search_finds(monkeypatch):
-    """With no unseen bin allowed inside a patch (and no low ground taken for ground by what
-    lies past it), the vectorised search gives the first writing's answer on random maps of
+    """With no unseen bin allowed inside a patch (and low judged from the take-off level only,
+    never taken for ground by what lies past it), the vectorised search gives the first writing's answer on random maps of
     flats, ramps, rough bits, drops and unseen runs."""
     from rhex_mj.missions.course import mapread
 
     monkeypatch.setattr(mapread, "UNSEEN_IN_PATCH_M", -1.0)
     monkeypatch.setattr(mapread, "BANK_SEEN_SHARE", 2.0)  # never seen enough: the old rule
+    monkeypatch.setattr(mapread, "BANK_M", 100.0)  # no bank: low is below the take-off level
     rng = np.random.default_rng(12)
     found = 0
     for _ in range(60):
@@ -304,3 +305,20 @@ def test_low_ground_that_ends_in_no_bank_is_landed_on_and_water_between_banks_is
     assert z == 0.0 and start == pytest.approx(5.0, abs=0.021)  # the far bank
     unseen_end = _map(lambda x: 0.0 if x < 2.0 else (-0.5 if x < 4.0 else None))
     assert planner.landing_patch(unseen_end, 2.05, 1.3, 0.0, 0.15, 2.0) is None  # not known yet
+
+
+def test_water_is_judged_from_its_own_bank_not_from_the_take_off_level():
+    """Taken off at 0 m, flown up onto 0.8 m ground: a pond in that ground (its water at 0.5 m,
+    above the take-off level) is still water, its far bank the landing; a 0.4 m wall's top
+    (shorter than a bank) makes the ground past it no water."""
+    def high_pond(x):
+        if x < 2.0:
+            return 0.0
+        if x < 4.0:
+            return 0.8
+        return 0.5 if x < 7.0 else 0.8
+    start, z = planner.landing_patch(_map(high_pond, length=14.0), 4.05, 1.3, 0.0, 0.15, 2.0)
+    assert z == 0.8 and start == pytest.approx(7.0, abs=0.021)
+    wall = _map(lambda x: 0.8 if 2.0 <= x < 2.4 else 0.0)
+    start, z = planner.landing_patch(wall, 2.05, 1.3, 0.0, 0.15, 2.0)
+    assert z == 0.0 and start == pytest.approx(2.4, abs=0.021)

@@ -31,6 +31,12 @@ LOW_PATCH_M = 5.5
 if it runs at least this far, or ends in no bank (``BANK_LOOK_M``): rays cannot tell a pond's
 water from lower ground, the widest pond the course lays is 5 m, and a pond's water lies 0.3 m
 below the banks on both sides (prior knowledge of the region, as a map's legend would give)."""
+BANK_M = 0.6
+BANK_BACK_M = 2.0
+"""A flat stretch this long seen within this much before a landing stretch is the ground it lies
+in: a stretch more than ``Walkable.step_down_m`` below it (or below the take-off level) is low,
+as water would be (a pond's banks: the course lays at least 1.6 m of flat before each feature;
+a wall's top is at most 0.5 m long)."""
 BANK_LOOK_M = 0.5
 BANK_SEEN_SHARE = 0.6
 """A low flat stretch is lower ground, not water, where the ground seen over this much past its
@@ -118,6 +124,29 @@ def _unseen_runs(unseen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return long_run, next_seen
 
 
+def _bank_before(h: np.ndarray, start: int) -> float:
+    """The height of the nearest flat stretch at least ``BANK_M`` long seen in the
+    ``BANK_BACK_M`` before bin ``start`` (-inf: none): the ground a pond would be cut into (a
+    wall's top is narrower)."""
+    lo = max(start - int(round(BANK_BACK_M / sensing.BIN_M)), 0)
+    need = int(round(BANK_M / sensing.BIN_M))
+    back = h[lo:start][::-1].tolist()
+    run_z, count, gap = None, 0, 0
+    for v in back:
+        if v != v:
+            gap += 1
+            if gap > 3:
+                run_z, count, gap = None, 0, 0
+            continue
+        gap = 0
+        if run_z is None or abs(v - run_z) > FLAT_TOLERANCE_M:
+            run_z, count = v, 0
+        count += 1
+        if count >= need:
+            return run_z
+    return -math.inf
+
+
 def _no_bank_after(near: list, k: int, z: float, low_m: float) -> bool:
     """The ground seen from bin ``k`` on (where a low flat stretch at ``z`` ends) is no pond's
     far bank: over ``BANK_LOOK_M`` at least ``BANK_SEEN_SHARE`` of the bins are seen and none
@@ -184,7 +213,9 @@ def landing_patch(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, leve
         z = near[j]
         length = stretch(j, z, need)
         if length >= need:
-            low = z < level - low_m and not _smooth(tmap, tmap.bin_of(edge_x) - 5, lo + j)
+            bank = _bank_before(h, lo + j)
+            low = (z < max(level, bank) - low_m
+                   and not _smooth(tmap, tmap.bin_of(edge_x) - 5, lo + j))
             if low:  # water-like: it must run LOW_PATCH_M, or end in no bank
                 length = stretch(j, z, need_low)
             if not low or length >= need_low or _no_bank_after(near, j + length, z, low_m):

@@ -462,8 +462,8 @@ class SensingPlanner(PilotChain):
         flight["beyond"] = det.x0_m + (det.width_m or 0.0) + 0.05
         flight["edge"] = det.x0_m + (det.width_m or 0.0)
         flight["merged"] += 1
-        # water lies below the bank before it: lower ground is judged from the lowest bank seen
-        flight["ref"], flight["smooth_from"] = min(flight["ref"], z), det.x0_m
+        # water lies below the bank before it: lower ground is judged from the bank flown from
+        flight["ref"], flight["smooth_from"] = z, det.x0_m
         said = describe(det, z, self.tmap)
         self._say(view, said, "fly on", det.x0_m,
                   f"one flight about {100 * merged:.0f} % charge, landing and taking off again"
