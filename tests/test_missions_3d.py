@@ -94,6 +94,19 @@ def test_battery_slider_flies_the_wall_and_the_pond_without_wind(name):
     assert keeper.gains.attitude_radps < 6.0  # not the vanes' 16 rad/s
 
 
+def test_a_2_mm_offset_is_past_the_slider_but_within_the_vanes():
+    """The slider's limit: its authority (T m s_max / M) would hold a 2.7 mm offset, but the
+    offset's torque arrives as a step at lift-off (the legs held it until then) and the
+    slider, at 40 mm/s, needs 0.38 s to carry the packs 15 mm across: the robot rolls past
+    15 deg first. The vanes (authority 7.9 mm, a 0.03 s lag) hold it."""
+    slider, _, _ = run("wall", "robot.model=3d", "design.roll_control=slider",
+                       "design.com_offset_y_m=0.002")
+    assert not slider["success"] and "roll" in slider["failure_reason"]
+    vanes, _, _ = run("wall", "robot.model=3d", "design.com_offset_y_m=0.002")
+    assert vanes["success"], vanes["failure_reason"]
+    assert vanes["max_abs_roll_in_flight_deg"] <= 15.0
+
+
 def test_no_roll_control_and_a_2_mm_offset_fails_the_wall_naming_roll():
     summary, _, _ = run("wall", "robot.model=3d", "design.roll_control=none",
                         "design.com_offset_y_m=0.002")
