@@ -178,3 +178,14 @@ def test_central_step_function_gives_the_general_sums_numbers(control):
         np.testing.assert_array_equal(central[8], general[8])
         np.testing.assert_array_equal(central[9], general[9])
     assert seen_contact and seen_free
+
+
+def test_simulation3d_angle_properties_are_the_attitudes_to_the_bit(both):
+    _, model, built = both
+    sim = Simulation3D(model, forces_of(model, built))
+    rng = np.random.default_rng(5)
+    q = sim.index.qpos_quat
+    for _ in range(200):
+        quat = quat_from_euler(*rng.uniform(-3.0, 3.0, 3))
+        sim.data.qpos[q:q + 4] = quat / np.linalg.norm(quat)
+        assert (sim.roll, sim.pitch, sim.yaw) == sim.attitude()

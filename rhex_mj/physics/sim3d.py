@@ -101,13 +101,19 @@ class Simulation3D(Simulation):
 
     @property
     def pitch(self) -> float:
-        """Body pitch, rad, nose up positive."""
-        return self.attitude()[1]
+        """Body pitch, rad, nose up positive (``euler_from_quat``'s, alone: the planar pilot
+        asks at each of its events)."""
+        q, qpos = self.index.qpos_quat, self._qpos
+        w, x, y, z = qpos[q], qpos[q + 1], qpos[q + 2], qpos[q + 3]
+        s = 2.0 * (w * y - z * x)
+        return -math.asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
 
     @property
     def yaw(self) -> float:
-        """Body yaw (heading), rad, about world z."""
-        return self.attitude()[2]
+        """Body yaw (heading), rad, about world z (``euler_from_quat``'s, alone)."""
+        q, qpos = self.index.qpos_quat, self._qpos
+        w, x, y, z = qpos[q], qpos[q + 1], qpos[q + 2], qpos[q + 3]
+        return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
     def body_rates(self) -> tuple[float, float, float]:
         """The body-frame angular velocity (about x, y, z), rad/s."""
