@@ -20,6 +20,14 @@ Roll authority (the largest roll torque at hover, thrust = weight):
 - slider: tau = T m_packs s_max / M (= m_packs g s_max at hover).
 ``hardware.design3d`` puts the actuator into the model; ``physics.forces3d`` applies the vanes'
 force; the slider is a MuJoCo slide joint with a position servo.
+
+Authority is the steady limit; speed is the other. The slider's torque can change at most at
+m g v (its speed v), so its roll loop is slower (``control.attitude.slider_gains``: 4.9 rad/s
+at 40 mm/s, against the vanes' 16 rad/s behind a 0.03 s lag). Measured on the 3D wall (calm
+unless said): the vanes hold a lateral CoM offset of 6 mm (7 mm fails; authority 7.9 mm), the
+slider 0.75 mm (1 mm fails; authority 2.7 mm): the offset's torque arrives as a step at
+lift-off and the slider needs 0.38 s to carry the packs across for 2 mm. A steady crosswind
+asks only a small tilt (the side plate's drag): both fly the wall in 12 m/s at 90 deg.
 """
 
 from __future__ import annotations
