@@ -27,7 +27,9 @@ at 40 mm/s, against the vanes' 16 rad/s behind a 0.03 s lag). Measured on the 3D
 unless said): the vanes hold a lateral CoM offset of 6 mm (7 mm fails; authority 7.9 mm), the
 slider 0.75 mm (1 mm fails; authority 2.7 mm): the offset's torque arrives as a step at
 lift-off and the slider needs 0.38 s to carry the packs across for 2 mm. A steady crosswind
-asks only a small tilt (the side plate's drag): both fly the wall in 12 m/s at 90 deg.
+asks only a tilt against the side plate's drag: the slider flies the wall in 15 m/s at 90 deg
+(17 fails), the vanes in 17 m/s (at 20 their flight holds, but the robot is blown over after
+landing).
 """
 
 from __future__ import annotations
