@@ -32,6 +32,7 @@ from pathlib import Path
 
 from rhex_mj.errors import ArgumentParser, RhexError, positive_int, run_cli
 from rhex_mj.media.canvas import new_figure, save_figure
+from rhex_mj.missions.spec import MissionSpec
 from rhex_mj.output import atomic_write_text, check_output_folder, write_json
 from rhex_mj.paths import RENDERS_DIR
 from rhex_mj.studies import course_scores as scores
@@ -48,9 +49,9 @@ COLOURS = {"auto": "tab:blue", "oracle": "black", "fly": "tab:orange", "walk": "
 def checked(spec: SweepSpec, seeds: int | None = None) -> SweepSpec:
     """The sweep must fly the course over seeds, difficulties and planners; ``seeds`` replaces
     the seed list by that many seeds from its first."""
-    if [Path(m).stem for m in spec.missions] != ["course"]:
-        raise RhexError(f"{spec.path}: sweep.missions must be [\"course\"] for the course benchmark"
-                        f" (got {spec.missions})")
+    if len(spec.missions) != 1 or MissionSpec.load(spec.missions[0]).kind != "course":
+        raise RhexError(f"{spec.path}: sweep.missions must be one course mission (\"course\", or a"
+                        f" course mission file) for the course benchmark (got {spec.missions})")
     by_name = {v.name: v for v in spec.variables}
     for name in (SEED, DIFFICULTY, PLANNER):
         if name not in by_name or by_name[name].values is None:
