@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from rhex_mj.control.attitude import (KEEPER_GAINS, SLIDER_SWING_RAD, AttitudeController,
-                                      AttitudeGains, Leg3D, RollKeeper, SteeredGait,
-                                      SteeringGains, WaypointPilot, slider_gains)
+                                      AttitudeGains, RollKeeper, SteeredGait, SteeringGains,
+                                      slider_gains)
 from rhex_mj.control.gait import Gait
+from rhex_mj.control.waypoints import Leg3D, WaypointPilot
 from rhex_mj.hardware.design import selected_design
 from rhex_mj.hardware.design3d import build_model3d, forces_of
 from rhex_mj.hardware.roll import RollDesign

@@ -194,11 +194,12 @@ def test_simulation_takes_its_index_and_class_attributes():
 
 # -- the commands ---------------------------------------------------------------------------------
 
-def test_mission_model_option_and_a_kind_without_it(capsys):
+def test_mission_model_option_and_every_kind_has_it():
     args = mission_cmd.build_parser().parse_args(["wall", "--model", "3d"])
     assert mission_cmd.model_overrides(args) == [spec_mod.Override("robot.model", "3d", "--model")]
-    with pytest.raises(RhexError, match="--model: the course mission has no \\[robot\\] section"):
-        mission_cmd.main(["course", "--model", "3d", "--quiet"])
+    # every mission kind has the 3D model now (the course too, since it flies in 3D)
+    for kind in spec_mod.KINDS:
+        assert "robot.model" in {k.dotted for k in spec_mod.declared_keys(kind)}, kind
 
 
 def test_view_model_option_needs_a_mission():

@@ -118,7 +118,8 @@ class AttitudeController:
         self.built, self.gains = built, gains or self.default_gains
         self.target = np.array(target, dtype=float)
         self.target_velocity = np.zeros(3)
-        """The target's own velocity (a moving target: ``WaypointPilot``), m/s, world."""
+        """The target's own velocity (a moving target: ``control.waypoints.WaypointPilot``), m/s,
+        world."""
         self.heading = heading
         self.mass_kg = float(m.body_subtreemass[sim.index.torso])
         self.part = built.part
@@ -270,10 +271,11 @@ class RollKeeper(AttitudeController):
     ``line_at_liftoff``, the y where the robot left the ground, so a walk's drift is not
     corrected at full tilt just after lift-off), heading held by the pair's split; x, z and
     pitch are another pilot's (module docstring). With no thrust it commands the vanes straight
-    and the split even (nothing, once they are), and forgets its integrals. On the ground with thrust on (the take-off
-    and landing ramps, and any bounce after a landing) the roll loop's PD alone holds the body
-    level: no line, no integrals, the split even (a CoM offset would roll the body as the legs
-    unload and it would leave the ground tilted and sliding sideways)."""
+    and the split even (nothing, once they are), and forgets its integrals. On the ground with
+    thrust on (the take-off and landing ramps, and any bounce after a landing) the roll loop's
+    PD alone holds the body level: no line, no integrals, the split even (a CoM offset would
+    roll the body as the legs unload and it would leave the ground tilted and sliding
+    sideways)."""
 
     default_gains = KEEPER_GAINS
 
@@ -462,77 +464,3 @@ class SteeredGait:
             source = left if name.endswith("l") else right
             if leg in source.hips:
                 out.hips[leg] = source.hips[leg]
-
-
-@dataclass(frozen=True)
-class Leg3D:
-    """One leg of a ``WaypointPilot``'s flight: fly to ``to`` (x, y, z, m) at most at
-    ``speed_mps`` horizontally, ``climb_mps`` up and ``descent_mps`` down."""
-
-    to: tuple[float, float, float]
-    speed_mps: float = 1.0
-    climb_mps: float = 1.0
-    descent_mps: float = 0.5
-
-
-class WaypointPilot:
-    """Flies an ``AttitudeController`` through ``legs`` by moving its target: a carrot that
-    travels from waypoint to waypoint within each leg's speed limits (its velocity fed to the
-    controller), then lands: once the robot touches the ground after lift-off, the throttle is
-    ramped to zero over ``ramp_down_s`` and the controller stops. The legs are held as they are
-    (straight down): this is a flight test of roll, pitch and place, not the planar pilot's
-    take-off and landing with its legs."""
-
-    def __init__(self, sim, attitude: AttitudeController, legs: list[Leg3D],
-                 ramp_down_s: float = 0.5):
-        self.attitude, self.legs = attitude, list(legs)
-        self.carrot = [float(v) for v in attitude.target]
-        self.leg = 0
-        self.ramp_down_s = ramp_down_s
-        self.lifted_off_s: float | None = None
-        self.landed_s: float | None = None
-        self._throttle_at_landing = 0.0
-
-    @property
-    def done(self) -> bool:
-        return self.leg >= len(self.legs)
-
-    def next_event(self, step: int) -> int:
-        return self.attitude.next_event(step)
-
-    def update(self, sim, step: int) -> Command3D:
-        a = self.attitude
-        t = sim.time
-        if self.lifted_off_s is None and not sim.in_contact():
-            self.lifted_off_s = t
-        if self.landed_s is None and self.lifted_off_s is not None and sim.in_contact():
-            self.landed_s = t
-        if self.landed_s is not None:  # on the ground again: thrust ramped down, nothing else
-            a._next = step + a.every
-            left = max(0.0, 1.0 - (t - self.landed_s) / self.ramp_down_s)
-            return Command3D(throttle=self._throttle_at_landing * left, vanes=(0.0, 0.0),
-                             yaw_split=0.0)
-        velocity = (0.0, 0.0, 0.0)
-        carrot = self.carrot
-        if not self.done:
-            leg = self.legs[self.leg]
-            to = leg.to
-            gap = [to[0] - carrot[0], to[1] - carrot[1], to[2] - carrot[2]]
-            dt = a.dt
-            horizontal = math.hypot(gap[0], gap[1])
-            step_h = leg.speed_mps * dt
-            if horizontal > step_h:
-                gap[0] *= step_h / horizontal
-                gap[1] *= step_h / horizontal
-            rate = leg.climb_mps if gap[2] > 0 else leg.descent_mps
-            gap[2] = max(-rate * dt, min(rate * dt, gap[2]))
-            for i in range(3):
-                carrot[i] += gap[i]
-            velocity = (gap[0] / dt, gap[1] / dt, gap[2] / dt)
-            if max(abs(to[i] - carrot[i]) for i in range(3)) < 1e-9:
-                self.leg += 1
-        a.target[:] = carrot
-        a.target_velocity[:] = velocity
-        command = a.update(sim, step)
-        self._throttle_at_landing = float(command.throttle)
-        return command

@@ -1,6 +1,6 @@
 """Does the selected design stay upright when the world is not symmetric? A Monte-Carlo answer.
 
-Each run flies the wall mission's shape on the 3D robot (``control.attitude.WaypointPilot``:
+Each run flies the wall mission's shape on the 3D robot (``control.waypoints.WaypointPilot``:
 up to 7.5 m, 3 m across, down onto the floor) with the design's roll control and a random
 world: wind 0-3 m/s from any direction with gusts up to 1 m/s, a lateral centre-of-mass error
 within +/-5 mm, an initial roll within +/-5 deg, a thrust scatter within +/-5 %. A run succeeds
@@ -20,7 +20,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from rhex_mj.control.attitude import AttitudeController, Leg3D, WaypointPilot
+from rhex_mj.control.attitude import AttitudeController
+from rhex_mj.control.waypoints import Leg3D, WaypointPilot
 from rhex_mj.hardware.design import selected_design
 from rhex_mj.hardware.design3d import build_model3d, forces_of
 from rhex_mj.hardware.parts import Design
