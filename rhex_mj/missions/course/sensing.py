@@ -102,27 +102,28 @@ class SensorRig:
 @dataclass(frozen=True)
 class RayGeometry:
     """The mounts as arrays (read-only numbers, made once per rig): where each rangefinder's
-    reading sits in ``sensordata`` and its origin and direction in the body frame, stacked as
-    (n, 3, 1) columns so that one batched ``matmul`` turns them all (numpy does each column as
-    the same matrix-vector product ``rot @ v`` a single one would: the same numbers to the bit,
-    which ``tests/test_sensing.py`` checks against a ray-by-ray reading)."""
+    reading and the scan's pose sit in ``sensordata``, and the mounts' origins then directions
+    in the body frame, stacked as (2n, 3, 1) columns so that one batched ``matmul`` turns them
+    all (numpy does each column as the same matrix-vector product ``rot @ v`` a single one
+    would: the same numbers to the bit, which ``tests/test_sensing.py`` checks against a
+    ray-by-ray reading)."""
 
     names: tuple[str, ...]
     reading_at: np.ndarray  # (n,) index of each rangefinder's distance in sensordata
-    origins: np.ndarray  # (n, 3, 1)
-    directions: np.ndarray  # (n, 3, 1)
+    vectors: np.ndarray  # (2n, 3, 1): the n origins, then the n directions
+    pos: slice  # the scan's body position (rf_body_pos) in sensordata
+    quat: slice  # the scan's body orientation (rf_body_quat)
 
     @classmethod
     def of(cls, mounts: tuple[Mount, ...], slices: dict[str, tuple[int, int]]) -> "RayGeometry":
-        def stacked(vectors) -> np.ndarray:
-            a = np.array([np.asarray(v) for v in vectors], dtype=float).reshape(-1, 3, 1)
-            a.setflags(write=False)
-            return a
-
+        vectors = np.array([np.asarray(v) for v in [*(m.origin for m in mounts),
+                                                    *(m.direction for m in mounts)]],
+                           dtype=float).reshape(-1, 3, 1)
+        vectors.setflags(write=False)
         at = np.array([slices[m.sensor][0] for m in mounts], dtype=int)
         at.setflags(write=False)
-        return cls(tuple(m.sensor for m in mounts), at, stacked(m.origin for m in mounts),
-                   stacked(m.direction for m in mounts))
+        return cls(tuple(m.sensor for m in mounts), at, vectors, slice(*slices["rf_body_pos"]),
+                   slice(*slices["rf_body_quat"]))
 
 
 class SensorView:
@@ -162,20 +163,19 @@ class SensorView:
     def ray_arrays(self) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
         """The rays that hit within reach, as arrays: (names, origins (k, 3), hit points (k, 3))
         in the world, in mount order."""
-        g = self._geometry
-        rot = self._rotation("rf_body_quat")
-        pos = np.asarray(self.reading("rf_body_pos"), dtype=float)
-        dist = self._data[g.reading_at]
+        g, data = self._geometry, self._data
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, data[g.quat])
+        turned = (rot.reshape(3, 3) @ g.vectors)[:, :, 0]
+        n = len(g.names)
+        dist = data[g.reading_at]
+        origin = data[g.pos] + turned[:n]
+        point = origin + dist[:, None] * turned[n:]
         hit = (dist >= 0.0) & (dist <= MAX_RANGE_M)  # NaN: neither
-        if not hit.all():
-            keep = np.flatnonzero(hit)
-            names = tuple(g.names[i] for i in keep.tolist())
-            dist, o, d = dist[keep], g.origins[keep], g.directions[keep]
-        else:
-            names, o, d = g.names, g.origins, g.directions
-        origin = pos + (rot @ o)[:, :, 0]
-        point = origin + dist[:, None] * (rot @ d)[:, :, 0]
-        return names, origin, point
+        if hit.all():
+            return g.names, origin, point
+        keep = np.flatnonzero(hit)
+        return tuple(g.names[i] for i in keep.tolist()), origin[keep], point[keep]
 
     def rays(self) -> list[tuple[str, float, float, float, float]]:
         """(sensor, origin x, origin z, hit x, hit z) of every ray that hit within reach."""
@@ -200,6 +200,8 @@ class TerrainMap:
         self.x_lo = np.full(n, np.inf)
         self.x_hi = np.full(n, -np.inf)
         self.ceiling = np.full(n, np.inf)
+        self._bins = np.arange(n)
+        self._centres = self.x0 + (self._bins + 0.5) * BIN_M  # each bin's centre, made once
 
     def bin_of(self, x: float) -> int:
         return int(math.floor((x - self.x0) / BIN_M))
@@ -214,22 +216,20 @@ class TerrainMap:
             return
         ox, oz, hx, hz = origin[:, 0], origin[:, 2], point[:, 0], point[:, 2]
         n = len(self.height)
-        rays, los, lengths = [], [], []
-        for k, (o, x) in enumerate(zip(ox.tolist(), hx.tolist())):
+        spans, counts = [], []
+        for o, x in zip(ox.tolist(), hx.tolist()):
             lo, hi = self.bin_of(min(o, x)), self.bin_of(max(o, x))
             lo, hi = max(lo, 0), min(hi, n) - (1 if x > o else 0)
             if hi > lo and abs(x - o) > 1e-9:  # the bins the ray crossed before its hit
-                rays.append(k)
-                los.append(lo)
-                lengths.append(hi - lo)
-        if rays:
-            lengths_a = np.asarray(lengths)
-            first = np.cumsum(lengths_a) - lengths_a  # where each ray's bins start in the run
-            ray = np.repeat(np.asarray(rays), lengths_a)
-            bins = np.arange(int(lengths_a.sum())) + np.repeat(np.asarray(los) - first, lengths_a)
-            centres = self.x0 + (bins + 0.5) * BIN_M
-            z_ray = oz[ray] + (hz[ray] - oz[ray]) * (centres - ox[ray]) / (hx[ray] - ox[ray])
-            np.minimum.at(self.ceiling, bins, z_ray)
+                spans.append(self._bins[lo:hi])
+                counts.append(hi - lo)
+            else:
+                counts.append(0)
+        if spans:
+            bins = np.concatenate(spans)
+            # each crossed bin's ray: origin z, rise, origin x, run (a ray crossing none: 0 of them)
+            o_z, d_z, o_x, d_x = np.repeat(np.array([oz, hz - oz, ox, hx - ox]), counts, axis=1)
+            np.minimum.at(self.ceiling, bins, o_z + d_z * (self._centres[bins] - o_x) / d_x)
         height, top, x_lo, x_hi = self.height, self.x_at_top, self.x_lo, self.x_hi
         for x, z in zip(hx.tolist(), hz.tolist()):
             i = self.bin_of(x)
