@@ -99,8 +99,9 @@ its edge (the walk carries the robot on 0.3-0.4 m while it stops: seed 6 at diff
 up with its front legs in a 9 cm gap and fell): a flight from there is priced with this chance
 of failing too, so a feature within the legs' limits is walked rather than taken off from."""
 RAMP_SAME_M = 0.03
-"""A drop ahead whose foot is within this of the foot of the ramp being walked is that ramp, seen
-from on it (where its profile no longer reads as a ramp: the foot's corner in the window)."""
+"""A drop (or rise) ahead whose foot (top) is within this of the foot (top) of the ramp being
+walked is that ramp, seen from on it (where its profile no longer reads as a ramp, or too
+little of it: the foot's corner in the window)."""
 PROVISIONAL_LEAD_M = 0.4
 """Until its landing patch is seen, a flight's landing point is kept at least this far ahead of
 the body (more than the pilot's ``hover_tolerance_m``), so the pilot closes on it slowly and
@@ -333,7 +334,8 @@ class SensingPlanner(PilotChain):
             sized = limit_ratio(det, self.tmap, level, self.limits)
             angle = slope_deg(self.tmap, det, level)
             ramp = self._ramp
-            if (angle is None and ramp is not None and det.up == ramp[2] and not det.holes
+            unread = angle is None or math.isnan(angle)  # not (or no longer) read as a ramp
+            if (unread and ramp is not None and det.up == ramp[2] and not det.holes
                     and det.width_m is None and abs(level + det.height_m - ramp[0]) < RAMP_SAME_M):
                 sized = (ramp[1], True)  # the ramp it walks down (or up), seen from on it
             late = det.distance_m < LATE_TAKEOFF_M  # no room left to halt before its edge
@@ -346,7 +348,9 @@ class SensingPlanner(PilotChain):
                 maybe_ramp = angle is not None and math.isnan(angle)
                 if det.distance_m > (COMMIT_RAMP_M if maybe_ramp else COMMIT_M):
                     return
-                verdict = False
+                # decided on what is known: fly, unless it is too late to halt and what is
+                # known so far (a bound) is within the legs' limits
+                verdict = late and sized is not None and sized[0] <= 1.0
         said = describe(det, level, self.tmap)
         if verdict:
             self._fly_scans = 0
