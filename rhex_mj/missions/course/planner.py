@@ -15,7 +15,10 @@ course's charge model (``cost.ChargeModel``, the oracle's too):
   charge); a flight's is its estimated charge. It walks when the walk's risk is below the
   flight's charge: at a short flight's 5.5 % that is within about ``WALK_MARGIN`` of a limit, a
   dearer flight walks a little closer to it. While a size is only a bound (a face whose top is
-  not seen yet) it waits, and decides on the bound once the obstacle is ``COMMIT_M`` away.
+  not seen yet) it waits, and decides on the bound once the obstacle is ``COMMIT_M`` away. An
+  obstacle first judged within ``LATE_TAKEOFF_M`` leaves no room to halt before it: its flight
+  carries ``LATE_TAKEOFF_RISK`` too, so what is within the legs' limits is walked. A ramp
+  being walked stays that ramp when, seen from on it, its profile no longer reads as one.
 - either: ``stop`` where the flight's estimate (times ``battery.estimate_margin_factor``) is
   more than the charge left above the reserve: the robot halts before the obstacle and the
   mission fails, saying why in charge ("needs about 8 %, only 5 % is left above the 15 %
