@@ -46,7 +46,7 @@ from rhex_mj.hardware.charge import Charge, HipMeter, pack_energy_j
 from rhex_mj.hardware.design3d import forces_of
 from rhex_mj.hardware.fit import design_fit
 from rhex_mj.missions import hybrid
-from rhex_mj.missions.course import terrain
+from rhex_mj.missions.course import terrain, walkability
 from rhex_mj.missions.course.cost import ChargeModel
 from rhex_mj.missions.course.oracle import (PLANNERS, Flight, OraclePlan, clusters,  # noqa: F401
                                             flight_plan, least_charge, oracle_flights)
@@ -355,7 +355,8 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     else:  # sensing: flights are decided on the way, from the rangefinders
         flights = []
         sequence = SensingPlanner(planner, SensorRig(model), gait, make_pilot, spec.pilot,
-                                  course.walkable, air.reach_m, -terrain.BEHIND_START_M,
+                                  walkability.WALKABLE_3D if three_d else course.walkable,
+                                  air.reach_m, -terrain.BEHIND_START_M,
                                   course.length_m + terrain.RUN_OUT_M + terrain.BEHIND_START_M,
                                   charge_model=charge_model, battery=battery,
                                   reserve=spec.battery.reserve_fraction if check else -math.inf,

@@ -17,14 +17,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rhex_mj.control.attitude import SteeredGait, SteeringGains
 from rhex_mj.control.gait import BuehlerClock
 from rhex_mj.control.heading import HeadingGait
+from rhex_mj.hardware.design3d import forces_of
 from rhex_mj.hardware.parts import Design
 from rhex_mj.missions import hybrid
 from rhex_mj.missions.course import terrain
 from rhex_mj.missions.spec import MissionSpec
 from rhex_mj.paths import MISSIONS_DIR
 from rhex_mj.physics.sim import Simulation
+from rhex_mj.physics.sim3d import Simulation3D
 
 CLOCK = BuehlerClock(period_s=0.25, duty_factor=0.55, sweep_rad=1.2, offset_rad=0.0)
 """The gait the limits were measured with (``missions/course.toml``'s ``[gait]``)."""
@@ -34,6 +37,25 @@ STARTS = tuple(round(i * 0.07, 2) for i in range(5))
 PAST_END_M = 1.0
 RAMP_RUN_M = 2.5
 """A measured slope's run along x."""
+STEERING_3D = SteeringGains(sweep_per_rad=1.0, max_sweep_difference_rad=0.6)
+"""The 3D course's ``SteeredGait`` gains (``missions/course.toml``'s ``[gait]`` heading keys)."""
+
+WALKABLE_3D = terrain.Walkable(
+    step_up_m=0.06,  # 0.065: one start in five pitches past 45 deg
+    step_down_m=0.07,  # 0.075: three in five roll over (the front leg off the edge leaves a
+    # tripod whose support line runs behind the centre of mass: it tips toward that corner)
+    gap_m=0.05,  # 0.06: two in five drop a front leg in and roll over
+    bump_m=0.06,  # 0.07: two in five tumble
+    slope_up_deg=10.0,  # 13 deg: the feet slip, four in five make too little progress
+    slope_down_deg=15.0)  # kept at the planar figure: the 3D robot walks down 24 deg, more
+# than the course lays (23 deg), so no failing size was found to bound it
+"""What the 3D robot's legs cross (``measure(model="3d")``, the same walks as the planar
+``terrain.WALKABLE`` with ``SteeredGait``, carrying the course's roll vanes): a planar robot cannot roll, so where one front foot
+finds no ground it still stands on the middle pair; the 3D robot, on a tripod, rolls. The 3D
+course's sensing planners walk within these."""
+BEYOND_3D = {"step_up_m": 0.065, "step_down_m": 0.075, "gap_m": 0.06, "bump_m": 0.07,
+             "slope_up_deg": 13.0}
+"""Sizes just past each 3D limit at which some start failed."""
 
 
 def features_for(limit: str, size: float) -> list[tuple[str, dict]]:
@@ -70,38 +92,57 @@ def course_design() -> Design:
 
 
 def walk_course(course: terrain.Course, start_x_m: float = 0.0, seconds: float = SECONDS,
-                clock: BuehlerClock = CLOCK, design: Design | None = None
-                ) -> tuple[Simulation, object]:
+                clock: BuehlerClock = CLOCK, design: Design | None = None,
+                model: str = "planar") -> tuple[Simulation, object]:
     """Walk ``course`` for ``seconds`` carrying ``design`` (default ``course_design()``) with
     the course's gait, the clock holding its heading (``missions/course.toml``'s ``[gait]``
     defaults: within 10 deg of +x, where a straight walk at a feature stays, it is the open
-    clock): (simulation, log)."""
+    clock): (simulation, log). ``model = "3d"``: the free-joint robot with its default roll
+    actuator, walked by ``SteeredGait`` with the course's heading gains, as the 3D course."""
     world = MISSIONS_DIR / "course.xml"
-    model = hybrid.compiled_world(world, design or course_design(), course)
-    gait = HeadingGait(clock, heading=0.0, ramp_s=0.3)
-    sim = Simulation(model, controllers=[gait], start_x_m=start_x_m)
+    design = design or course_design()
+    if model == "3d":
+        roll = hybrid.roll_design_of(MissionSpec.load("course"))  # its vanes, as the course's
+        compiled, built = hybrid.compiled_world3d(world, design, roll, course)
+        gait = SteeredGait(clock, gains=STEERING_3D, ramp_s=0.3)
+        sim = Simulation3D(compiled, forces_of(compiled, built), controllers=[gait],
+                           start_x_m=start_x_m)
+    else:
+        gait = HeadingGait(clock, heading=0.0, ramp_s=0.3)
+        sim = Simulation(hybrid.compiled_world(world, design, course), controllers=[gait],
+                         start_x_m=start_x_m)
     gait.start(sim)
     return sim, sim.run(seconds)
 
 
-def walk_at(limit: str, size: float, starts=STARTS) -> list[Walk]:
-    """Walk at the feature that tests ``limit`` at ``size`` from each start."""
+def walk_at(limit: str, size: float, starts=STARTS, model: str = "planar") -> list[Walk]:
+    """Walk at the feature that tests ``limit`` at ``size`` from each start (``model``: the
+    planar or the 3D robot; in 3D a roll past ``terrain.UPRIGHT_DEG`` fails too)."""
     course = terrain.custom(features_for(limit, size))
     end = course.obstacles[0].x1_m
     out = []
     for x0 in starts:
-        _, log = walk_course(course, x0)
+        _, log = walk_course(course, x0, model=model)
         pitch = float(np.abs(log["pitch_deg"]).max())
-        crossed = bool(log["x"][-1] > end + PAST_END_M and pitch <= terrain.UPRIGHT_DEG)
+        roll = float(np.abs(log["roll_deg"]).max())  # zeros on the planar robot
+        crossed = bool(log["x"][-1] > end + PAST_END_M and pitch <= terrain.UPRIGHT_DEG
+                       and roll <= terrain.UPRIGHT_DEG)
         out.append(Walk(x0, crossed, pitch, float(log["x"][-1])))
     return out
 
 
-def measure(walkable: terrain.Walkable = terrain.WALKABLE) -> dict[str, tuple[bool, bool]]:
-    """For each limit: (every start crossed at the limit, some start failed beyond it)."""
+def measure(walkable: terrain.Walkable = terrain.WALKABLE, beyond_sizes=None,
+            model: str = "planar", limits=None) -> dict[str, tuple[bool, bool]]:
+    """For each limit (``limits``, default all): (every start crossed at the limit, some
+    start failed beyond it); ``beyond_sizes`` default ``terrain.BEYOND`` (``BEYOND_3D`` for
+    ``model = "3d"``)."""
+    if beyond_sizes is None:
+        beyond_sizes = BEYOND_3D if model == "3d" else terrain.BEYOND
     result = {}
-    for limit, beyond in terrain.BEYOND.items():
-        at = walk_at(limit, getattr(walkable, limit))
-        past = walk_at(limit, beyond)
+    for limit, beyond in beyond_sizes.items():
+        if limits is not None and limit not in limits:
+            continue
+        at = walk_at(limit, getattr(walkable, limit), model=model)
+        past = walk_at(limit, beyond, model=model)
         result[limit] = (all(w.crossed for w in at), not all(w.crossed for w in past))
     return result
