@@ -503,4 +503,7 @@ def summary_of(ms: CourseMission, sim: Simulation, log) -> dict:
         "design_fits": ms.design_fits,
         "design_fit_reasons": list(ms.design_fit_reasons),
         "max_abs_pitch_deg": float(np.abs(log["pitch_deg"]).max()),
+        "model": ms.spec.robot.model,
+        "max_abs_roll_deg": float(np.abs(log["roll_deg"]).max()),  # 0 on the planar robot
+        "max_abs_y_m": float(np.abs(log["y"]).max()),
     }
