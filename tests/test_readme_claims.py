@@ -287,3 +287,19 @@ def test_the_3d_commands_do_what_the_readme_says():
     claim(r"without roll control a 2 mm offset rolls past 15° at lift-off")
     summary, _, _ = run_mission("wall", {"robot.model": "3d", **overrides_in(" ".join(no_roll))})
     assert not summary["success"] and "roll" in summary["failure_reason"], summary["failure_reason"]
+
+
+def test_the_battery_sliders_limits_the_readme_states():
+    """The 3D section's slider sentence: it flies the 3D wall with about the stated roll, and holds
+    the stated CoM error that the vanes beat; the vanes hold theirs."""
+    m = claim(r"The battery slider flies the 3D wall and pond on its own slower roll loop .*?with "
+              r"about (\d+)° of roll in flight; it holds a lateral CoM error of only ([\d.]+) mm at "
+              r"lift-off \(the vanes (\d+) mm\)")
+    roll_deg, slider_mm, vanes_mm = float(m.group(1)), float(m.group(2)), float(m.group(3))
+    calm, _, _ = run_mission("wall", {"robot.model": "3d", "design.roll_control": "slider"})
+    assert calm["success"], calm["failure_reason"]
+    assert abs(calm["max_abs_roll_in_flight_deg"] - roll_deg) <= 1.0
+    for control, mm in (("slider", slider_mm), ("vanes", vanes_mm)):
+        s, _, _ = run_mission("wall", {"robot.model": "3d", "design.roll_control": control,
+                                       "design.com_offset_y_m": mm / 1000})
+        assert s["success"], f"{control} with {mm} mm: {s['failure_reason']}"
