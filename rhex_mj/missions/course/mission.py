@@ -49,7 +49,8 @@ from rhex_mj.missions import hybrid
 from rhex_mj.missions.course import terrain, walkability
 from rhex_mj.missions.course.cost import ChargeModel
 from rhex_mj.missions.course.oracle import (PLANNERS, Flight, OraclePlan, clusters,  # noqa: F401
-                                            flight_plan, least_charge, oracle_flights)
+                                            flight_plan, least_charge, oracle_flights,
+                                            told_decisions)
 from rhex_mj.missions.course.planner import Decision, PilotChain, SensingPlanner
 from rhex_mj.missions.course.sensing import SensorRig
 from rhex_mj.missions.course.terrain import Course, CourseObstacle
@@ -382,22 +383,6 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     ms.time_cap_s, ms.time_cap_source = time_cap_s(ms, seconds)
     sim.mission = ms
     return sim
-
-
-def told_decisions(course: Course, told: OraclePlan, spec: MissionSpec) -> list[Decision]:
-    """The told plan in words, one line a flight ("fly over the pond 3.15 m wide at x = 3.0 m:
-    about 9 % charge"), and the stop if there is one; said at t = 0 at the take-off point."""
-    out = []
-    for k, (f, share) in enumerate(zip(told.flights, told.shares)):
-        if k == told.stop:
-            break
-        names = ", ".join(course.obstacles[i].describe() for i in range(f.first, f.last + 1))
-        x = course.obstacles[f.first].x0_m - spec.pilot.takeoff_before_edge_m
-        out.append(Decision(0.0, x, f"fly over the {names}: about {100 * share:.0f} % charge"))
-    if told.stop is not None:
-        x = course.obstacles[told.flights[told.stop].first].x0_m
-        out.append(Decision(0.0, x, told.note))
-    return out
 
 
 def time_cap_s(ms: CourseMission, seconds: float | None = None) -> tuple[float, str]:

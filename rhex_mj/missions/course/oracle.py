@@ -32,6 +32,7 @@ import numpy as np
 
 from rhex_mj.control.pilot import FlightPlan
 from rhex_mj.missions.course.cost import ChargeModel
+from rhex_mj.missions.course.planner import Decision
 from rhex_mj.missions.course.terrain import Course
 from rhex_mj.missions.spec import MissionSpec
 
@@ -146,6 +147,22 @@ def walk_plan(course: Course, spec: MissionSpec, model: ChargeModel, reach_m: fl
               charge_left: float) -> OraclePlan:
     """``walk``: no flight."""
     return OraclePlan((), (), model.walk(course.length_m - spec.start.x_m))
+
+
+def told_decisions(course: Course, told: OraclePlan, spec: MissionSpec) -> list[Decision]:
+    """The told plan in words, one line a flight ("fly over the pond 3.15 m wide at x = 3.0 m:
+    about 9 % charge"), and the stop if there is one; said at t = 0 at the take-off point."""
+    out = []
+    for k, (f, share) in enumerate(zip(told.flights, told.shares)):
+        if k == told.stop:
+            break
+        names = ", ".join(course.obstacles[i].describe() for i in range(f.first, f.last + 1))
+        x = course.obstacles[f.first].x0_m - spec.pilot.takeoff_before_edge_m
+        out.append(Decision(0.0, x, f"fly over the {names}: about {100 * share:.0f} % charge"))
+    if told.stop is not None:
+        x = course.obstacles[told.flights[told.stop].first].x0_m
+        out.append(Decision(0.0, x, told.note))
+    return out
 
 
 PLANNERS = {"oracle": least_charge, "walk": walk_plan}
