@@ -232,8 +232,10 @@ class CourseWatch:
         # joint's quaternion (``Simulation3D``: roll too)
         yaw = math.degrees(float(sim.yaw))
         if abs(yaw) > self.ok.max_abs_yaw_deg:
-            self._fail(sim, f"turned away (yaw {yaw:+.0f} deg at t = {t:.1f} s, x = {x:.2f} m)",
-                       self.near(x))
+            # in the air nothing turns the planar robot back (its fans' torques cancel): say so
+            where = " in the air" if self.sequence.flying else ""
+            self._fail(sim, f"turned away{where} (yaw {yaw:+.0f} deg at t = {t:.1f} s,"
+                       f" x = {x:.2f} m)", self.near(x))
             return
         # tipping comes after the water and the gaps: falling into one tips the robot too
         pitch = math.degrees(float(sim.pitch))  # nose up +
