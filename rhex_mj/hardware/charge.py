@@ -192,6 +192,11 @@ class HipMeter:
         # costs less than a gather
         consecutive = bool(dof) and dof == list(range(dof[0], dof[-1] + 1))
         self._dof = slice(dof[0], dof[-1] + 1) if consecutive else np.asarray(dof, dtype=int)
+        # consecutive: flat memoryviews on MuJoCo's arrays, bound once (``tolist`` on them gives
+        # the same floats as on the numpy rows, without a new array wrapper at each look)
+        d = sim.data
+        self._views = ((memoryview(d.qfrc_actuator)[self._dof], memoryview(d.qvel)[self._dof])
+                       if consecutive else None)
         self._next = sim.step + self._every
 
     def next_event(self, step: int) -> int | None:
@@ -199,9 +204,13 @@ class HipMeter:
 
     def update(self, sim, step: int) -> None:
         self._next = step + self._every
-        d = sim.data
-        power = _driving_power(d.qfrc_actuator[self._dof].tolist(),
-                               d.qvel[self._dof].tolist()) / self.efficiency
+        if self._views is not None:
+            torque, speed = self._views
+            power = _driving_power(torque.tolist(), speed.tolist()) / self.efficiency
+        else:
+            d = sim.data
+            power = _driving_power(d.qfrc_actuator[self._dof].tolist(),
+                                   d.qvel[self._dof].tolist()) / self.efficiency
         joules = power * self._dt
         self.energy_j += joules
         self.peak_w = max(self.peak_w, power)

@@ -49,8 +49,8 @@ from rhex_mj.missions.obstacles import Obstacle, Watch, box_extent, obstacle_of,
 from rhex_mj.missions.spec import MissionSpec, as_spec
 from rhex_mj.physics.aero import PlanarWindForces, Wind
 from rhex_mj.physics.forces import ForceModel
-from rhex_mj.physics.model import (cached_model, compile_spec, included_files, robot_mass,
-                                   standing_mass_matrix)
+from rhex_mj.physics.model import (cached_model, compile_spec, included_files, model_cache_on,
+                                   robot_mass, standing_mass_matrix)
 from rhex_mj.physics.sim import Simulation
 from rhex_mj.physics.model3d import RobotIndex3D
 from rhex_mj.physics.sim3d import Simulation3D
@@ -168,8 +168,15 @@ def compiled_world(world: Path, design: design_mod.Design, obstacle: Obstacle) -
         obstacle.apply(mjspec)
         return compile_spec(mjspec, str(world))
 
-    stamp = tuple(p.stat().st_mtime_ns for p in (world, *included_files(world)))
-    return cached_model(("mission world", str(world), stamp, design, obstacle), make)
+    if not model_cache_on():  # no key to make (its stamps parse the world's XML files)
+        return make()
+    return cached_model(("mission world", str(world), world_stamp(world), design, obstacle), make)
+
+
+def world_stamp(world: Path) -> tuple[int, ...]:
+    """The modification times of the world file and every file it includes: the cache key's
+    part that tells an edited world from the one compiled."""
+    return tuple(p.stat().st_mtime_ns for p in (world, *included_files(world)))
 
 
 def wind_of(spec) -> Wind:
@@ -192,9 +199,10 @@ def compiled_world3d(world: Path, design: design_mod.Design, roll: RollDesign,
     the planar one (the build is cheap beside the compile and is made afresh)."""
     built = build3d(design, roll, world)
     obstacle.apply(built.spec)
-    stamp = tuple(p.stat().st_mtime_ns for p in (world, *included_files(world)))
-    model = cached_model(("mission world 3d", str(world), stamp, design, roll, obstacle),
-                         lambda: compile_spec(built.spec, str(world)))
+    if not model_cache_on():
+        return compile_spec(built.spec, str(world)), built
+    model = cached_model(("mission world 3d", str(world), world_stamp(world), design, roll,
+                          obstacle), lambda: compile_spec(built.spec, str(world)))
     return model, built
 
 

@@ -100,6 +100,11 @@ def set_model_cache(enabled: bool) -> None:
     _MODEL_CACHE = {} if enabled else None
 
 
+def model_cache_on() -> bool:
+    """Whether ``cached_model`` keeps models (``set_model_cache``): a caller can skip making a key."""
+    return _MODEL_CACHE is not None
+
+
 def cached_model(key, build) -> mujoco.MjModel:
     """``build()`` once per hashable ``key`` while the cache is on; each caller gets its own copy.
 

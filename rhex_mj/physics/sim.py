@@ -329,7 +329,7 @@ class Simulation:
                math.degrees(qpos[self._qyaw]), qvel[self._vx], qvel[self._vz],
                f.thrust_n, f.drag_n, 1.0 if f.ground_contact else 0.0, 0.0, 0.0, 0.0)
         if self.extra_columns:
-            row += tuple(fn() for _, fn in self.extra_columns)
+            row += tuple([fn() for _, fn in self.extra_columns])
         self._rows.append(row)
 
     def check_health(self, full: bool = True) -> None:

@@ -181,5 +181,5 @@ class Simulation3D(Simulation):
                qvel[v], qvel[v + 2], f.thrust_n, f.drag_n, 1.0 if f.ground_contact else 0.0,
                xpos[j + 1], qvel[v + 1], math.degrees(roll))
         if self.extra_columns:
-            row += tuple(fn() for _, fn in self.extra_columns)
+            row += tuple([fn() for _, fn in self.extra_columns])
         self._rows.append(row)

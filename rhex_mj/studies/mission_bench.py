@@ -8,6 +8,12 @@ our callback added at every step, then replays them through ``mujoco.rollout`` w
 factor, for the planar model or the 3D one (``robot.model = "3d"``). Targets: ratio >= 0.7 and
 >= 50x real time. ``python -m rhex_mj.bench`` (the command) prints one line a mission.
 
+What each side's time holds: ours is ``run_mission`` whole, so it includes reading the mission's
+TOML and building the mission (the world's XML parsed and compiled, for a 3D mission the planar
+model too, for the pilot's airframe: about 10 ms 3D, 5 ms planar on an idle core) as well as
+the judge's summary; native is ``rollout`` alone on the model already compiled (its compile and
+``MjData`` are not timed). The row says so.
+
 The open-loop replay repeats the run closely but not exactly (the controllers also re-anchor
 the hip set-angles): the row says how far it strayed (the body's x at the end, both ways).
 """
@@ -151,9 +157,9 @@ def replay_x(model: mujoco.MjModel, state: np.ndarray) -> float:
 
 
 def format_row(r: dict) -> str:
-    return (f"{r['mission']:6s} {r['model']:6s} {r['sim_seconds']:5.1f} s sim  ours "
-            f"{r['ours_us_per_step']:5.1f} us/step ({r['realtime_factor']:5.0f}x real time)  "
-            f"native {r['native_us_per_step']:5.1f} us/step  ratio "
+    return (f"{r['mission']:6s} {r['model']:6s} {r['sim_seconds']:5.1f} s sim  ours (build "
+            f"included) {r['ours_us_per_step']:5.1f} us/step ({r['realtime_factor']:5.0f}x real "
+            f"time)  native (compile not timed) {r['native_us_per_step']:5.1f} us/step  ratio "
             f"{r['ratio_ours_to_native']:.2f} (median)  (replay ended at x = "
             f"{r['replay_final_x_m']:.1f} m, the mission at "
             f"{r['mission_final_x_m']:.1f} m)")
