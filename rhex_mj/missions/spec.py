@@ -581,6 +581,8 @@ class CoursePilot(FlightPilot):
                                        " flown in one flight (room to land and take off again)",
                                        ge=0)
     land_ramp_3d_s: float = number(0.3, LAND_RAMP_3D_DOC, gt=0)
+    hold_yaw_aloft: bool = flag(True, "planar robot: hold the heading in the air with the"
+                                " contra-rotating pair's split (control.yaw_keeper)")
 
 
 @dataclass(frozen=True)

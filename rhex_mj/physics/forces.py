@@ -20,7 +20,14 @@ Where we follow the thesis and where not:
 - vertical drag 1/2 rho C_d A v_z|v_z| on the body, always (eq. 23); no drag along x in flight,
   as in the thesis;
 - thrust along each thruster site's +z, at the site; reaction torque about the same axis,
-  proportional to thrust (tau_rated / T_rated per newton), opposite to the rotor's spin.
+  proportional to thrust (tau_rated / T_rated per newton), opposite to the rotor's spin;
+- a contra-rotating pair (``yaw_pairs[i] = k > 0``, k = tau_rated / T_rated of each rotor) can
+  split its thrust between its two rotors, ``yaw_split[i] = s`` in [-1, 1], the same law as
+  the 3D robot's (``physics.forces3d``): upper rotor u (1 + s) T/2, lower u (1 - s) T/2, each
+  capped at its full T/2; thrust T_upper + T_lower (a split costs thrust only where a rotor
+  reaches its cap), and a yaw torque k (T_upper - T_lower) about the thrust axis, added to the
+  reaction torque. With s = 0 (the default, and whenever nothing commands a split: the pond,
+  the wall, the ground) the step does exactly what it did without the pair.
 """
 
 from __future__ import annotations
@@ -119,6 +126,9 @@ class ForceModel:
     model: mujoco.MjModel
     thrusters: Sequence[Thruster] = ()
     env: AirAndGround = field(default_factory=AirAndGround)
+    yaw_pairs: Sequence[float] = ()
+    """Per thruster: k (N m per N of rotor-thrust difference) of a contra-rotating pair that
+    can split (module docstring), 0 for one that cannot; empty: none can."""
 
     def __post_init__(self) -> None:
         m = self.model
@@ -146,6 +156,13 @@ class ForceModel:
                            for s, b in zip(self._site_ids, self._site_body)]
         self._max = [t.max_thrust_n for t in self.thrusters]
         self._reaction = [t.reaction_nm_per_n for t in self.thrusters]
+        pairs = [float(k) for k in self.yaw_pairs] or [0.0] * len(self.thrusters)
+        if len(pairs) != len(self.thrusters) or not all(k >= 0 and math.isfinite(k)
+                                                        for k in pairs):
+            raise ModelError(f"yaw_pairs must be one k >= 0 per thruster ({len(self.thrusters)}),"
+                             f" got {list(self.yaw_pairs)}")
+        self._pairs = pairs
+        self.yaw_split = np.zeros(len(self.thrusters))
         self._force = np.zeros(3)
         self._torque = np.zeros(3)
         self._k_drag = self.env.drag_coefficient
@@ -173,6 +190,18 @@ class ForceModel:
         # a new array: the step function reads it through a fresh view from now on
         self._throttle_now = np.ascontiguousarray(value, dtype=np.float64)
         self._thrust_inputs = (memoryview(self._throttle_now), self._max)
+
+    @property
+    def yaw_split(self) -> np.ndarray:
+        """Each pair's split between its rotors, -1..1 (written in place by ``Simulation.apply``;
+        ignored for a thruster that is not a pair)."""
+        return self._yaw_split
+
+    @yaw_split.setter
+    def yaw_split(self, value) -> None:
+        # a new array: the step function reads it through a fresh view from now on
+        self._yaw_split = np.ascontiguousarray(value, dtype=np.float64)
+        self._split_view = memoryview(self._yaw_split)
 
     def set_thrust_scale(self, scale: float) -> None:
         """Every thruster's full-throttle thrust = its rating x ``scale`` (a thrust scatter or a
@@ -238,11 +267,12 @@ class ForceModel:
         # reaction k T on the yaw hinge (about the body z) and -k T z_y on the pitch hinge
         # (about -y): a few adds instead of a Jacobian; a matched pair (k = 0) skips those
         # two. Where the site's z axis sits in xmat (row-major 3x3: column 2).
-        central = tuple((i, 9 * sid + 2, 9 * sid + 5, 9 * sid + 8, self._reaction[i])
+        central = tuple((i, 9 * sid + 2, 9 * sid + 5, 9 * sid + 8, self._reaction[i],
+                         self._pairs[i])
                         for i, sid in enumerate(self._site_ids) if self._at_origin[i])
         # Any other placement goes through mj_applyFT (force at the site, torque about its z).
         general = tuple((i, 9 * sid + 2, 9 * sid + 5, 9 * sid + 8, self._reaction[i], sid,
-                         self._site_body[i])
+                         self._site_body[i], self._pairs[i])
                         for i, sid in enumerate(self._site_ids) if not self._at_origin[i])
         force, torque = self._force, self._torque
         site_xpos, qfrc_array = data.site_xpos, data.qfrc_passive
@@ -250,7 +280,8 @@ class ForceModel:
         # one thruster at the origin (a single rotor, coaxial rotors, contra-rotating fans: every
         # layout but the tandem): no loop
         lone = len(central) == 1 and not general
-        _, lone_x, lone_y, lone_z, lone_reaction = central[0] if lone else (0, 0, 0, 0, 0.0)
+        _, lone_x, lone_y, lone_z, lone_reaction, lone_pair = (central[0] if lone
+                                                               else (0, 0, 0, 0, 0.0, 0.0))
 
         def step(m: mujoco.MjModel, d: mujoco.MjData) -> None:
             if d is not data or m is not model:
@@ -277,6 +308,20 @@ class ForceModel:
                 if u <= 0.0:
                     fm.thrust_n = 0.0
                     return
+                if lone_pair > 0.0 and fm._split_view[0] != 0.0:  # a split pair: own branch
+                    s = fm._split_view[0]
+                    upper = u * (1.0 + s)
+                    upper = (1.0 if upper > 1.0 else upper) * 0.5 * full[0]
+                    lower = u * (1.0 - s)
+                    lower = (1.0 if lower > 1.0 else lower) * 0.5 * full[0]
+                    thrust = upper + lower
+                    k = lone_reaction * thrust + lone_pair * (upper - lower)
+                    qfrc[dx] += thrust * xmat[lone_x]
+                    qfrc[dz] += thrust * xmat[lone_z]
+                    qfrc[dpitch] -= k * xmat[lone_y]
+                    qfrc[dyaw] += k
+                    fm.thrust_n = thrust
+                    return
                 thrust = (u if u < 1.0 else 1.0) * full[0]
                 qfrc[dx] += thrust * xmat[lone_x]
                 qfrc[dz] += thrust * xmat[lone_z]
@@ -287,25 +332,26 @@ class ForceModel:
                 fm.thrust_n = thrust
                 return
             total = 0.0
-            for i, jx, jy, jz, reaction in central:
+            split = fm._split_view
+            for i, jx, jy, jz, reaction, pair in central:
                 u = throttle[i]
                 if u <= 0.0:
                     continue
-                thrust = (u if u < 1.0 else 1.0) * full[i]
+                thrust, spin = _split_thrust(u, full[i], pair, split[i])
                 total += thrust
                 qfrc[dx] += thrust * xmat[jx]
                 qfrc[dz] += thrust * xmat[jz]
-                if reaction:
-                    k = reaction * thrust
+                if reaction or spin:
+                    k = reaction * thrust + spin
                     qfrc[dpitch] -= k * xmat[jy]  # the torque's part about the pitch axis, -y
                     qfrc[dyaw] += k
-            for i, jx, jy, jz, reaction, sid, body in general:
+            for i, jx, jy, jz, reaction, sid, body, pair in general:
                 u = throttle[i]
                 if u <= 0.0:
                     continue
-                thrust = (u if u < 1.0 else 1.0) * full[i]
+                thrust, spin = _split_thrust(u, full[i], pair, split[i])
                 total += thrust
-                k = reaction * thrust
+                k = reaction * thrust + spin
                 ax, ay, az = xmat[jx], xmat[jy], xmat[jz]  # the site's z axis, world frame
                 force[0], force[1], force[2] = thrust * ax, thrust * ay, thrust * az
                 torque[0], torque[1], torque[2] = k * ax, k * ay, k * az
@@ -313,6 +359,24 @@ class ForceModel:
             fm.thrust_n = total
 
         return step
+
+
+def split_thrust_n(throttle: float, full_n: float, k_pair: float, split: float
+                   ) -> tuple[float, float]:
+    """(thrust, yaw torque) of a contra-rotating pair at ``throttle`` (> 0) split by ``split``:
+    upper u (1 + s) T/2, lower u (1 - s) T/2, each capped at T/2; thrust their sum, torque
+    k (T_upper - T_lower). Not a pair (k = 0) or no split: (min(u, 1) T, 0)."""
+    return _split_thrust(throttle, full_n, k_pair, split)
+
+
+def _split_thrust(u: float, full: float, pair: float, s: float) -> tuple[float, float]:
+    if pair > 0.0 and s != 0.0:
+        upper = u * (1.0 + s)
+        upper = (1.0 if upper > 1.0 else upper) * 0.5 * full
+        lower = u * (1.0 - s)
+        lower = (1.0 if lower > 1.0 else lower) * 0.5 * full
+        return upper + lower, pair * (upper - lower)
+    return (u if u < 1.0 else 1.0) * full, 0.0
 
 
 def _near(values, target) -> bool:

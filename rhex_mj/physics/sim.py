@@ -58,17 +58,19 @@ class Command:
     ``throttle``: every thruster's throttle (one number) or one per thruster, 0..1; None leaves
     them as they are. ``hips``: leg (index into ``model.LEGS``) -> (set-angle rad, set-speed
     rad/s) of its hip servo; MuJoCo's intvelocity servo integrates the set-angle on at the
-    set-speed until the next command. Legs not named keep what they had."""
+    set-speed until the next command. Legs not named keep what they had. ``yaw_split``: the
+    contra-rotating pair's split, -1..1 (``ForceModel.yaw_split``); None leaves it."""
 
     throttle: float | Sequence[float] | None = None
     hips: dict[int, tuple[float, float]] = field(default_factory=dict)
+    yaw_split: float | None = None
 
     def hip(self, leg: int, angle: float, speed: float) -> None:
         """Point hip ``leg``'s servo at ``angle`` (rad), moving on at ``speed`` (rad/s)."""
         self.hips[leg] = (angle, speed)
 
     def __bool__(self) -> bool:
-        return self.throttle is not None or bool(self.hips)
+        return self.throttle is not None or bool(self.hips) or self.yaw_split is not None
 
 
 @dataclass
@@ -314,6 +316,8 @@ class Simulation:
                 p, v = hip_ctrl[leg]
                 ctrl[p] = speed
                 ctrl[v] = speed
+        if command.yaw_split is not None and type(command) is Command:  # Command3D: sim3d's
+            self.forces.yaw_split[:] = command.yaw_split
 
     def override_throttle(self, value: float | None) -> None:
         """Run every thruster at ``value`` (0..1) whatever the controllers ask, or (None) go back

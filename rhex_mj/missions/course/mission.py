@@ -41,9 +41,10 @@ from rhex_mj.control.attitude import RollKeeper, SteeredGait, SteeringGains
 from rhex_mj.control.gait import Gait
 from rhex_mj.control.heading import HeadingGains, HeadingGait
 from rhex_mj.control.pilot import Airframe, FlightPlan, Phase, Pilot, geom_bounds
+from rhex_mj.control.yaw_keeper import YawKeeper
 from rhex_mj.hardware import design as design_mod
 from rhex_mj.hardware.charge import Charge, HipMeter, pack_energy_j
-from rhex_mj.hardware.design3d import forces_of
+from rhex_mj.hardware.design3d import forces_of, yaw_pair_gains
 from rhex_mj.hardware.fit import design_fit
 from rhex_mj.missions import hybrid
 from rhex_mj.missions.course import terrain, walkability
@@ -324,7 +325,8 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
         air = hybrid.airframe3d(spec, design, course, model, forces)
     else:
         model = hybrid.compiled_world(spec.mission.world, design, course)
-        forces = ForceModel(model, design_mod.thrusters_of(design))
+        pairs = yaw_pair_gains(design) if spec.pilot.hold_yaw_aloft else []  # YawKeeper's
+        forces = ForceModel(model, design_mod.thrusters_of(design), yaw_pairs=pairs)
         air = Airframe.of(model, forces)
     endurance_s, source = hybrid.endurance_of(spec, design)
     battery = Charge(endurance_s, used=spec.battery.used_fraction,
@@ -380,6 +382,8 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
         c.start(sim)
     if three_d:  # roll, heading and the line y = 0 in the air, beside the planar pilot
         sim.controllers.insert(1, RollKeeper(sim, built, line_y_m=0.0, heading=0.0))
+    elif forces.yaw_pairs and max(forces.yaw_pairs) > 0:  # the planar robot's heading aloft
+        sim.controllers.insert(1, YawKeeper(sim, max(forces.yaw_pairs), heading=0.0))
     ms = CourseMission(spec, course, flights, design, fits, tuple(reasons), air, sequence, watch,
                        meter, battery, endurance_s, source, robot_mass(model, sim.index))
     ms.time_cap_s, ms.time_cap_source = time_cap_s(ms, seconds)
