@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from rhex_mj.errors import ModelError
 from rhex_mj.physics import forces
 from rhex_mj.physics.forces import ForceModel, Thruster, installed
 from rhex_mj.control.gait import command_hip
@@ -250,3 +251,81 @@ def test_a_second_data_of_the_same_model_gets_its_own_forces():
             mujoco.mj_forward(m, d)
             drag = forces.vertical_drag_n(vz)
             assert d.qfrc_passive[f.index.dof_z] == pytest.approx(drag, rel=1e-12)
+
+
+# -- the contra-rotating pair's split (the 3D robot's law, on the planar yaw hinge) -----------
+
+K_PAIR = OPTION1_TORQUE_NM / OPTION1_THRUST_N  # tau_rated / T_rated of each rotor
+
+
+@pytest.mark.parametrize("u, s", [(0.5, 0.3), (0.5, -0.3), (0.7, 0.6), (0.7, -1.0), (1.0, 0.2)])
+def test_a_split_pair_gives_k_times_the_rotor_difference_on_the_yaw_hinge(u, s):
+    """Upper rotor u(1+s)T/2, lower u(1-s)T/2, each at most T/2: thrust their sum along the
+    body z (T(-sin p, cos p) on x, z) and a yaw torque k(T_upper - T_lower) about the body z,
+    which on the planar root is the yaw hinge (no part about the pitch axis); the same through
+    the general Jacobian path and through the loop over thrusters."""
+    m = load_model(ROBOT_XML)
+    T = OPTION1_THRUST_N
+    upper = min(u * (1 + s), 1.0) * T / 2
+    lower = min(u * (1 - s), 1.0) * T / 2
+    pitch = math.radians(25)
+    results = []
+    for path in ("lone", "general", "loop"):
+        thrusters = [Thruster("thruster", T, 0.0)]
+        pairs = [K_PAIR]
+        if path == "loop":  # a second, idle unit: the loop over thrusters, not the one path
+            thrusters, pairs = thrusters + [Thruster("thruster", T, 0.0)], pairs + [0.0]
+        f = ForceModel(m, thrusters, yaw_pairs=pairs)
+        if path == "general":
+            f._at_origin = [False]
+        d = mujoco.MjData(m)
+        d.qpos[f.index.qpos_pitch] = pitch
+        d.qpos[f.index.qpos_yaw] = 0.4
+        f.throttle[0] = u
+        f.yaw_split[0] = s
+        qf = _passive(f, m, d)
+        assert qf[f.index.dof_x] == pytest.approx(-(upper + lower) * math.sin(pitch), rel=1e-9)
+        assert qf[f.index.dof_z] == pytest.approx((upper + lower) * math.cos(pitch), rel=1e-9)
+        assert qf[f.index.dof_pitch] == pytest.approx(0.0, abs=1e-12)
+        assert qf[f.index.dof_yaw] == pytest.approx(K_PAIR * (upper - lower), rel=1e-9)
+        assert f.thrust_n == pytest.approx(upper + lower, rel=1e-12)
+        results.append(qf)
+    np.testing.assert_allclose(results[0], results[1], atol=1e-12)
+    np.testing.assert_allclose(results[0], results[2], atol=1e-12)
+
+
+def test_a_split_costs_thrust_only_where_a_rotor_reaches_its_cap():
+    T = OPTION1_THRUST_N
+    assert forces.split_thrust_n(0.4, T, K_PAIR, 0.5) == pytest.approx((0.4 * T, K_PAIR * 0.4 * T / 2))
+    thrust, torque = forces.split_thrust_n(0.8, T, K_PAIR, 0.5)  # upper at its cap: 1.2 -> 1
+    assert thrust == pytest.approx((1.0 + 0.4) * T / 2)
+    assert torque == pytest.approx(K_PAIR * (1.0 - 0.4) * T / 2)
+    assert forces.split_thrust_n(0.8, T, 0.0, 0.5) == (0.8 * T, 0.0)  # not a pair: no split
+
+
+def test_split_zero_or_no_pair_keeps_the_forces_bit_for_bit():
+    """A pair with split 0, and a split on a thruster that is not a pair, give exactly the
+    forces of the model without the pair (the pond, wall and ground never split)."""
+    m = load_model(ROBOT_XML)
+    k = -OPTION1_TORQUE_NM / OPTION1_THRUST_N
+    rng = np.random.default_rng(3)
+    d = mujoco.MjData(m)
+    d.qpos[:] = rng.uniform(-1.5, 1.5, m.nq)
+    d.qvel[:] = rng.uniform(-3, 3, m.nv)
+    plain = ForceModel(m, [Thruster("thruster", OPTION1_THRUST_N, k)])
+    paired = ForceModel(m, [Thruster("thruster", OPTION1_THRUST_N, k)], yaw_pairs=[K_PAIR])
+    unpaired = ForceModel(m, [Thruster("thruster", OPTION1_THRUST_N, k)])
+    unpaired.yaw_split[0] = 0.7
+    out = []
+    for f in (plain, paired, unpaired):
+        f.throttle[0] = 0.6
+        out.append(_passive(f, m, d))
+    assert out[0].tobytes() == out[1].tobytes() == out[2].tobytes()
+
+
+def test_yaw_pairs_must_be_one_non_negative_k_per_thruster():
+    m = load_model(ROBOT_XML)
+    with pytest.raises(ModelError, match="yaw_pairs"):
+        ForceModel(m, [Thruster("thruster", OPTION1_THRUST_N)], yaw_pairs=[K_PAIR, K_PAIR])
+    with pytest.raises(ModelError, match="yaw_pairs"):
+        ForceModel(m, [Thruster("thruster", OPTION1_THRUST_N)], yaw_pairs=[-1.0])
