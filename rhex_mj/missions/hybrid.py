@@ -220,6 +220,17 @@ def airframe3d(spec, design: design_mod.Design, obstacle: Obstacle, model3d,
                                max_thrust_n=forces3d.max_thrust_n)
 
 
+def simulation_of(spec, model, forces, columns, log_hz: float) -> Simulation:
+    """The mission's simulation at its start pose: a ``Simulation3D`` (rolled by
+    ``start.roll_deg``) for ``robot.model = "3d"``, else the planar ``Simulation``; the mission's
+    own log ``columns`` beside the state's (pond, wall and course build theirs through this)."""
+    start = {"start_x_m": spec.start.x_m, "start_dz_m": spec.start.z_m}
+    if spec.robot.model == "3d":
+        return Simulation3D(model, forces, log_hz=log_hz, extra_columns=columns,
+                            start_roll_deg=spec.start.roll_deg, **start)
+    return Simulation(model, forces, log_hz=log_hz, extra_columns=columns, **start)
+
+
 def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simulation:
     """The mission's simulation, at its start, pilot started (``sim.mission`` holds the rest)."""
     spec = as_spec(spec)
@@ -258,12 +269,7 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
         ("battery_used", lambda: battery.used),
         ("pitch_target_deg", lambda: math.degrees(pilot.pitch_target)),
     ]
-    start = {"start_x_m": spec.start.x_m, "start_dz_m": spec.start.z_m}
-    if three_d:
-        sim = Simulation3D(model, forces, log_hz=log_hz, extra_columns=columns,
-                           start_roll_deg=spec.start.roll_deg, **start)
-    else:
-        sim = Simulation(model, forces, log_hz=log_hz, extra_columns=columns, **start)
+    sim = simulation_of(spec, model, forces, columns, log_hz)
     watch = obstacle.watch(model, sim.index, spec)
     walk = keeper = None
     if three_d:

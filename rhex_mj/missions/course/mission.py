@@ -61,7 +61,6 @@ from rhex_mj.missions.spec import MissionSpec, as_spec
 from rhex_mj.physics.forces import ForceModel
 from rhex_mj.physics.model import robot_mass
 from rhex_mj.physics.sim import Simulation
-from rhex_mj.physics.sim3d import Simulation3D
 
 CHUNK_S = 0.1
 """The run loop looks at the judge this often (simulated time)."""
@@ -370,12 +369,7 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     columns = [("phase", lambda: float(sequence.phase)),
                ("throttle", lambda: sequence.throttle),
                ("battery_used", lambda: battery.used)]
-    start = {"start_x_m": spec.start.x_m, "start_dz_m": spec.start.z_m}
-    if three_d:
-        sim = Simulation3D(model, forces, log_hz=log_hz, extra_columns=columns,
-                           start_roll_deg=spec.start.roll_deg, **start)
-    else:
-        sim = Simulation(model, forces, log_hz=log_hz, extra_columns=columns, **start)
+    sim = hybrid.simulation_of(spec, model, forces, columns, log_hz)
     watch = CourseWatch(course, sequence, meter, model, sim.index, spec.success)
     sim.controllers = [sequence, meter, watch]
     for c in sim.controllers:
