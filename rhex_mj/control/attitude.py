@@ -45,10 +45,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from rhex_mj.control.gait import BuehlerClock, Gait
+from rhex_mj.control.gait import BuehlerClock, SplitGait
 from rhex_mj.hardware.design3d import Build3D
 from rhex_mj.physics.forces import GRAVITY_MPS2
-from rhex_mj.physics.model import LEGS
 from rhex_mj.physics.model3d import roll_yaw_from_quat
 from rhex_mj.physics.sim3d import Command3D
 
@@ -397,7 +396,7 @@ class SteeringGains:
     max_heading_rad: float = math.radians(15.0)
 
 
-class SteeredGait:
+class SteeredGait(SplitGait):
     """RHex's way of steering: the Buehler clock with a different stance sweep on each side.
 
     Two ``control.gait.Gait`` clocks with the same period and duty factor run in step, one for
@@ -412,55 +411,19 @@ class SteeredGait:
     ``command(sim, step, out)``), so a pilot that drives a ``Gait`` itself can drive this one
     instead (the pond and wall missions on the 3D robot: ``missions.hybrid``)."""
 
+    COMMAND = Command3D
+
     def __init__(self, clock: BuehlerClock | None = None, line_y_m: float = 0.0,
                  heading: float = 0.0, gains: SteeringGains | None = None,
                  ramp_s: float = 0.3):
-        self.clock = clock or BuehlerClock()
+        super().__init__(clock, ramp_s)
         self.gains = gains or SteeringGains()
         self.line_y_m, self.heading = line_y_m, heading
-        self.left, self.right = Gait(self.clock, ramp_s), Gait(self.clock, ramp_s)
-        self.sweep_difference = 0.0
 
-    @property
-    def active(self) -> bool:
-        return self.left.active or self.right.active
-
-    def start(self, sim) -> None:
-        self.left.start(sim)
-        self.right.start(sim)
-
-    def stop(self) -> None:
-        self.left.stop()
-        self.right.stop()
-
-    def next_event(self, step: int) -> int | None:
-        # the sooner of the two clocks' events (either may be None): asked at every chunk
-        left, right = self.left.next_event(step), self.right.next_event(step)
-        if left is None:
-            return right
-        return left if right is None or left <= right else right
-
-    def update(self, sim, step: int) -> Command3D | None:
-        out = Command3D()
-        self.command(sim, step, out)
-        return out if out.hips else None
-
-    def command(self, sim, step: int, out) -> None:
-        """This event's leg commands, steered, into ``out`` (as ``Gait.command``)."""
+    def sweep_difference_for(self, sim) -> float:
         g = self.gains
         wanted = -g.heading_per_m * (sim.body_y() - self.line_y_m)
         wanted = self.heading + max(-g.max_heading_rad, min(g.max_heading_rad, wanted))
         error = math.remainder(wanted - sim.yaw, 2 * math.pi)
-        delta = max(-g.max_sweep_difference_rad,
-                    min(g.max_sweep_difference_rad, g.sweep_per_rad * error))
-        self.sweep_difference = delta
-        s = self.clock.sweep_rad
-        self.left.clock = dataclasses.replace(self.clock, sweep_rad=s - delta)
-        self.right.clock = dataclasses.replace(self.clock, sweep_rad=s + delta)
-        left, right = Command3D(), Command3D()
-        self.left.command(sim, step, left)
-        self.right.command(sim, step, right)
-        for leg, name in enumerate(LEGS):
-            source = left if name.endswith("l") else right
-            if leg in source.hips:
-                out.hips[leg] = source.hips[leg]
+        return max(-g.max_sweep_difference_rad,
+                   min(g.max_sweep_difference_rad, g.sweep_per_rad * error))

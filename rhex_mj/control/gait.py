@@ -14,6 +14,7 @@ between, every step.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -163,3 +164,64 @@ class Gait:
             hips[leg] = (angle, self.clock.speed(probe, shift))
             nxt = min(nxt, self.clock.next_switch(probe, shift))
         self._next = self._clock_start + max(step - self._clock_start + 1, round(nxt / dt))
+
+
+class SplitGait:
+    """The Buehler clock run as two in-step clocks, one per side, with a stance-sweep
+    difference: RHex's way of turning (the side that sweeps farther pushes farther each stride).
+    The left legs sweep s - delta, the right s + delta (delta > 0 turns the robot left, toward
+    +yaw). A subclass says what delta is (``sweep_difference_for(sim)``, read at the clock's
+    segment boundaries, where the gait commands anyway) and which ``Command`` type it fills
+    (``COMMAND``). It has ``Gait``'s interface (``start``, ``stop``, ``next_event``, ``update``,
+    ``command(sim, step, out)``), so a pilot that drives a gait itself can drive one instead.
+    ``sweep_difference`` is the last delta (rad), for the log."""
+
+    COMMAND = Command
+
+    def __init__(self, clock: BuehlerClock | None = None, ramp_s: float = 0.3):
+        self.clock = clock or BuehlerClock()
+        self.ramp_s = ramp_s
+        self.left, self.right = Gait(self.clock, ramp_s), Gait(self.clock, ramp_s)
+        self._left_legs = frozenset(i for i, name in enumerate(LEGS) if name.endswith("l"))
+        self.sweep_difference = 0.0
+
+    def sweep_difference_for(self, sim) -> float:
+        raise NotImplementedError
+
+    @property
+    def active(self) -> bool:
+        return self.left.active or self.right.active
+
+    def start(self, sim) -> None:
+        self.left.start(sim)
+        self.right.start(sim)
+
+    def stop(self) -> None:
+        self.left.stop()
+        self.right.stop()
+
+    def next_event(self, step: int) -> int | None:
+        # the sooner of the two clocks' events (either may be None): asked at every chunk
+        left, right = self.left.next_event(step), self.right.next_event(step)
+        if left is None:
+            return right
+        return left if right is None or left <= right else right
+
+    def update(self, sim, step: int):
+        out = self.COMMAND()
+        self.command(sim, step, out)
+        return out if out.hips else None
+
+    def command(self, sim, step: int, out) -> None:
+        """This event's leg commands, steered, into ``out`` (as ``Gait.command``)."""
+        delta = self.sweep_difference = self.sweep_difference_for(sim)
+        s = self.clock.sweep_rad
+        self.left.clock = dataclasses.replace(self.clock, sweep_rad=s - delta)
+        self.right.clock = dataclasses.replace(self.clock, sweep_rad=s + delta)
+        left, right = self.COMMAND(), self.COMMAND()
+        self.left.command(sim, step, left)
+        self.right.command(sim, step, right)
+        for leg in range(len(LEGS)):
+            source = left if leg in self._left_legs else right
+            if leg in source.hips:
+                out.hips[leg] = source.hips[leg]
