@@ -9,6 +9,7 @@ import pytest
 
 from rhex_mj import render as render_command
 from rhex_mj.errors import RhexError, run_cli
+from rhex_mj.media import frames
 from rhex_mj.media import video as render
 from rhex_mj.missions.registry import build_mission, run_mission
 from rhex_mj.mission import main
@@ -317,3 +318,29 @@ def test_a_video_needs_no_mujoco_gl_variable(tmp_path):
     assert len(frames["unset"]) >= 14
     assert frames["unset"].shape == frames["egl"].shape
     assert np.abs(frames["unset"].astype(int) - frames["egl"].astype(int)).mean() < 1.0
+
+
+def test_a_course_caption_says_the_planners_decision_for_a_while():
+    """The course video's second caption line: the planner's latest decision in words, from when
+    it is made until ``DECISION_SHOWN_S`` later; drawn in a second strip below the first."""
+    sim = build_mission("course", {"course.seed": 7, "course.difficulty": 0.6,
+                                   "pilot.planner": "auto"})
+    assert "\n" not in render.caption_of(sim)  # nothing decided at the start
+    while not sim.mission.sequence.decisions and sim.time < 10.0:
+        sim.advance(10)
+    decision = sim.mission.sequence.decisions[0]
+    first, second = render.caption_of(sim).split("\n")
+    assert first.startswith("t ") and second == decision.text
+    settings = render.VideoSettings(width=W, height=H)
+    strip = render.Captioner(W, H).strip
+    with render.FrameRenderer(sim.model, settings) as r:
+        plain = r.render_data(sim.data)
+        captioned = r.render(sim)
+    assert np.abs(captioned[strip:2 * strip].astype(int) - plain[strip:2 * strip]).max() > 100
+    assert (captioned[2 * strip:] == plain[2 * strip:]).all()
+    while sim.time < decision.t_s + frames.DECISION_SHOWN_S + 0.05:  # then it goes
+        sim.advance(10)
+    shown = [d.text for d in sim.mission.sequence.decisions
+             if sim.time - frames.DECISION_SHOWN_S <= d.t_s <= sim.time]
+    lines = render.caption_of(sim).split("\n")
+    assert lines[1:] == shown[-1:]  # a newer decision, or none: never the stale first one

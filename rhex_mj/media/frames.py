@@ -171,8 +171,24 @@ def phase_of(sim) -> str | None:
     return None
 
 
+DECISION_SHOWN_S = 4.0
+"""A planner's decision stays in the caption this long after it was made."""
+
+
+def decision_of(sim) -> str | None:
+    """The course planner's latest decision in words ("gap 0.80 m 1.1 m ahead: fly (about 4 %
+    charge)") while it is under ``DECISION_SHOWN_S`` old, else None; None for a mission whose
+    controller makes no decisions (read from ``sim.mission.sequence.decisions``)."""
+    sequence = getattr(getattr(sim, "mission", None), "sequence", None)
+    for decision in reversed(getattr(sequence, "decisions", None) or ()):
+        if decision.t_s <= sim.time + 1e-9:
+            return decision.text if sim.time - decision.t_s <= DECISION_SHOWN_S else None
+    return None
+
+
 def caption_of(sim) -> str:
-    """``t 12.30 s   x 4.20 m   z 7.90 m   climb   throttle 62 % (38.1 N)``: at a glance."""
+    """``t 12.30 s   x 4.20 m   z 7.90 m   climb   throttle 62 % (38.1 N)``: at a glance; on a
+    course a second line says the planner's latest decision (``decision_of``)."""
     pos = sim.body_pos()
     parts = [f"t {sim.time:.2f} s", f"x {pos[0]:.2f} m", f"z {pos[2]:.2f} m"]
     phase = phase_of(sim)
@@ -182,7 +198,8 @@ def caption_of(sim) -> str:
     if len(forces.throttle):
         throttle = float(np.clip(forces.throttle, 0.0, 1.0).mean())
         parts.append(f"throttle {100 * throttle:3.0f} % ({forces.thrust_n:.1f} N)")
-    return "   ".join(parts)
+    decision = decision_of(sim)
+    return "   ".join(parts) + (f"\n{decision}" if decision else "")
 
 
 class Captioner:
@@ -197,13 +214,18 @@ class Captioner:
         self.font = ImageFont.load_default(size=self.size)
 
     def __call__(self, frame: np.ndarray, text: str) -> np.ndarray:
+        """Draw ``text`` over the frame's top strip: ``self.strip`` rows a line."""
         from PIL import Image, ImageDraw
 
-        strip = Image.fromarray(frame[: self.strip])
-        ImageDraw.Draw(strip).text((self.margin, (self.strip - self.size) // 2), text,
-                                   font=self.font, fill=(255, 255, 255),
-                                   stroke_width=max(1, self.size // 8), stroke_fill=(0, 0, 0))
-        frame[: self.strip] = np.asarray(strip)
+        lines = text.split("\n")
+        rows = min(frame.shape[0], self.strip * len(lines))
+        strip = Image.fromarray(frame[:rows])
+        draw = ImageDraw.Draw(strip)
+        for i, line in enumerate(lines):
+            draw.text((self.margin, i * self.strip + (self.strip - self.size) // 2), line,
+                      font=self.font, fill=(255, 255, 255),
+                      stroke_width=max(1, self.size // 8), stroke_fill=(0, 0, 0))
+        frame[:rows] = np.asarray(strip)
         return frame
 
 
