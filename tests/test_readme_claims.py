@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rhex_mj.hardware.charge import pack_energy_j
 from rhex_mj.hardware.design import cost_eur
 from rhex_mj.missions.ground import free_leg_lap_s
 from rhex_mj.missions.hybrid import design_from
@@ -202,6 +203,18 @@ def test_the_json_fields_the_readme_lists(pond, wall):
     for summary, geometry in ((pond[0], m.group(2)), (wall[0], m.group(3))):
         for key in fields + [g.strip() for g in geometry.split(",")]:
             assert key in summary, key
+
+
+def test_the_walking_energy_the_readme_states(pond, wall):
+    """The battery paragraph's hip figures: the pond's walk in J and as a share of the charge
+    (the hips' energy over the packs' usable energy), the wall's stand-up in J."""
+    m = claim(r"The pond's walk costs about ([\d.]+) % of the charge \((\d+) J\), the wall's "
+              r"stand-up ([\d.]+) J")
+    pond_summary, wall_summary = pond[0], wall[0]
+    assert as_stated(pond_summary["walking_energy_j"], m.group(2))
+    assert as_stated(wall_summary["walking_energy_j"], m.group(3))
+    pack_j = pack_energy_j(pond[2].mission.design)
+    assert as_stated(100 * pond_summary["walking_energy_j"] / pack_j, m.group(1))
 
 
 # -- what the sweeps found --------------------------------------------------------------------
