@@ -166,6 +166,30 @@ def test_a_walk_is_priced_by_its_chance_of_failing():
     assert planner.walk_or_fly((1.5, False), 0.05) is False  # a bound already beyond
 
 
+def test_a_dip_whose_bottom_is_seen_is_walked_down_and_out_when_shallow():
+    """A hole's far side seen and its bottom too: the legs either span it (its width against
+    the gap limit) or walk down into it and climb out (its depth against the step limits),
+    whichever is easier; a hole whose bottom is not seen is only spanned."""
+    from rhex_mj.missions.course import sensing
+
+    w = terrain.WALKABLE
+
+    def hole(depth, width, bottom_seen):
+        return sensing.Detection(1.0, 2.0, -depth, bottom_seen, width)
+
+    # a trough between rough bumps: 3.5 cm deep, 0.26 m wide (seed 142 at difficulty 0.5)
+    ratio, final = planner.limit_ratio(hole(0.035, 0.26, True), None, 0.0, w)
+    assert final and ratio == pytest.approx(0.035 / min(w.step_up_m, w.step_down_m))
+    assert planner.walk_or_fly((ratio, final), planner.REFERENCE_FLIGHT_SHARE) is True
+    # the same width with its bottom unseen, or seen deep: a gap, flown
+    for depth, seen in ((0.035, False), (1.0, True)):
+        ratio, _ = planner.limit_ratio(hole(depth, 0.26, seen), None, 0.0, w)
+        assert ratio == pytest.approx(0.26 / w.gap_m)
+    # a narrow deep gap is still spanned by its width, not refused by its depth
+    assert planner.limit_ratio(hole(1.0, 0.06, True), None, 0.0, w)[0] == pytest.approx(
+        0.06 / w.gap_m)
+
+
 def test_auto_flies_on_over_a_close_pond_and_lands_between_far_ones(monkeypatch):
     close, _, _ = run_on(monkeypatch, terrain.custom([POND, POND], run_m=2.5),
                          **{"pilot.planner": "auto"})

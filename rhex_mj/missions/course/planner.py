@@ -135,7 +135,15 @@ def limit_ratio(det: sensing.Detection, tmap: sensing.TerrainMap, level: float,
         bump = det.height_complete and back_down and det.width_m < 0.4
         return det.height_m / (limits.bump_m if bump else limits.step_up_m), det.height_complete
     if det.width_m is not None:  # a hole or dip, its far side seen: spanned (or not) by width
-        return det.width_m / limits.gap_m, True
+        span = det.width_m / limits.gap_m
+        if not det.height_complete:
+            return span, True
+        # its bottom seen: the legs may also walk down into it and climb out, a step down and
+        # a step up of its depth (the trough between two rough bumps, read from the top of
+        # one: 3-4 cm deep, 0.25 m wide; flown as a 0.25 m gap, seeds 141 and 142 at
+        # difficulty 0.5 took off pitched 16-29 deg on the bumps and fell)
+        depth = -det.height_m
+        return min(span, max(depth / limits.step_down_m, depth / limits.step_up_m)), True
     return -det.height_m / limits.step_down_m, det.height_complete
 
 
@@ -352,7 +360,11 @@ class SensingPlanner(PilotChain):
                 if det.distance_m > (COMMIT_RAMP_M if maybe_ramp else COMMIT_M):
                     return
                 # decided on what is known: fly, unless it is too late to halt and what is
-                # known so far (a bound) is within the legs' limits
+                # known so far (a bound) is within the legs' limits; a maybe-ramp not read yet
+                # is judged as the edge it shows (seed 153 at difficulty 0.5: a 3 cm+ bump's
+                # face 0.1 m ahead on a rough patch was flown, the take-off pitched off it)
+                if sized is None and late:
+                    sized = limit_ratio(det, None, level, self.limits)
                 verdict = late and sized is not None and sized[0] <= 1.0
         said = describe(det, level, self.tmap)
         if verdict:
