@@ -228,6 +228,27 @@ def _map(profile, x0=-1.0, length=12.0):
     return tmap
 
 
+def test_a_drop_whose_foot_no_ray_reaches_is_seen_by_its_shadow():
+    """Ground mapped at the robot's level up to an edge 0.5 m ahead and nothing hit past it
+    to the rays' reach: a drop (its edge found); a few unseen bins, or a step's top hit past
+    them, or a first scan's scattered hits are not."""
+    from rhex_mj.missions.course import mapread
+
+    cliff = _map(lambda x: 0.0 if x < 2.5 else None)
+    edge = mapread.unseen_drop(cliff, 2.0, 0.0, 0.6)
+    assert edge == pytest.approx(2.5, abs=0.021)
+    assert mapread.unseen_drop(cliff, 1.5, 0.0, 0.6) is None  # the edge 1 m off: not yet
+    # 0.2 m of shadow, then ground again (a flat's unseen bins, a small step down's shadow)
+    assert mapread.unseen_drop(_map(lambda x: None if 2.5 <= x < 2.7 else 0.0), 2.0, 0.0,
+                               0.6) is None
+    # the top of a step up hit 0.8 m past the edge
+    assert mapread.unseen_drop(_map(lambda x: 0.0 if x < 2.5 else (0.05 if x > 3.3 else None)),
+                               2.0, 0.0, 0.6) is None
+    # the first scan: a hit every 0.1 m, nothing mapped between
+    sparse = _map(lambda x: 0.0 if x < 2.5 and round(x / 0.02) % 5 == 0 else None)
+    assert mapread.unseen_drop(sparse, 2.0, 0.0, 0.6) is None
+
+
 def test_a_landing_patch_may_skip_a_bin_or_two_but_not_a_stretch_or_a_hole():
     def flat_but(lo, hi):
         return _map(lambda x: None if lo <= x < hi else 0.0)

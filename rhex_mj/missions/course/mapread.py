@@ -227,6 +227,56 @@ def landing_patch(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, leve
     return None
 
 
+UNSEEN_DROP_M = 0.5
+"""An unbroken run of bins this long that no ray hit, just past ground seen at the robot's
+level and well inside the rays' reach, is the shadow of a drop whose foot no ray reaches yet
+(``unseen_drop``); on flat ground the rays leave single bins unseen, not a run."""
+UNSEEN_DROP_REACH_M = 1.3
+"""... and nothing hit from that edge on to this far ahead of the body (about the rays' reach
+on flat ground: a step's top or the ground past a shadow is hit there)."""
+UNSEEN_DROP_SEEN_SHARE = 0.8
+"""... and at least this share of the bins from the body to that edge seen: the ground before
+it is mapped, not the scattered hits of the first scans."""
+
+
+def unseen_drop(tmap: sensing.TerrainMap, x: float, level: float, within_m: float) -> float | None:
+    """The x of an edge within ``within_m`` ahead of ``x`` past which the map holds
+    ``UNSEEN_DROP_M`` of nothing (a cliff down whose lower ground is out of the rays' reach:
+    ``sensing.detect_ahead`` finds it only once a ray hits the ground below, 0.2 m from its
+    edge at difficulty 1.0 seed 142, too late to halt); None where there is none."""
+    run = int(round(UNSEEN_DROP_M / sensing.BIN_M))
+    lo, hi = max(tmap.bin_of(x), 0), tmap.bin_of(x + within_m)
+    reach = tmap.bin_of(x + UNSEEN_DROP_REACH_M)
+    h = tmap.height[lo:max(hi + run, reach) + 1]
+    if len(h) < run + 2:
+        return None
+    seen = np.isfinite(h)
+    for i in range(min(hi - lo, len(h) - run - 1) + 1):
+        if seen[i] and abs(h[i] - level) < 2 * FLAT_TOLERANCE_M + 0.01 \
+                and not seen[i + 1:].any():
+            # the ground up to the edge mapped as the walk maps it (not a first scan's few hits)
+            if seen[:i + 1].mean() < UNSEEN_DROP_SEEN_SHARE:
+                return None
+            return tmap.x0 + (lo + i + 1) * sensing.BIN_M
+    return None
+
+
+UNSEEN_DROP_STEPS, UNSEEN_DROP_WITHIN_M = 2.0, 0.6
+"""A drop seen only as its shadow, its edge this close (the take-off point's distance before an
+edge), is at least this many step downs deep (rays past its edge would have hit ground a step
+below it)."""
+
+
+def shadow_drop(tmap: sensing.TerrainMap, x: float, level: float,
+                step_down_m: float) -> sensing.Detection | None:
+    """The drop ahead as the planner sizes it from its shadow (``unseen_drop``): a bound (its
+    depth not seen) ``UNSEEN_DROP_STEPS`` step downs deep; None where there is no shadow."""
+    edge = unseen_drop(tmap, x, level, UNSEEN_DROP_WITHIN_M)
+    if edge is None:
+        return None
+    return sensing.Detection(edge - x, edge, -UNSEEN_DROP_STEPS * step_down_m, False, None)
+
+
 def last_seen_x(tmap: sensing.TerrainMap) -> float:
     """The x of the furthest bin any ray has hit."""
     seen = np.flatnonzero(~np.isnan(tmap.height))

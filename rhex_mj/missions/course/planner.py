@@ -18,7 +18,8 @@ course's charge model (``cost.ChargeModel``, the oracle's too):
   not seen yet) it waits, and decides on the bound once the obstacle is ``COMMIT_M`` away. An
   obstacle first judged within ``LATE_TAKEOFF_M`` leaves no room to halt before it: its flight
   carries ``LATE_TAKEOFF_RISK`` too, so what is within the legs' limits is walked. A ramp
-  being walked stays that ramp when, seen from on it, its profile no longer reads as one.
+  being walked stays that ramp when, seen from on it, its profile no longer reads as one. A
+  cliff whose foot no ray reaches yet is flown from its shadow (``mapread.shadow_drop``).
 - either: ``stop`` where the flight's estimate (times ``battery.estimate_margin_factor``) is
   more than the charge left above the reserve: the robot halts before the obstacle and the
   mission fails, saying why in charge ("needs about 8 %, only 5 % is left above the 15 %
@@ -67,7 +68,8 @@ from rhex_mj.missions.course import sensing
 from rhex_mj.missions.course.cost import ChargeModel
 from rhex_mj.missions.course.mapread import (FLAT_TOLERANCE_M, LOW_PATCH_M,  # noqa: F401
                                              UNSEEN_IN_PATCH_M, MapSurface, describe,
-                                             landing_patch, last_seen_x, slope_deg)
+                                             landing_patch, last_seen_x, shadow_drop,
+                                             slope_deg)
 from rhex_mj.missions.course.terrain import Walkable
 
 DECIDE_M = 1.2
@@ -135,15 +137,11 @@ def limit_ratio(det: sensing.Detection, tmap: sensing.TerrainMap, level: float,
         bump = det.height_complete and back_down and det.width_m < 0.4
         return det.height_m / (limits.bump_m if bump else limits.step_up_m), det.height_complete
     if det.width_m is not None:  # a hole or dip, its far side seen: spanned (or not) by width
-        span = det.width_m / limits.gap_m
-        if not det.height_complete:
-            return span, True
-        # its bottom seen: the legs may also walk down into it and climb out, a step down and
-        # a step up of its depth (the trough between two rough bumps, read from the top of
-        # one: 3-4 cm deep, 0.25 m wide; flown as a 0.25 m gap, seeds 141 and 142 at
-        # difficulty 0.5 took off pitched 16-29 deg on the bumps and fell)
-        depth = -det.height_m
-        return min(span, max(depth / limits.step_down_m, depth / limits.step_up_m)), True
+        span, depth = det.width_m / limits.gap_m, -det.height_m
+        # its bottom seen: or walked down into and out of (a rough patch's 3-4 cm trough, flown
+        # as a 0.25 m gap: 0.5/141, 142 took off pitched on the bumps and fell)
+        return (min(span, max(depth / limits.step_down_m, depth / limits.step_up_m))
+                if det.height_complete else span), True
     return -det.height_m / limits.step_down_m, det.height_complete
 
 
@@ -334,6 +332,8 @@ class SensingPlanner(PilotChain):
         if level is None:
             return
         det = sensing.detect_ahead(self.tmap, pose, level)
+        shadow = det is None  # nothing hit: maybe a drop whose foot no ray reaches yet
+        det = shadow_drop(self.tmap, pose[0], level, self.limits.step_down_m) if shadow else det
         if det is None or det.distance_m > DECIDE_M:
             self._fly_scans = 0
             return
@@ -342,8 +342,8 @@ class SensingPlanner(PilotChain):
         verdict = False  # fly: every obstacle it sees
         sized = None
         if self.mode == "auto":
-            sized = limit_ratio(det, self.tmap, level, self.limits)
-            angle = slope_deg(self.tmap, det, level)
+            sized = limit_ratio(det, None if shadow else self.tmap, level, self.limits)
+            angle = None if shadow else slope_deg(self.tmap, det, level)
             ramp = self._ramp
             unread = angle is None or math.isnan(angle)  # not (or no longer) read as a ramp
             if (unread and ramp is not None and det.up == ramp[2] and not det.holes
@@ -355,16 +355,14 @@ class SensingPlanner(PilotChain):
             if verdict and angle is not None and not math.isnan(angle):
                 self._ramp = (level + det.height_m, sized[0], det.up)
             if verdict is None:  # not sized yet: wait, or fly on what is known by COMMIT_M
-                angle = slope_deg(self.tmap, det, level)
+                angle = None if shadow else slope_deg(self.tmap, det, level)
                 maybe_ramp = angle is not None and math.isnan(angle)
                 if det.distance_m > (COMMIT_RAMP_M if maybe_ramp else COMMIT_M):
                     return
                 # decided on what is known: fly, unless it is too late to halt and what is
-                # known so far (a bound) is within the legs' limits; a maybe-ramp not read yet
-                # is judged as the edge it shows (seed 153 at difficulty 0.5: a 3 cm+ bump's
-                # face 0.1 m ahead on a rough patch was flown, the take-off pitched off it)
-                if sized is None and late:
-                    sized = limit_ratio(det, None, level, self.limits)
+                # known so far (a bound) is within the legs' limits; a maybe-ramp as its edge
+                # (0.5/153: a 3 cm+ bump's face 0.1 m ahead flown, the take-off fell)
+                sized = limit_ratio(det, None, level, self.limits) if late and not sized else sized
                 verdict = late and sized is not None and sized[0] <= 1.0
         said = describe(det, level, self.tmap)
         if verdict:
