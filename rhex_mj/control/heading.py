@@ -21,13 +21,10 @@ pilot that drives a gait itself can drive this one instead.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
-from rhex_mj.control.gait import BuehlerClock, Gait
-from rhex_mj.physics.model import LEGS
-from rhex_mj.physics.sim import Command
+from rhex_mj.control.gait import BuehlerClock, SplitGait
 
 
 @dataclass(frozen=True)
@@ -48,7 +45,7 @@ class HeadingGains:
                 raise ValueError(f"heading gain {name} must be >= 0, got {getattr(self, name)}")
 
 
-class HeadingGait:
+class HeadingGait(SplitGait):
     """The Buehler clock, steered to hold ``heading`` (rad) by a left/right sweep difference
     (module docstring). Two ``Gait`` clocks with the same period and duty factor run in step,
     one for each side; the difference is set at the clock's segment boundaries (where the gait
@@ -57,35 +54,9 @@ class HeadingGait:
 
     def __init__(self, clock: BuehlerClock | None = None, heading: float = 0.0,
                  gains: HeadingGains | None = None, ramp_s: float = 0.3):
-        self.clock = clock or BuehlerClock()
+        super().__init__(clock, ramp_s)
         self.gains = gains or HeadingGains()
         self.heading = heading
-        self.ramp_s = ramp_s
-        self.left, self.right = Gait(self.clock, ramp_s), Gait(self.clock, ramp_s)
-        self._left_legs = tuple(i for i, name in enumerate(LEGS) if name.endswith("l"))
-        self.sweep_difference = 0.0
-
-    @property
-    def active(self) -> bool:
-        return self.left.active or self.right.active
-
-    def start(self, sim) -> None:
-        self.left.start(sim)
-        self.right.start(sim)
-
-    def stop(self) -> None:
-        self.left.stop()
-        self.right.stop()
-
-    def next_event(self, step: int) -> int | None:
-        events = [e for e in (self.left.next_event(step), self.right.next_event(step))
-                  if e is not None]
-        return min(events) if events else None
-
-    def update(self, sim, step: int) -> Command | None:
-        out = Command()
-        self.command(sim, step, out)
-        return out if out.hips else None
 
     def steer(self, yaw: float, yaw_rate: float) -> float:
         """The sweep difference (rad) for a measured yaw (rad) and yaw rate (rad/s)."""
@@ -97,19 +68,8 @@ class HeadingGait:
         delta = g.sweep_per_rad * beyond - g.sweep_per_radps * yaw_rate
         return max(-g.max_sweep_difference_rad, min(g.max_sweep_difference_rad, delta))
 
-    def command(self, sim, step: int, out: Command) -> None:
-        """This event's leg commands, steered, into ``out`` (as ``Gait.command``)."""
-        delta = self.sweep_difference = self.steer(float(sim.yaw), yaw_rate_of(sim))
-        s = self.clock.sweep_rad
-        self.left.clock = dataclasses.replace(self.clock, sweep_rad=s - delta)
-        self.right.clock = dataclasses.replace(self.clock, sweep_rad=s + delta)
-        left, right = Command(), Command()
-        self.left.command(sim, step, left)
-        self.right.command(sim, step, right)
-        for leg in range(len(LEGS)):
-            source = left if leg in self._left_legs else right
-            if leg in source.hips:
-                out.hips[leg] = source.hips[leg]
+    def sweep_difference_for(self, sim) -> float:
+        return self.steer(float(sim.yaw), yaw_rate_of(sim))
 
 
 def yaw_rate_of(sim) -> float:
