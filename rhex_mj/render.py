@@ -28,8 +28,12 @@ from rhex_mj.paths import RENDERS_DIR
 
 CLIP_SECONDS = {"ground": 10.0}
 """Clip length for renders/ where a whole mission would be long to watch (the rest: the whole)."""
-CLIP_CAMERA = {"pond": CHASE}
-"""The pond from the ``side`` camera is sky and mud while the robot flies 3 m up: chase it."""
+CLIP_CAMERA = {"pond": CHASE, "course": CHASE}
+"""The pond from the ``side`` camera is sky and mud while the robot flies 3 m up: chase it (and
+the course, which the side camera sees from its start)."""
+CLIP_OVERRIDES = {"course": {"course.seed": 7, "course.difficulty": 0.6, "pilot.planner": "auto"}}
+"""The course clip is the README's first course command: the sensing planner, whose decisions
+the caption shows as it makes them (the default oracle says its plan once, at the start)."""
 GIFS = {"wall": VideoSettings(width=320, height=240, fps=10)}
 """GIFs for the README, which shows a GIF inline but only links an MP4 (~1.7 MB for the wall)."""
 CLIPS_3D = {"wall_3d_crosswind": ("wall", {"robot.model": "3d", "wind.speed_mps": 3.0,
@@ -96,7 +100,8 @@ def make_renders(out: str | Path = RENDERS_DIR, missions: Sequence[str] | None =
             record_mission(mission, path, overrides, settings=settings, progress=progress)
             written.append(path)
             continue
-        summary, log, sim = record_mission(name, path, seconds=CLIP_SECONDS.get(name),
+        summary, log, sim = record_mission(name, path, CLIP_OVERRIDES.get(name),
+                                           seconds=CLIP_SECONDS.get(name),
                                            settings=settings, progress=progress)
         written.append(path)
         if name in SHEETS and path.suffix == ".mp4":

@@ -9,6 +9,7 @@ Where the README says something the code does not do, the failure says what happ
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -17,6 +18,7 @@ import pytest
 
 from rhex_mj.hardware.charge import pack_energy_j
 from rhex_mj.hardware.design import cost_eur
+from rhex_mj.missions.course import cost, terrain, walkability
 from rhex_mj.missions.ground import free_leg_lap_s
 from rhex_mj.missions.hybrid import design_from
 from rhex_mj.missions.registry import build_mission, run_mission
@@ -316,3 +318,72 @@ def test_the_battery_sliders_limits_the_readme_states():
         s, _, _ = run_mission("wall", {"robot.model": "3d", "design.roll_control": control,
                                        "design.com_offset_y_m": mm / 1000})
         assert s["success"], f"{control} with {mm} mm: {s['failure_reason']}"
+
+
+# -- the courses --------------------------------------------------------------------------------
+
+def test_the_course_limits_and_charge_model_are_the_codes():
+    """The course section's figures that are constants of the code: the planar and 3D walkable
+    limits, the charge model's tolerance against simulated flights and its walking J/m (the
+    tests of those modules measure each again)."""
+    m = claim(r"steps up to ([\d.]+) m, steps down to ([\d.]+) m, gaps to ([\d.]+) m, bumps to "
+              r"([\d.]+) m, slopes to (\d+)° up and (\d+)° down")
+    w = terrain.WALKABLE
+    assert [float(g) for g in m.groups()] == [w.step_up_m, w.step_down_m, w.gap_m, w.bump_m,
+                                              w.slope_up_deg, w.slope_down_deg]
+    m = claim(r"`walkability.WALKABLE_3D`: steps up ([\d.]+) m, down ([\d.]+) m, gaps ([\d.]+) m")
+    w3 = walkability.WALKABLE_3D
+    assert [float(g) for g in m.groups()] == [w3.step_up_m, w3.step_down_m, w3.gap_m]
+    m = claim(r"within (\d+) % of simulated single flights; walking (\d+) J/m")
+    assert float(m.group(1)) / 100 == cost.FLIGHT_TOLERANCE
+    assert float(m.group(2)) == cost.WALK_J_PER_M
+
+
+def test_the_course_commands_succeed_and_say_their_decisions():
+    """The course section's two mission commands: the planar and the 3D course finish, and every
+    decision auto makes says its charge estimate, as the README quotes one."""
+    block = claim(r"## Courses[^\n]*\n\n```bash\n((?:python -m [^\n]*\n)+)```", README).group(1)
+    claim(r'`decisions` in words \("[^"]*: fly \(about \d+ % charge\)"\)')
+    for line in block.splitlines()[:2]:
+        words = line.split()
+        assert words[:4] == ["python", "-m", "rhex_mj.mission", "course"], line
+        overrides = overrides_in(line)
+        if "--model" in words:
+            overrides["robot.model"] = words[words.index("--model") + 1]
+        summary, _, _ = run_mission("course", overrides)
+        assert summary["success"], f"{line}: {summary['failure_reason']}"
+        assert summary["decisions"] and all(re.search(r": (walk|fly|fly on|stop)", d)
+                                            for d in summary["decisions"]), summary["decisions"]
+        assert any("% charge)" in d for d in summary["decisions"])
+
+
+def test_the_course_benchmark_figures_are_the_shipped_summarys():
+    """The benchmark table and sentences in the course section are
+    renders/course_benchmark/summary.json's (the run is 15 minutes: the study writes the file,
+    this reads it)."""
+    data = json.loads((ROOT / "renders" / "course_benchmark" / "summary.json").read_text())
+    auto = {c["difficulty"]: c for c in data["cells"] if c["planner"] == "auto"}
+    rows = re.findall(r"\| ([\d.]+) \| (\d+)/(\d+) \| (\d+)–(\d+) % \| ([\d.]+)×, ([\d.]+)× \|",
+                      claim(r"(?s)\| difficulty \| auto succeeds \|.*?\n\n", README).group(0))
+    assert len(rows) == len(auto) == 5
+    for d, ok, n, low, high, pooled, median in rows:
+        c = auto[float(d)]
+        assert (int(ok), int(n)) == (c["successes"], c["runs"])
+        assert as_stated(100 * c["low"], low) and as_stated(100 * c["high"], high)
+        ratio = c["charge_vs_oracle"]
+        assert as_stated(ratio["pooled"], pooled) and as_stated(ratio["median"], median)
+    m = claim(r"auto succeeds on (\d+) of (\d+) courses at difficulty ≤ 0.6")
+    low = [c for d, c in auto.items() if d <= 0.6]
+    assert (int(m.group(1)), int(m.group(2))) == (sum(c["successes"] for c in low),
+                                                  sum(c["runs"] for c in low))
+    m = claim(r"Its charge is ([\d.]+)× the oracle's pooled over all (\d+) courses both complete "
+              r"\(median ([\d.]+)×\)")
+    overall = data["overall"]["auto"]
+    assert as_stated(overall["pooled"], m.group(1)) and int(m.group(2)) == overall["courses"]
+    assert as_stated(overall["median"], m.group(3))
+    m = claim(r"`fly` spends ([\d.]+)× auto's \(target 1.5×\), and `walk` fails on all (\d+) courses")
+    lines = {t["target"]: t["line"] for t in data["targets"]}
+    assert f"{m.group(1)}x pooled" in lines["fly's charge against auto's"]
+    assert f"{m.group(2)} of the {m.group(2)} walk runs" in " ".join(lines.values())
+    m = claim(r"1000 runs in (\d+) s with 2 workers here")
+    assert as_stated(data["timing"]["wall_time_s"], m.group(1))
