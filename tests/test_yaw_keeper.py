@@ -1,5 +1,8 @@
 """The planar robot's yaw keeper (issue 12): the contra-rotating pair's split stops a yaw spin
-in a hover, and a course that turned away in the air without it now crosses."""
+in a hover. (A course-level regression test stood here: dev seed 85 at 0.6 turned away in the air
+without the keeper. After the planner's later changes neither it nor dev 0.6/87, 88, 1.0/65, 110,
+nor any of dev 60-79 at 0.6 and 1.0 turns away in the air without it, so no course shows the
+keeper's effect today; the hover test does.)"""
 
 from __future__ import annotations
 
@@ -8,7 +11,6 @@ import math
 import pytest
 
 from rhex_mj.control.yaw_keeper import YawKeeper
-from rhex_mj.missions.registry import run_mission
 from rhex_mj.physics.forces import GRAVITY_MPS2, ForceModel, Thruster
 from rhex_mj.physics.model import RobotIndex, load_model, robot_mass
 from rhex_mj.paths import ROBOT_XML
@@ -96,14 +98,3 @@ def test_the_keeper_leaves_the_split_even_with_no_thrust():
     assert keeper.update(sim, sim.step) is None  # no thrust yet: nothing to command
     keeper.split = 0.4  # as after a flight
     assert keeper.update(sim, sim.step).yaw_split == 0.0
-
-
-def test_a_course_that_turned_away_in_the_air_now_crosses():
-    """Development seed 85 at difficulty 0.6, auto: an uneven take-off spun the planar robot
-    past the yaw limit aloft; with the pair's split holding the heading it reaches the finish."""
-    keys = {"course.seed": 85, "course.difficulty": 0.6, "pilot.planner": "auto"}
-    before, _, _ = run_mission("course", {**keys, "pilot.hold_yaw_aloft": False})
-    assert not before["success"] and "turned away in the air" in before["failure_reason"]
-    after, _, _ = run_mission("course", keys)
-    assert after["success"], after["failure_reason"]
-    assert after["flights"] >= 1
