@@ -20,6 +20,7 @@ import socket
 import subprocess
 import sys
 import shutil
+import signal
 import textwrap
 import time
 from pathlib import Path
@@ -88,7 +89,13 @@ def test_two_sweep_processes_into_one_out_write_each_row_once(tmp_path):
             break
         time.sleep(0.02)
     assert first.poll() is None, "the first sweep ended before the second could start"
-    err = one_line_error(cli(path, "--out", out, "--resume", "--quiet"))
+    # The first sweep is paused while it holds the lock, so the second surely starts while it runs
+    # (its two short runs could otherwise finish in the second one's import time: a race).
+    first.send_signal(signal.SIGSTOP)
+    try:
+        err = one_line_error(cli(path, "--out", out, "--resume", "--quiet"))
+    finally:
+        first.send_signal(signal.SIGCONT)
     assert f"pid {first.pid} on " in err
     assert first.wait(timeout=120) == 0, first.stderr.read()
     ids = [r["run_id"] for r in sw.read_table(out / sw.TABLE_NAME)]
