@@ -25,6 +25,7 @@ from rhex_mj.paths import MISSIONS_DIR, SCENE_XML
 from rhex_mj.physics.forces import GRAVITY_MPS2
 from rhex_mj.physics.model import load_model, robot_mass
 from rhex_mj.physics.sim import Simulation
+from course_maps import seen_map
 
 WORLD = MISSIONS_DIR / "course.xml"
 
@@ -357,24 +358,13 @@ def test_the_sensing_planner_reaches_no_course_geometry():
     assert looked > 50
 
 
-def _map(profile, x0=-1.0, length=12.0):
-    """A terrain map filled from ``profile(x) -> height or None`` at every bin (as if seen)."""
-    from rhex_mj.missions.course import sensing
-
-    tmap = sensing.TerrainMap(x0, length)
-    for i in range(len(tmap.height)):
-        x = x0 + (i + 0.5) * sensing.BIN_M
-        z = profile(x)
-        if z is not None:
-            tmap.height[i], tmap.x_at_top[i], tmap.x_lo[i], tmap.x_hi[i] = z, x, x, x
-    return tmap
 
 
 def test_auto_walks_within_the_margin_of_each_limit_and_flies_beyond():
     from rhex_mj.missions.course import planner, sensing
 
     w, m = terrain.WALKABLE, planner.WALK_MARGIN
-    flat = _map(lambda x: 0.0 if x < 2.0 else 0.2)
+    flat = seen_map(lambda x: 0.0 if x < 2.0 else 0.2)
 
     def det(height, width=None, complete=True, holes=0):
         return sensing.Detection(1.0, 2.0, height, complete, width, holes)
@@ -392,8 +382,8 @@ def test_auto_walks_within_the_margin_of_each_limit_and_flies_beyond():
 def test_a_ramp_is_told_from_a_step_by_its_profile():
     from rhex_mj.missions.course import planner, sensing
 
-    ramp = _map(lambda x: 0.0 if x < 2.0 else min(0.4, (x - 2.0) * math.tan(math.radians(8))))
-    step = _map(lambda x: 0.0 if x < 2.2 else 0.1)
+    ramp = seen_map(lambda x: 0.0 if x < 2.0 else min(0.4, (x - 2.0) * math.tan(math.radians(8))))
+    step = seen_map(lambda x: 0.0 if x < 2.2 else 0.1)
     d = sensing.Detection(1.0, 2.2, 0.1, True, None)
     assert planner.slope_deg(ramp, d, 0.0) == pytest.approx(8.0, abs=0.5)
     assert planner.slope_deg(step, d, 0.0) is None
@@ -405,18 +395,18 @@ def test_a_landing_patch_is_flat_long_enough_and_not_water_it_cannot_tell():
     from rhex_mj.missions.course import planner
 
     room = 1.3
-    wall = _map(lambda x: 0.8 if 2.0 <= x < 2.3 else 0.0)  # the wall's top is too short
+    wall = seen_map(lambda x: 0.8 if 2.0 <= x < 2.3 else 0.0)  # the wall's top is too short
     start, z = planner.landing_patch(wall, 2.05, room, 0.0, 0.15, 2.0)
     assert start == pytest.approx(2.3, abs=0.021) and z == 0.0
-    pond = _map(lambda x: -0.3 if 2.0 <= x < 5.0 else 0.0)  # water 0.3 m down, 3 m across
+    pond = seen_map(lambda x: -0.3 if 2.0 <= x < 5.0 else 0.0)  # water 0.3 m down, 3 m across
     start, z = planner.landing_patch(pond, 2.05, room, 0.0, 0.15, 2.0)
     assert start == pytest.approx(5.0, abs=0.021) and z == 0.0  # the far bank, not the water
-    cliff = _map(lambda x: 0.0 if x < 2.0 else -0.5)  # lower ground, 10 m of it
+    cliff = seen_map(lambda x: 0.0 if x < 2.0 else -0.5)  # lower ground, 10 m of it
     start, z = planner.landing_patch(cliff, 2.05, room, 0.0, 0.15, 2.0)
     assert z == -0.5 and start == pytest.approx(2.05, abs=0.021)  # from where it looks
-    short_drop = _map(lambda x: 0.0 if x < 2.0 else (-0.5 if x < 2.0 + planner.LOW_PATCH_M - 0.5
+    short_drop = seen_map(lambda x: 0.0 if x < 2.0 else (-0.5 if x < 2.0 + planner.LOW_PATCH_M - 0.5
                                                      else None))
     assert planner.landing_patch(short_drop, 2.05, room, 0.0, 0.15, 2.0) is None
-    ramp_down = _map(lambda x: 0.0 if x < 2.0 else max(-0.5, -(x - 2.0) * 0.15))
+    ramp_down = seen_map(lambda x: 0.0 if x < 2.0 else max(-0.5, -(x - 2.0) * 0.15))
     start, z = planner.landing_patch(ramp_down, 2.05, room, 0.0, 0.15, 2.0)
     assert z == pytest.approx(-0.5, abs=0.005) and start < 2.0 + 0.5 / 0.15 + 0.05  # by the ramp

@@ -20,6 +20,7 @@ from rhex_mj.missions.course.oracle import Flight, flight_plan, least_charge
 from rhex_mj.missions.spec import MissionSpec
 from rhex_mj.paths import MISSIONS_DIR
 from rhex_mj.physics.sim import Simulation
+from course_maps import seen_map
 
 POND = ("pond", {"height": -1.0, "width": 1.5})
 
@@ -216,16 +217,6 @@ def test_auto_stops_before_a_flight_the_charge_cannot_pay_and_says_why(monkeypat
 
 # -- the landing patch ----------------------------------------------------------------------
 
-def _map(profile, x0=-1.0, length=12.0):
-    from rhex_mj.missions.course import sensing
-
-    tmap = sensing.TerrainMap(x0, length)
-    for i in range(len(tmap.height)):
-        x = x0 + (i + 0.5) * sensing.BIN_M
-        z = profile(x)
-        if z is not None:
-            tmap.height[i], tmap.x_at_top[i], tmap.x_lo[i], tmap.x_hi[i] = z, x, x, x
-    return tmap
 
 
 def test_a_drop_whose_foot_no_ray_reaches_is_seen_by_its_shadow():
@@ -234,24 +225,24 @@ def test_a_drop_whose_foot_no_ray_reaches_is_seen_by_its_shadow():
     them, or a first scan's scattered hits are not."""
     from rhex_mj.missions.course import mapread
 
-    cliff = _map(lambda x: 0.0 if x < 2.5 else None)
+    cliff = seen_map(lambda x: 0.0 if x < 2.5 else None)
     edge = mapread.unseen_drop(cliff, 2.0, 0.0, 0.6)
     assert edge == pytest.approx(2.5, abs=0.021)
     assert mapread.unseen_drop(cliff, 1.5, 0.0, 0.6) is None  # the edge 1 m off: not yet
     # 0.2 m of shadow, then ground again (a flat's unseen bins, a small step down's shadow)
-    assert mapread.unseen_drop(_map(lambda x: None if 2.5 <= x < 2.7 else 0.0), 2.0, 0.0,
+    assert mapread.unseen_drop(seen_map(lambda x: None if 2.5 <= x < 2.7 else 0.0), 2.0, 0.0,
                                0.6) is None
     # the top of a step up hit 0.8 m past the edge
-    assert mapread.unseen_drop(_map(lambda x: 0.0 if x < 2.5 else (0.05 if x > 3.3 else None)),
+    assert mapread.unseen_drop(seen_map(lambda x: 0.0 if x < 2.5 else (0.05 if x > 3.3 else None)),
                                2.0, 0.0, 0.6) is None
     # the first scan: a hit every 0.1 m, nothing mapped between
-    sparse = _map(lambda x: 0.0 if x < 2.5 and round(x / 0.02) % 5 == 0 else None)
+    sparse = seen_map(lambda x: 0.0 if x < 2.5 and round(x / 0.02) % 5 == 0 else None)
     assert mapread.unseen_drop(sparse, 2.0, 0.0, 0.6) is None
 
 
 def test_a_landing_patch_may_skip_a_bin_or_two_but_not_a_stretch_or_a_hole():
     def flat_but(lo, hi):
-        return _map(lambda x: None if lo <= x < hi else 0.0)
+        return seen_map(lambda x: None if lo <= x < hi else 0.0)
 
     assert planner.landing_patch(flat_but(2.5, 2.54), 2.0, 1.3, 0.0, 0.15, 2.0)[0] \
         == pytest.approx(2.0, abs=0.021)  # two bins unseen: still one patch
@@ -261,7 +252,7 @@ def test_a_landing_patch_may_skip_a_bin_or_two_but_not_a_stretch_or_a_hole():
     holed.ceiling[holed.bin_of(2.51)] = -0.3  # a ray passed under the ground there: a hole
     assert planner.landing_patch(holed, 2.0, 1.3, 0.0, 0.15, 2.0)[0] > 2.5
     # a likely patch (heading, not landing) takes unseen bins as they come
-    sparse = _map(lambda x: 0.0 if int(x * 50) % 6 == 0 else None)  # 10 cm unseen runs
+    sparse = seen_map(lambda x: 0.0 if int(x * 50) % 6 == 0 else None)  # 10 cm unseen runs
     assert planner.landing_patch(sparse, 2.0, 1.3, 0.0, 0.15, 2.0) is None
     assert planner.landing_patch(sparse, 2.0, 1.3, 0.0, 0.15, 2.0, unseen_ok=True) is not None
 
@@ -324,7 +315,7 @@ def test_the_vectorised_landing_patch_finds_what_the_bin_by_bin_search_finds(mon
                 pieces.append(np.full(n, z))
             else:  # unseen
                 pieces.append(np.full(int(rng.integers(1, 10)), np.nan))
-        tmap = _map(lambda x: None, length=14.0)
+        tmap = seen_map(lambda x: None, length=14.0)
         h = np.concatenate(pieces)[:len(tmap.height)]
         tmap.height[:len(h)] = h
         for room in (0.6, 1.3):
@@ -343,12 +334,12 @@ def test_low_ground_that_ends_in_no_bank_is_landed_on_and_water_between_banks_is
         if 4.0 <= x < 4.2:
             return None  # the gap, unseen
         return -0.5
-    start, z = planner.landing_patch(_map(cliff_then_gap), 2.05, 1.3, 0.0, 0.15, 2.0)
+    start, z = planner.landing_patch(seen_map(cliff_then_gap), 2.05, 1.3, 0.0, 0.15, 2.0)
     assert z == -0.5 and start == pytest.approx(2.05, abs=0.021)
-    pond = _map(lambda x: -0.3 if 2.0 <= x < 5.0 else 0.0)
+    pond = seen_map(lambda x: -0.3 if 2.0 <= x < 5.0 else 0.0)
     start, z = planner.landing_patch(pond, 2.05, 1.3, 0.0, 0.15, 2.0)
     assert z == 0.0 and start == pytest.approx(5.0, abs=0.021)  # the far bank
-    unseen_end = _map(lambda x: 0.0 if x < 2.0 else (-0.5 if x < 4.0 else None))
+    unseen_end = seen_map(lambda x: 0.0 if x < 2.0 else (-0.5 if x < 4.0 else None))
     assert planner.landing_patch(unseen_end, 2.05, 1.3, 0.0, 0.15, 2.0) is None  # not known yet
 
 
@@ -362,8 +353,8 @@ def test_water_is_judged_from_its_own_bank_not_from_the_take_off_level():
         if x < 4.0:
             return 0.8
         return 0.5 if x < 7.0 else 0.8
-    start, z = planner.landing_patch(_map(high_pond, length=14.0), 4.05, 1.3, 0.0, 0.15, 2.0)
+    start, z = planner.landing_patch(seen_map(high_pond, length=14.0), 4.05, 1.3, 0.0, 0.15, 2.0)
     assert z == 0.8 and start == pytest.approx(7.0, abs=0.021)
-    wall = _map(lambda x: 0.8 if 2.0 <= x < 2.4 else 0.0)
+    wall = seen_map(lambda x: 0.8 if 2.0 <= x < 2.4 else 0.0)
     start, z = planner.landing_patch(wall, 2.05, 1.3, 0.0, 0.15, 2.0)
     assert z == 0.0 and start == pytest.approx(2.4, abs=0.021)
