@@ -243,17 +243,7 @@ def test_web_viewer_reloads_the_page_on_an_xml_edit(tmp_path):
         before = browser.screenshot(tmp_path / "before.png")
         why_not = _cannot_draw(browser, before, drew)
 
-        mark = len(browser.events)
-        printed = len(out.lines)
-        robot.write_text(original.replace(SHELL, RED_SHELL))
-        out.wait_for("rhex.xml changed", "reloaded", timeout=15, start=printed)
-        # Studio serves the new model and signals the page, which fetches it and rebuilds
-        # (a page whose WebAssembly client never ran cannot be told anything).
-        if drew:
-            assert browser.wait_console(RELOADING, timeout=30, start=mark), \
-                "the page was not told to reload:\n" + "\n".join(browser.console(mark)[-20:])
-            assert browser.wait_console(LOADED, timeout=90, start=mark) or why_not, \
-                "the page did not load the new model:\n" + "\n".join(browser.console(mark)[-20:])
+        mark = _edit_and_see_reload(browser, out, robot, original, drew, why_not)
         page, _ = fetch(url)  # still served after the reload
         assert b"<canvas" in page.lower()
         browser.pump(1.5)
@@ -329,14 +319,8 @@ def test_web_viewer_runs_the_3d_wall_with_the_same_keys(tmp_path):
         browser.pump(1.5)
         why_not = _cannot_draw(browser, browser.screenshot(tmp_path / "3d.png"), drew)
 
-        mark, printed = len(browser.events), len(out.lines)
-        robot.write_text(original.replace(SHELL, RED_SHELL))
-        out.wait_for("rhex.xml changed", "reloaded", timeout=15, start=printed)
+        mark = _edit_and_see_reload(browser, out, robot, original, drew, why_not)
         if drew:
-            assert browser.wait_console(RELOADING, timeout=30, start=mark), \
-                "the page was not told to reload:\n" + "\n".join(browser.console(mark)[-20:])
-            assert browser.wait_console(LOADED, timeout=90, start=mark) or why_not, \
-                "the page did not load the new model:\n" + "\n".join(browser.console(mark)[-20:])
             browser.call("Input.dispatchMouseEvent", type="mouseMoved", x=500, y=200)
             printed = len(out.lines)
             for key, code, keycode, said in (("7", "Digit7", 55, "thrust: off"),
@@ -360,6 +344,23 @@ def test_web_viewer_runs_the_3d_wall_with_the_same_keys(tmp_path):
         stop(viewer)
         shutil.rmtree(profile, ignore_errors=True)
 
+
+
+def _edit_and_see_reload(browser, out, robot, original, drew, why_not):
+    """Paint the robot's shell red in its XML, see the viewer reload it and, where the page drew
+    (its WebAssembly client ran), the page told to reload and load the new model; the browser
+    event count before the edit (for reading the console after it)."""
+    mark, printed = len(browser.events), len(out.lines)
+    robot.write_text(original.replace(SHELL, RED_SHELL))
+    out.wait_for("rhex.xml changed", "reloaded", timeout=15, start=printed)
+    # Studio serves the new model and signals the page, which fetches it and rebuilds
+    # (a page whose WebAssembly client never ran cannot be told anything).
+    if drew:
+        assert browser.wait_console(RELOADING, timeout=30, start=mark), \
+            "the page was not told to reload:\n" + "\n".join(browser.console(mark)[-20:])
+        assert browser.wait_console(LOADED, timeout=90, start=mark) or why_not, \
+            "the page did not load the new model:\n" + "\n".join(browser.console(mark)[-20:])
+    return mark
 
 def _cannot_draw(browser: Browser, shot: np.ndarray, loaded: bool) -> str:
     """Why the page shows no 3-D scene, or '' when it does."""
