@@ -20,12 +20,22 @@ neighbours is reached by a ramp (``_smooth``)."""
 SLOPE_BEFORE_M = 0.6
 SLOPE_AFTER_M = 1.2
 SLOPE_SPAN_M = 0.06
-"""... measured over at most this much x: a ramp seen from in front of it is hit bin by bin, and
-the unseen stretch behind an edge going down (its shadow) is no ramp."""
+"""The map is read from ``SLOPE_BEFORE_M`` before a feature's near edge to ``SLOPE_AFTER_M``
+past it; neighbouring seen points closer than ``SLOPE_SPAN_M`` are hit bin by bin, points further
+apart have an unseen stretch between them (a ramp's bins the rays skipped, or an edge's shadow)."""
 SLOPE_POINTS = 4
 SLOPE_JUMP_DEG = 35.0
 """A ramp never rises or falls steeper than this between two neighbouring seen points (the
 steepest the course lays is 23 deg); a face does."""
+SLOPE_FIT_M = 0.01
+"""The points read as a ramp lie within this of the line through them (a ramp is a plane and the
+rays are exact: rough ground's rounded bumps and an edge's floor do not)."""
+SLOPE_CHORD_DEG = 4.0
+"""Across an unseen stretch the ground falls (rises) no steeper than the ramp's own line and this
+(the rays that skipped it passed above a ramp: the ground there is no steeper than the line from
+its last point seen to the next); a steeper chord is an edge, and the foot (top) past it a floor."""
+
+
 LOW_PATCH_M = 5.5
 """A flat surface more than ``Walkable.step_down_m`` below the take-off level is landed on only
 if it runs at least this far, or ends in no bank (``BANK_LOOK_M``): rays cannot tell a pond's
@@ -73,15 +83,69 @@ def slope_deg(tmap: sensing.TerrainMap, det: sensing.Detection, level: float) ->
     """The angle of a ramp at the detection; None where it is not a ramp; NaN where too little
     is seen yet to tell.
 
-    The map is read from ``SLOPE_BEFORE_M`` before the near edge (a ramp leaves the level
-    gently, before it is 3 cm off) on, as far as it is seen without a gap longer than
-    ``SLOPE_SPAN_M`` (a ramp seen from in front of it is hit bin by bin; an edge's shadow, or
-    ground far ahead hit only by the high rays, is not read). A ramp has no hole, changes height
-    nowhere steeper than ``SLOPE_JUMP_DEG`` between neighbouring seen points, and shows at
-    least ``SLOPE_POINTS`` points off the level past its near edge, through which a line gives
-    the angle. A jump across a gap (an edge going down) is no ramp."""
+    The seen points from ``SLOPE_BEFORE_M`` before the near edge (a ramp leaves the level gently,
+    before it is 3 cm off) to ``SLOPE_AFTER_M`` past it are read. A ramp has no hole and changes
+    height nowhere steeper than ``SLOPE_JUMP_DEG`` between neighbouring seen points (a face
+    does). Its points are those off the level toward the feature with ground seen further on
+    beyond them (lower for a ramp down, higher up): the foot's (top's) floor has none. At least
+    ``SLOPE_POINTS`` of them past the near edge, within ``SLOPE_FIT_M`` of one line, give the
+    angle, if no unseen stretch from the level to the foot falls (rises) steeper than the line
+    and ``SLOPE_CHORD_DEG`` (the foot of a ramp seen across the stretch the rays skipped, not a
+    drop past the ramp). Fewer: an edge where the first point off the level past the near edge
+    is a floor (two points at one height, nothing beyond them: a drop seen across its shadow,
+    a step's top), else too little seen (NaN: a ramp down seen from in front of it shows a point
+    or two of it across long unseen stretches at first, 0.25/103, 0.75/107)."""
     if det.holes:
         return None
+    if det.up:
+        return _slope_up_deg(tmap, det, level)
+    i0 = tmap.bin_of(det.x0_m)
+    lo = max(i0 - int(SLOPE_BEFORE_M / sensing.BIN_M), 0)
+    hi = i0 + int(SLOPE_AFTER_M / sensing.BIN_M)
+    h = tmap.height[lo:hi]
+    idx = np.flatnonzero(~np.isnan(h))
+    if idx.size < 2:
+        return math.nan
+    z = h[idx]
+    xs = tmap.x_at_top[lo + idx]
+    xs = np.where(np.isnan(xs), tmap.x0 + (lo + idx + 0.5) * sensing.BIN_M, xs)
+    run, rise = np.diff(xs), np.diff(z)
+    steep = math.tan(math.radians(SLOPE_JUMP_DEG))
+    if np.any(np.abs(rise) > FLAT_TOLERANCE_M + steep * np.maximum(run, sensing.BIN_M)):
+        return None  # a face
+    rel = (z - level) * (1.0 if det.up else -1.0)  # toward the feature, > 0
+    further = np.empty_like(rel)  # the most the ground seen beyond each point goes on
+    further[:-1] = np.maximum.accumulate(rel[::-1])[::-1][1:]
+    further[-1] = -math.inf
+    off = rel > FLAT_TOLERANCE_M
+    on = off & (further > rel + FLAT_TOLERANCE_M)
+    past = xs >= det.x0_m - 1e-9
+    if np.count_nonzero(on & past) < SLOPE_POINTS:
+        first = np.flatnonzero(off & past)
+        if first.size and not on[first[0]]:
+            j = int(first[0])
+            if np.any(np.abs(rel[j + 1:] - rel[j]) <= FLAT_TOLERANCE_M):
+                return None  # a floor reached from the level: an edge
+        return math.nan
+    k = np.flatnonzero(on)
+    slope, icpt = np.polyfit(xs[k], z[k], 1)
+    if np.max(np.abs(z[k] - (slope * xs[k] + icpt))) > SLOPE_FIT_M:
+        return None  # not one line: rough ground, or a floor past an edge
+    # the chords from the last level point before the ramp to the first point past it
+    a = max(int(k[0]) - 1, 0)
+    b = min(int(k[-1]) + 1, len(z) - 1)
+    chord = math.tan(math.radians(math.degrees(math.atan(abs(slope))) + SLOPE_CHORD_DEG))
+    if np.any(np.abs(rise[a:b]) > FLAT_TOLERANCE_M + chord * run[a:b]):
+        return None  # an unseen stretch steeper than the ramp: an edge past it
+    return math.degrees(math.atan(abs(slope)))
+
+
+def _slope_up_deg(tmap: sensing.TerrainMap, det: sensing.Detection, level: float) -> float | None:
+    """``slope_deg`` of a rise: read as far as the map is seen without a gap longer than
+    ``SLOPE_SPAN_M`` (a ramp up faces the rays and is hit bin by bin), changing height nowhere
+    steeper than ``SLOPE_JUMP_DEG`` between neighbouring seen points, with at least
+    ``SLOPE_POINTS`` points off the level past its near edge, through which a line gives the
+    angle (None: a face; NaN: too little seen)."""
     i0 = tmap.bin_of(det.x0_m)
     lo = max(i0 - int(SLOPE_BEFORE_M / sensing.BIN_M), 0)
     h = tmap.height[lo:i0 + int(SLOPE_AFTER_M / sensing.BIN_M)]
@@ -90,12 +154,9 @@ def slope_deg(tmap: sensing.TerrainMap, det: sensing.Detection, level: float) ->
         return math.nan
     z, xs = h[idx], idx * sensing.BIN_M
     gaps = np.flatnonzero(np.diff(xs) > SLOPE_SPAN_M + 1e-9)
+    if gaps.size:  # read only up to the first gap
+        z, xs = z[:int(gaps[0]) + 1], xs[:int(gaps[0]) + 1]
     steep = math.tan(math.radians(SLOPE_JUMP_DEG))
-    if gaps.size:  # read only up to the first gap; a jump across it is an edge, not a ramp
-        g = int(gaps[0])
-        if abs(z[g + 1] - z[g]) > FLAT_TOLERANCE_M + steep * SLOPE_SPAN_M and z[g + 1] < z[g]:
-            return None
-        z, xs = z[:g + 1], xs[:g + 1]
     if np.any(np.abs(np.diff(z)) > FLAT_TOLERANCE_M + steep * np.diff(xs)):
         return None
     off = np.abs(z - level) > FLAT_TOLERANCE_M

@@ -313,7 +313,11 @@ def detect_ahead(tmap: TerrainMap, pose: tuple[float, float, float], level: floa
         prev_i = np.maximum.accumulate(np.where(seen, idx, -1))
         next_i = np.minimum.accumulate(np.where(seen, idx, len(hs))[::-1])[::-1]
         prev_h = np.where(prev_i >= 0, hs[np.clip(prev_i, 0, None)], level)
-        next_h = np.where(next_i < len(hs), hs[np.clip(next_i, None, len(hs) - 1)], level)
+        # past the last bin seen in the window: the next ground seen beyond it (a ramp's foot
+        # hit by a ray reaching past the window), the level where none is
+        past = np.flatnonzero(~np.isnan(h[stop + 1:]))
+        far = float(h[stop + 1 + int(past[0])]) if past.size else level
+        next_h = np.where(next_i < len(hs), hs[np.clip(next_i, None, len(hs) - 1)], far)
         beside = np.minimum(np.minimum(prev_h, next_h), level)
         hole &= ceiling[start:stop + 1] < beside - HOLE_M
     high = seen & (rel > DETECT_M)
