@@ -244,7 +244,7 @@ def test_hip_power_counts_driving_only_over_the_efficiency():
 
 
 def test_the_hip_meter_integrates_tau_omega_and_the_charge_pays_it():
-    """The meter at 250 Hz against the same power summed at every 1 ms step (from
+    """The meter against the same power summed at every 1 ms step (from
     qfrc_actuator and qvel, independently): within 1 %; the charge goes down by energy over
     the packs' usable energy; the walk's cost of transport is the figure reported."""
     model = load_model(SCENE_XML)

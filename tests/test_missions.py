@@ -99,6 +99,7 @@ def test_the_pond_meters_its_hips_torque_times_speed():
         sim.advance(1)
         tau, omega = sim.data.qfrc_actuator[dof], sim.data.qvel[dof]
         exact += float(np.clip(tau * omega, 0.0, None).sum()) / 0.5 * sim.dt
+    meter.settle(sim)  # it pays at the pilot's events: up to now
     assert meter.energy_j == pytest.approx(exact, rel=0.01)
     assert sim.mission.pilot.battery.used == pytest.approx(
         sim.mission.spec.battery.used_fraction + meter.energy_j / _pack_energy_j(sim.mission.design),

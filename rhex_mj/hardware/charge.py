@@ -32,8 +32,14 @@ hobby-grade servo drivers dissipate braking energy in the bridge rather than pus
 a LiPo (and a regenerating drive would need a charge controller the design does not have), so
 the draw is a bound from below that ignores the copper loss of holding a torque at standstill.
 The charge share is the energy over the packs' usable energy (``pack_energy_j``: capacity x
-voltage x the 80 % eq. 52 leaves, the same pack the fans draw on); ``HipMeter`` integrates it
-in a simulation.
+voltage x the 80 % eq. 52 leaves, the same pack the fans draw on); ``HipMeter`` pays it in a
+simulation. The integral is exact at every physics step: the force callback, which runs in
+every step anyway, sums the hips' positive shaft work (``physics.forces.ForceModel.meter_hips``:
+tau omega dt of each step on the simulated trajectory), and the meter pays the new joules over
+the efficiency at the events the loop makes already (the pilot's, the obstacle's, the 100 Hz
+log samples) without an event of its own: a 250 Hz meter of its own split MuJoCo's chunked
+stepping into 4-step chunks, and a meter aligned with the pilot's 100 Hz or 200 Hz misread the
+gait's power by 15-23 %.
 """
 
 from __future__ import annotations
@@ -46,6 +52,7 @@ import numpy as np
 from rhex_mj.errors import RhexError
 from rhex_mj.hardware.endurance import DISCHARGE_SAFETY
 from rhex_mj.hardware.parts import Design, resolve
+from rhex_mj.physics.hipwork import positive_power_w
 
 CURRENT_EXPONENT = 1.5
 """I_pack proportional to u^1.5 (module docstring)."""
@@ -146,7 +153,8 @@ def hip_power_w(torque_nm, speed_rad_s, efficiency: float = HIP_DRIVE_EFFICIENCY
     _check_efficiency(efficiency)
     torque, speed = np.broadcast_arrays(np.asarray(torque_nm, dtype=float),
                                         np.asarray(speed_rad_s, dtype=float))
-    return _driving_power(torque.ravel().tolist(), speed.ravel().tolist()) / efficiency
+    torque, speed = torque.ravel().tolist(), speed.ravel().tolist()
+    return positive_power_w(torque, speed, range(len(torque))) / efficiency
 
 
 def _check_efficiency(efficiency: float) -> None:
@@ -154,69 +162,54 @@ def _check_efficiency(efficiency: float) -> None:
         raise RhexError(f"hip drive efficiency must be in (0, 1], got {efficiency}")
 
 
-def _driving_power(torque: list[float], speed: list[float]) -> float:
-    """Sum of tau omega over the hips with tau omega > 0, in hip order, on Python floats: the
-    same additions, in the same order from 0.0, as numpy's ``clip(tau * omega, 0).sum()`` on
-    the six hips (numpy sums fewer than eight numbers one after the other), so the number is the
-    same to the bit at a tenth of the cost (the meter runs 250 times a simulated second). A NaN
-    is kept (a diverged state stays visible)."""
-    total = 0.0
-    for tau, omega in zip(torque, speed):
-        shaft = tau * omega
-        if shaft > 0.0 or shaft != shaft:
-            total += shaft
-    return total
-
-
 class HipMeter:
-    """A controller (``physics.sim``'s protocol) that pays the hips' electrical energy out of a
-    ``Charge`` at ``rate_hz``: each look takes the power of that instant (``hip_power_w``) as
-    held since the last look. It commands nothing. ``energy_j`` is the total drawn, ``peak_w``
-    the highest power seen; ``exhausted_at_s`` is set once the charge cannot pay."""
+    """Pays the hips' electrical energy out of a ``Charge``: the shaft work the force model sums
+    at every physics step (``physics.forces.ForceModel.meter_hips``), over the drive's
+    efficiency (module doc). A controller (``physics.sim``'s protocol) that commands nothing and
+    adds no event of its own: it pays at the events of ``pays_with`` (the pilot: listed before
+    it, so the pilot's own draw and its check of the charge see the hips paid), or, without
+    one, at every step the loop stops at for another reason (another controller's event, a log
+    sample). An event pays every step but the last (whose work the next step's callback adds:
+    the next event pays it); ``settle`` pays up to now, the last step included (a mission's
+    summary calls it, so the run's last chunk is paid). ``energy_j`` is the total paid;
+    ``exhausted_at_s`` is set once the charge cannot pay."""
 
-    def __init__(self, charge: Charge, rate_hz: float = 250.0,
-                 efficiency: float = HIP_DRIVE_EFFICIENCY):
-        if not rate_hz > 0:
-            raise RhexError(f"the hip meter's rate must be > 0 Hz, got {rate_hz}")
+    def __init__(self, charge: Charge, efficiency: float = HIP_DRIVE_EFFICIENCY,
+                 pays_with=None):
         _check_efficiency(efficiency)
-        self.charge, self.rate_hz, self.efficiency = charge, rate_hz, efficiency
+        self.charge, self.efficiency, self.pays_with = charge, efficiency, pays_with
         self.energy_j = 0.0
-        self.peak_w = 0.0
         self.exhausted_at_s: float | None = None
 
     def start(self, sim) -> None:
-        self._every = max(1, round(1.0 / (self.rate_hz * sim.dt)))
-        self._dt = self._every * sim.dt
-        dof = [int(i) for i in sim.index.hip_dof]
-        # the hips' dofs as a slice where they are consecutive (the robot's build): a view
-        # costs less than a gather
-        consecutive = bool(dof) and dof == list(range(dof[0], dof[-1] + 1))
-        self._dof = slice(dof[0], dof[-1] + 1) if consecutive else np.asarray(dof, dtype=int)
-        # consecutive: flat memoryviews on MuJoCo's arrays, bound once (``tolist`` on them gives
-        # the same floats as on the numpy rows, without a new array wrapper at each look)
-        d = sim.data
-        self._views = ((memoryview(d.qfrc_actuator)[self._dof], memoryview(d.qvel)[self._dof])
-                       if consecutive else None)
-        self._next = sim.step + self._every
+        self._work = sim.forces.meter_hips()
+        self._summed = sim.forces.hip_work  # its ``joules``: the callbacks' sum (cheap to read)
+        self._from_j = self._paid_j = self._work()
+        self._settled = sim.step
+        self.energy_j = 0.0
 
     def next_event(self, step: int) -> int | None:
-        return self._next
+        if step == self._settled:
+            return None
+        if self.pays_with is None:  # at any step not yet paid for: now (the loop stopped there)
+            return step
+        return self.pays_with.next_event(step)
 
     def update(self, sim, step: int) -> None:
-        self._next = step + self._every
-        if self._views is not None:
-            torque, speed = self._views
-            power = _driving_power(torque.tolist(), speed.tolist()) / self.efficiency
-        else:
-            d = sim.data
-            power = _driving_power(d.qfrc_actuator[self._dof].tolist(),
-                                   d.qvel[self._dof].tolist()) / self.efficiency
-        joules = power * self._dt
-        self.energy_j += joules
-        self.peak_w = max(self.peak_w, power)
+        self._pay(self._summed.joules, sim)
+        return None
+
+    def settle(self, sim) -> None:
+        """Pay the hips' energy up to ``sim``'s step, its last step included."""
+        self._pay(self._work(), sim)
+
+    def _pay(self, work: float, sim) -> None:
+        joules = (work - self._paid_j) / self.efficiency
+        self._paid_j = work
+        self._settled = sim.step
+        self.energy_j = (work - self._from_j) / self.efficiency
         if not self.charge.draw_energy(joules, sim.time) and self.exhausted_at_s is None:
             self.exhausted_at_s = sim.time
-        return None
 
 
 Battery = Charge

@@ -256,7 +256,6 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
     # one pack pays for the fans (the pilot's draws) and for the hips (``HipMeter``: walking)
     battery = Charge(endurance_s, used=spec.battery.used_fraction,
                      usable_energy_j=pack_energy_j(design))
-    meter = HipMeter(battery)
     plan = plan_from(spec, obstacle, air)
     gait = gait_from(spec)
     gains = gains_from(spec)
@@ -279,7 +278,8 @@ def build(spec, *, log_hz: float = 100.0, seconds: float | None = None) -> Simul
         # sweep difference) keeps its heading and line; it has Gait's interface
         walk = SteeredGait(gait.clock, line_y_m=line_y, heading=heading, ramp_s=gait.ramp_s)
     pilot = Pilot(plan, gains, air, battery, gait.clock, ramp_s=gait.ramp_s, walk=walk)
-    sim.controllers = [pilot, *([keeper] if keeper else []), meter, watch]
+    meter = HipMeter(battery, pays_with=pilot)  # before the pilot: its draw sees the hips paid
+    sim.controllers = [meter, pilot, *([keeper] if keeper else []), watch]
     pilot.start(sim)
     meter.start(sim)
     watch.start(sim)
@@ -374,7 +374,10 @@ def judge(spec, sim: Simulation, log) -> dict:
 def summary_of(ms: Mission, sim: Simulation, log) -> dict:
     """``missions.judge.summary_of`` with the hips' share of the charge beside the total:
     ``walking_energy_j``, the electrical energy the hip motors drew (``HipMeter``), which
-    ``battery_used_fraction`` includes as walking_energy_j / the packs' usable energy."""
+    ``battery_used_fraction`` includes as walking_energy_j / the packs' usable energy (the
+    meter pays the run's last chunk first)."""
+    if ms.meter is not None:
+        ms.meter.settle(sim)
     out = {}
     for key, value in judge_mod.summary_of(ms, sim, log).items():
         out[key] = value

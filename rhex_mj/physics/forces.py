@@ -28,6 +28,9 @@ Where we follow the thesis and where not:
   reaches its cap), and a yaw torque k (T_upper - T_lower) about the thrust axis, added to the
   reaction torque. With s = 0 (the default, and whenever nothing commands a split: the pond,
   the wall, the ground) the step does exactly what it did without the pair.
+
+Once ``meter_hips`` is on, the callback also sums the hips' positive shaft work at every step
+(``physics.hipwork``: what the battery pays for walking, issue 12).
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ import mujoco
 import numpy as np
 
 from rhex_mj.errors import ModelError
+from rhex_mj.physics.hipwork import HipWork, metered, positive_power_w
 from rhex_mj.physics.model import RobotIndex
 
 GRAVITY_MPS2 = 9.81
@@ -179,6 +183,15 @@ class ForceModel:
         self.resistance_n = 0.0
         self.ground_contact = False
         self.on_contact_begin: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None
+        self._init_hip_work()
+
+    def _init_hip_work(self) -> None:
+        """The hips' work, not metered until ``meter_hips`` (a subclass's ``__post_init__``
+        calls this too)."""
+        self._meter_hips = False
+        self.hip_work = HipWork()
+        self._hips = tuple(int(h) for h in self.index.hip_dof)
+        self._hip_data: mujoco.MjData | None = None
 
     @property
     def throttle(self) -> np.ndarray:
@@ -221,9 +234,38 @@ class ForceModel:
         return np.clip(self.throttle, 0.0, 1.0) * np.asarray(self._max)
 
     def bind(self, d: mujoco.MjData) -> None:
-        """Attach to the data stepped with this model: make the step function for it."""
+        """Attach to the data stepped with this model: make the step function for it (with the
+        hips' work once ``meter_hips`` is on: inline in the planar step, around any other)."""
         self._data = d
-        self._step = self._step_function(d)
+        if d is not self._hip_data:  # other data: its first call only notes the time
+            self.hip_work.last_t = math.inf
+            self._hip_data = d
+            # what ``hip_work_j`` reads (flat views: a Python float per index)
+            self._hip_views = (memoryview(d.qfrc_actuator), memoryview(d.qvel),
+                               float(self.model.opt.timestep))
+        step = self._step_function(d)
+        if self._meter_hips and not getattr(step, "meters_hips", False):
+            step = metered(step, self.model, d, self.hip_work, self._hips)
+        self._step = step
+
+    def meter_hips(self) -> Callable[[], float]:
+        """Sum the hips' positive shaft work at every step from now on (``physics.hipwork``);
+        returns ``hip_work_j``. A step function already made is made again."""
+        if not self._meter_hips:
+            self._meter_hips = True
+            if self._data is not None:
+                self.bind(self._data)  # the same data: the time of its last call is kept
+        return self.hip_work_j
+
+    def hip_work_j(self) -> float:
+        """The hips' positive shaft work over every step so far, J: the callbacks' sum and the
+        last step's term (whose callback is the next step's), by the same operations in the
+        same order as that callback will make them."""
+        hw, d = self.hip_work, self._hip_data
+        if d is None or not d.time > hw.last_t:
+            return hw.joules
+        tau, speed, dt = self._hip_views
+        return hw.joules + positive_power_w(tau, speed, self._hips) * dt
 
     def passive_callback(self) -> Callable[[mujoco.MjModel, mujoco.MjData], None]:
         """What ``installed`` hands MuJoCo: the step function made for the data this model was
@@ -282,11 +324,28 @@ class ForceModel:
         lone = len(central) == 1 and not general
         _, lone_x, lone_y, lone_z, lone_reaction, lone_pair = (central[0] if lone
                                                                else (0, 0, 0, 0, 0.0, 0.0))
+        # the hips' work (``physics.hipwork``), written out for the robot's six hips: the sum
+        # of ``positive_power_w`` in its order (adding 0.0 for a braking hip changes no bit)
+        metering = self._meter_hips and len(self._hips) == 6
+        h0, h1, h2, h3, h4, h5 = self._hips if metering else (0,) * 6
+        hw, tau, dt = self.hip_work, memoryview(data.qfrc_actuator), float(model.opt.timestep)
 
         def step(m: mujoco.MjModel, d: mujoco.MjData) -> None:
             if d is not data or m is not model:
                 fm._elsewhere(m, d)
                 return
+            if metering:
+                t = d.time
+                if t > hw.last_t:
+                    w = 0.0
+                    w += 0.0 if (p := tau[h0] * qvel[h0]) <= 0.0 else p
+                    w += 0.0 if (p := tau[h1] * qvel[h1]) <= 0.0 else p
+                    w += 0.0 if (p := tau[h2] * qvel[h2]) <= 0.0 else p
+                    w += 0.0 if (p := tau[h3] * qvel[h3]) <= 0.0 else p
+                    w += 0.0 if (p := tau[h4] * qvel[h4]) <= 0.0 else p
+                    w += 0.0 if (p := tau[h5] * qvel[h5]) <= 0.0 else p
+                    hw.joules += w * dt
+                hw.last_t = t
             vz = qvel[dz]
             drag = -k_drag * vz * abs(vz)
             qfrc[dz] += drag
@@ -358,6 +417,7 @@ class ForceModel:
                 apply_ft(m, d, force, torque, site_xpos[sid], body, qfrc_array)
             fm.thrust_n = total
 
+        step.meters_hips = metering
         return step
 
 

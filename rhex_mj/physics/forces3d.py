@@ -125,6 +125,7 @@ class ForceModel3D(ForceModel):
         self.wind_mps = (0.0, 0.0)
         self.ground_contact = False
         self.on_contact_begin = None
+        self._init_hip_work()
 
     # The vane and split inputs: arrays written in place by ``Simulation3D.apply``; a new array
     # assigned to one is seen by the step function at its next call (one tuple of views, read

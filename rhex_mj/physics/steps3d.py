@@ -6,7 +6,8 @@ torso; the 3D designs carry one duct whose site is the torso's own frame, and fo
 makes a function with fewer operations per step and the same numbers to the bit
 (tests/test_model3d.py compares the two over random states). It reads the force model's inputs
 and coefficients (its private fields: this module is its other half) and writes its read-backs,
-as the general one does.
+as the general one does; once the hips are metered it sums their work inline, as the planar
+step does (``physics.hipwork``), where the general step is wrapped.
 """
 
 from __future__ import annotations
@@ -67,11 +68,28 @@ def central_step(fm, data: mujoco.MjData) -> Callable[[mujoco.MjModel, mujoco.Mj
     contact_begin = fm._contact_begin
     r_quad, r_lin = RESISTANCE_QUADRATIC_NS2PM2, RESISTANCE_LINEAR_NSPM  # as aero's
     hypot = math.hypot
+    # the hips' work once metered (``physics.hipwork``), as the planar step sums it inline
+    metering = fm._meter_hips and len(fm._hips) == 6
+    h0, h1, h2, h3, h4, h5 = fm._hips if metering else (0,) * 6
+    hw, tau, qvel = fm.hip_work, memoryview(data.qfrc_actuator), memoryview(data.qvel)
+    dt = float(model.opt.timestep)
 
     def step(m: mujoco.MjModel, d: mujoco.MjData) -> None:
         if d is not data or m is not model or fm.wind is not wind:
             fm._elsewhere(m, d)
             return
+        if metering:
+            t = d.time
+            if t > hw.last_t:
+                w = 0.0
+                w += 0.0 if (p := tau[h0] * qvel[h0]) <= 0.0 else p
+                w += 0.0 if (p := tau[h1] * qvel[h1]) <= 0.0 else p
+                w += 0.0 if (p := tau[h2] * qvel[h2]) <= 0.0 else p
+                w += 0.0 if (p := tau[h3] * qvel[h3]) <= 0.0 else p
+                w += 0.0 if (p := tau[h4] * qvel[h4]) <= 0.0 else p
+                w += 0.0 if (p := tau[h5] * qvel[h5]) <= 0.0 else p
+                hw.joules += w * dt
+            hw.last_t = t
         vx, vy, vz = velocity.tolist()
         # row-major: body x = (xx, xy, xz), y = (yx, yy, yz), z = (zx, zy, zz)
         xx, yx, zx, xy, yy, zy, xz, yz, zz = rotation.tolist()
@@ -166,4 +184,5 @@ def central_step(fm, data: mujoco.MjData) -> Callable[[mujoco.MjModel, mujoco.Mj
         else:
             put3(qfrc_bytes, at, q0 + fx, q1 + fy, q2 + fz)
 
+    step.meters_hips = metering
     return step

@@ -450,6 +450,7 @@ def run(spec, *, seconds: float | None = None, progress: bool = False, on_sample
 def summary_of(ms: CourseMission, sim: Simulation, log) -> dict:
     """The course's verdict and figures: success is the finish line reached upright, dry and
     unstuck, every obstacle crossed; otherwise the first failure, naming its obstacle."""
+    ms.meter.settle(sim)  # the hips' last chunk paid too (hardware.charge.HipMeter)
     watch = ms.watch
     failure = watch.failure
     x_end = float(log["x"][-1])
