@@ -369,10 +369,11 @@ def test_auto_walks_within_the_margin_of_each_limit_and_flies_beyond():
     def det(height, width=None, complete=True, holes=0):
         return sensing.Detection(1.0, 2.0, height, complete, width, holes)
 
-    assert planner.walkable(det(0.95 * m * w.step_up_m), flat, 0.0, w) is True
-    assert planner.walkable(det(1.05 * m * w.step_up_m), flat, 0.0, w) is False
-    assert planner.walkable(det(-0.95 * m * w.step_down_m), flat, 0.0, w) is True
-    assert planner.walkable(det(-1.05 * m * w.step_down_m), flat, 0.0, w) is False
+    e = planner.EDGE_MARGIN  # steps: walked closer to their limits (its doc)
+    assert planner.walkable(det(0.95 * e * w.step_up_m), flat, 0.0, w) is True
+    assert planner.walkable(det(1.05 * e * w.step_up_m), flat, 0.0, w) is False
+    assert planner.walkable(det(-0.95 * e * w.step_down_m), flat, 0.0, w) is True
+    assert planner.walkable(det(-1.05 * e * w.step_down_m), flat, 0.0, w) is False
     assert planner.walkable(det(-0.02, 0.95 * m * w.gap_m, False, 3), flat, 0.0, w) is True
     assert planner.walkable(det(-0.02, 1.05 * m * w.gap_m, False, 3), flat, 0.0, w) is False
     assert planner.walkable(det(0.05, None, complete=False), flat, 0.0, w) is None  # wait

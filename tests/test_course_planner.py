@@ -167,6 +167,20 @@ def test_a_walk_is_priced_by_its_chance_of_failing():
     assert planner.walk_or_fly((1.5, False), 0.05) is False  # a bound already beyond
 
 
+def test_a_bound_within_the_legs_limits_is_waited_on_not_flown():
+    """A face whose top is not seen yet, its bound past WALK_MARGIN but within the legs' limit
+    (a 4.8 cm step read "0.06 m+" 0.7 m ahead, 140/0.5), is waited on from the ground (and
+    walked once BOUND_WAIT_M close if still a bound), not flown; in the air (a fly-on) it still
+    flies. A bound past the limit flies at once."""
+    share = planner.REFERENCE_FLIGHT_SHARE
+    close = (0.06 / terrain.WALKABLE.step_up_m, False)
+    assert planner.walk_risk(close[0]) > share  # the walk priced above the flight
+    assert planner.walk_or_fly(close, share) is None
+    assert planner.walk_or_fly(close, share, patient=False) is False
+    assert planner.walk_or_fly((1.05, False), share) is False
+    assert planner.BOUND_WAIT_M < planner.COMMIT_M
+
+
 def test_a_dip_whose_bottom_is_seen_is_walked_down_and_out_when_shallow():
     """A hole's far side seen and its bottom too: the legs either span it (its width against
     the gap limit) or walk down into it and climb out (its depth against the step limits),
@@ -179,12 +193,12 @@ def test_a_dip_whose_bottom_is_seen_is_walked_down_and_out_when_shallow():
         return sensing.Detection(1.0, 2.0, -depth, bottom_seen, width)
 
     # a trough between rough bumps: 3.5 cm deep, 0.26 m wide (seed 142 at difficulty 0.5)
-    ratio, final = planner.limit_ratio(hole(0.035, 0.26, True), None, 0.0, w)
+    ratio, final, _ = planner.limit_ratio(hole(0.035, 0.26, True), None, 0.0, w)
     assert final and ratio == pytest.approx(0.035 / min(w.step_up_m, w.step_down_m))
     assert planner.walk_or_fly((ratio, final), planner.REFERENCE_FLIGHT_SHARE) is True
     # the same width with its bottom unseen, or seen deep: a gap, flown
     for depth, seen in ((0.035, False), (1.0, True)):
-        ratio, _ = planner.limit_ratio(hole(depth, 0.26, seen), None, 0.0, w)
+        ratio = planner.limit_ratio(hole(depth, 0.26, seen), None, 0.0, w)[0]
         assert ratio == pytest.approx(0.26 / w.gap_m)
     # a narrow deep gap is still spanned by its width, not refused by its depth
     assert planner.limit_ratio(hole(1.0, 0.06, True), None, 0.0, w)[0] == pytest.approx(
@@ -202,6 +216,19 @@ def test_auto_flies_on_over_a_close_pond_and_lands_between_far_ones(monkeypatch)
     assert far["success"], far["failure_reason"]
     assert far["flights"] == 2 and not any(": fly on" in d for d in far["decisions"])
     assert all("% charge)" in d for d in far["decisions"] if ": fly (" in d)
+
+
+def test_a_wall_past_a_ramp_is_not_walked_as_that_ramp(monkeypatch):
+    """A ramp up 0.27 m walked, 2.5 m of flat, a 0.47 m wall: the wall's face, first seen a
+    few centimetres high at the ramp's far level, is no longer taken for the ramp seen from on
+    it once the body is RAMP_RUN_M past the ramp's near edge (before: walked, and fell, as on
+    seed 101 at difficulty 0.25); it is flown."""
+    course = terrain.custom([("slope", {"height": 0.27, "width": 2.2}),
+                             ("wall", {"height": 0.47, "width": 0.3})], run_m=2.5)
+    summary, _, _ = run_on(monkeypatch, course, **{"pilot.planner": "auto"})
+    assert summary["success"], summary["failure_reason"]
+    assert summary["flights"] == 1
+    assert any(": slope" in d and ": walk (" in d for d in summary["decisions"])  # the ramp
 
 
 def test_auto_stops_before_a_flight_the_charge_cannot_pay_and_says_why(monkeypatch):

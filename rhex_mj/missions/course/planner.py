@@ -9,13 +9,10 @@ course's charge model (``cost.ChargeModel``, the oracle's too):
 
 - ``fly``: every obstacle it detects is flown;
 - ``auto``: walk, fly or stop by expected charge, risk and reserve. A walk's price is its
-  expected cost of failure: the chance that a feature ``ratio`` of its measured walkable limit
-  (``terrain.WALKABLE``: a step, a gap, a bump, a slope) fails, a logistic in the ratio
-  (``failure_chance``), times ``FAILURE_COST`` (a failed walk ends the mission: the whole
-  charge); a flight's is its estimated charge. It walks when the walk's risk is below the
-  flight's charge: at a short flight's 5.5 % that is within about ``WALK_MARGIN`` of a limit, a
-  dearer flight walks a little closer to it. While a size is only a bound (a face whose top is
-  not seen yet) it waits, and decides on the bound once the obstacle is ``COMMIT_M`` away. An
+  expected cost of failure, a flight's its estimated charge (``walkrisk``: it walks when the
+  walk's risk is below the flight's charge). While a size is only a bound (a face whose top is
+  not seen yet) it waits, and decides on the bound once the obstacle is ``COMMIT_M`` away
+  (``BOUND_WAIT_M`` for a face up within the legs' limits). An
   obstacle first judged within ``LATE_TAKEOFF_M`` leaves no room to halt before it: its flight
   carries ``LATE_TAKEOFF_RISK`` too, so what is within the legs' limits is walked. A ramp
   being walked stays that ramp when, seen from on it, its profile no longer reads as one. A
@@ -34,11 +31,9 @@ enough to land on. The plan is re-made at every scan as the map grows (the climb
 see over a wall and down a cliff): ``Pilot.plan`` is read by the pilot at each of its events.
 The ground the pilot lands on (``FlightPlan.surface``) is the map's (``MapSurface``).
 
-- Until the landing patch is seen the pilot heads for the likely one (flat where seen, unseen
-  bins between) and is kept ``PROVISIONAL_LEAD_M`` short of reaching its target, so it closes
-  in slowly and never descends onto ground not yet seen; it lands ``LAND_INTO_PATCH_M`` into
-  a patch whose start lies past the obstacle's far edge plus ``land_beyond_edge_m`` (a wall's
-  shadow), not that again past it.
+- Where it lands is ``landing.landing_point``'s: until the landing patch is seen the pilot
+  heads for the likely one, closing in slowly, and lower ground past a cliff is told from
+  water by the course's legend (``landing``'s doc).
 - ``auto`` flies on (``_fly_on``): with the landing patch seen, if the next obstacle beyond it
   is one to fly and one flight over both is estimated cheaper than landing, walking up to it
   and taking off again, the flight goes on over it (said: "fly on (one flight about 11 %,
@@ -66,11 +61,16 @@ from rhex_mj.control.pilot import FlightPlan, Phase, Pilot
 from rhex_mj.hardware.charge import Charge
 from rhex_mj.missions.course import sensing
 from rhex_mj.missions.course.cost import ChargeModel
+from rhex_mj.missions.course.landing import landing_point
 from rhex_mj.missions.course.mapread import (FLAT_TOLERANCE_M, LOW_PATCH_M,  # noqa: F401
                                              UNSEEN_IN_PATCH_M, MapSurface, describe,
                                              landing_patch, last_seen_x, shadow_drop,
                                              slope_deg)
 from rhex_mj.missions.course.terrain import Walkable
+from rhex_mj.missions.course.walkrisk import (EDGE_MARGIN, FAILURE_COST,  # noqa: F401
+                                              REFERENCE_FLIGHT_SHARE, RISK_WIDTH, WALK_MARGIN,
+                                              failure_chance, limit_ratio, walk_or_fly,
+                                              walk_risk, walkable)
 
 DECIDE_M = 1.2
 """Obstacles are looked at once their near edge is this close to the body centre."""
@@ -79,105 +79,35 @@ COMMIT_M = 0.75
 COMMIT_RAMP_M = 0.35
 """Something that may be a ramp (``slope_deg`` NaN: too little seen) is waited for until this
 close; a ramp's near edge (3 cm up or down) is half a metre into it, so the robot is on it."""
-LANDING_ROOM_M = 0.5
-"""A landing patch runs at least this far past the landing point."""
-AHEAD_OF_SEEN_M = 1.0
-"""Until a landing patch is seen, the landing point is kept this far past the last ground seen,
-so the pilot cruises on (its rays mapping ahead) instead of sinking into the unknown."""
-WALK_MARGIN = 0.85
-"""``auto`` walks a size only within about this share of its measured limit (at the reference
-flight's charge): the limits were measured walking straight at a feature from flat ground, and
-on a course the robot arrives pitched and yawed by what came before."""
-FAILURE_COST = 1.0
-"""A failed walk (a fall, a leg pair in a gap) ends the mission: it costs the whole charge."""
-REFERENCE_FLIGHT_SHARE = 0.055
-"""The charge of a short flight over one obstacle (``cost.ChargeModel``: about 5 s aloft at
-hover, 5-6 %): the walk's risk is priced against it where no estimate is given."""
-RISK_WIDTH = (WALK_MARGIN - 1.0) / math.log(REFERENCE_FLIGHT_SHARE / FAILURE_COST
-                                              / (1.0 - REFERENCE_FLIGHT_SHARE / FAILURE_COST))
-"""The failure chance's logistic width in the size/limit ratio (``failure_chance``): 0.053, so
-the chance is 5.5 % at 0.85 of a limit, 0.7 % at 0.75, 12 % at 0.9 and 50 % at the limit."""
 LATE_TAKEOFF_M = 0.5
 LATE_TAKEOFF_RISK = 0.3
 """An obstacle first judged closer than this to the body centre leaves no room to halt before
 its edge (the walk carries the robot on 0.3-0.4 m while it stops: seed 6 at difficulty 0.6 stood
 up with its front legs in a 9 cm gap and fell): a flight from there is priced with this chance
 of failing too, so a feature within the legs' limits is walked rather than taken off from."""
+BOUND_WAIT_M = LATE_TAKEOFF_M
+"""A face up whose top is not seen yet, its height (a bound) within the legs' limits, is
+waited on until this close, not flown at ``COMMIT_M`` (nor at once where the bound is past
+``WALK_MARGIN``): a low step's face is first seen 0.6-0.7 m ahead and its top a scan or few
+later (seed 114 at difficulty 0.25: a 3.6 cm step seen as "0.04 m+" 0.65 m ahead and flown,
+final 0.55 m ahead; 140/0.5: a 4.8 cm step read "0.06 m+" 0.7 m ahead and flown). A bound
+still within the limits there is walked (``LATE_TAKEOFF_RISK``); one that grows past them flies
+from where the robot stands. Not a drop whose foot is not seen (a bound on its depth): a
+shallow step's foot is seen from afar, so an unseen one at ``COMMIT_M`` is flown as before
+(waited on, a ravine's edge read "drop 0.10 m+" was walked up to and flown late, 0.4 m
+before it, on seeds 100 and 112 at difficulty 0.25)."""
+RAMP_RUN_M = 3.2
+"""... while the body is within this of the ramp's near edge: the course's ramps run 1.5-3 m.
+Kept longer, a wall read as a bound "step up 0.47 m+" 3.6 m past a ramp up 0.27 m whose far
+level it happened to match was walked as that ramp (seed 101 at difficulty 0.25: the robot
+fell at the wall; 151/0.75 the same at a 0.39 m wall 3.9 m past a ramp)."""
 RAMP_SAME_M = 0.03
 """A drop (or rise) ahead whose foot (top) is within this of the foot (top) of the ramp being
 walked is that ramp, seen from on it (where its profile no longer reads as a ramp, or too
 little of it: the foot's corner in the window)."""
-PROVISIONAL_LEAD_M = 0.4
-"""Until its landing patch is seen, a flight's landing point is kept at least this far ahead of
-the body (more than the pilot's ``hover_tolerance_m``), so the pilot closes on it slowly and
-never descends onto ground not yet seen (module doc)."""
-LAND_INTO_PATCH_M = 0.4
-"""A landing patch that starts past the obstacle's far edge plus ``land_beyond_edge_m`` (the
-unseen shadow behind a wall) is landed on this far into it."""
 STEADY_SCANS = 3
 """A verdict to fly must come out the same this many scans in a row (60 ms): a scan taken as
 the body pitches can show an edge's shadow as a hole for one scan."""
-
-
-def limit_ratio(det: sensing.Detection, tmap: sensing.TerrainMap, level: float,
-                limits: Walkable) -> tuple[float, bool] | None:
-    """The sensed size over the measured limit it must be walked within (``terrain.WALKABLE``,
-    unmargined), and whether that figure is final (False: only a lower bound, a face whose top
-    or a hole whose bottom is not seen yet); None: not sized enough yet to say which limit.
-    ``tmap`` None: the detection as an edge (a step, a bump, a gap), never a ramp."""
-    angle = slope_deg(tmap, det, level) if tmap is not None else None
-    if angle is not None and math.isnan(angle):  # maybe a ramp: too little seen to tell
-        as_edge = limit_ratio(det, None, level, limits)
-        # a ramp whose whole rise (or fall) is a step the legs take is no harder than that step
-        return as_edge if as_edge[1] and as_edge[0] <= 1.0 else None
-    if angle is not None:
-        return angle / (limits.slope_up_deg if det.up else limits.slope_down_deg), True
-    if det.up:
-        back_down = det.width_m is not None
-        bump = det.height_complete and back_down and det.width_m < 0.4
-        return det.height_m / (limits.bump_m if bump else limits.step_up_m), det.height_complete
-    if det.width_m is not None:  # a hole or dip, its far side seen: spanned (or not) by width
-        span, depth = det.width_m / limits.gap_m, -det.height_m
-        # its bottom seen: or walked down into and out of (a rough patch's 3-4 cm trough, flown
-        # as a 0.25 m gap: 0.5/141, 142 took off pitched on the bumps and fell)
-        return (min(span, max(depth / limits.step_down_m, depth / limits.step_up_m))
-                if det.height_complete else span), True
-    return -det.height_m / limits.step_down_m, det.height_complete
-
-
-def failure_chance(ratio: float) -> float:
-    """The chance that walking a feature ``ratio`` of its measured limit fails on a course: a
-    logistic in the ratio, 1/2 at the limit, its width ``RISK_WIDTH`` set so that the
-    reference flight's charge buys the walk exactly at ``WALK_MARGIN`` (module doc)."""
-    z = (ratio - 1.0) / RISK_WIDTH
-    return 1.0 / (1.0 + math.exp(-z)) if z > -700 else 0.0
-
-
-def walk_risk(ratio: float) -> float:
-    """The expected charge a walk's failure costs: its chance times ``FAILURE_COST``."""
-    return failure_chance(ratio) * FAILURE_COST
-
-
-def walk_or_fly(sized: tuple[float, bool] | None, fly_share: float) -> bool | None:
-    """True (walk), False (fly), None (wait): walk when the walk's expected cost of failure is
-    below the flight's charge; a bound that already prices the walk above it flies; a bound
-    below it waits."""
-    if sized is None:
-        return None
-    ratio, final = sized
-    cheaper = walk_risk(ratio) < fly_share
-    if final:
-        return cheaper
-    return False if not cheaper else None
-
-
-def walkable(det: sensing.Detection, tmap: sensing.TerrainMap, level: float,
-             limits: Walkable, fly_share: float | None = None) -> bool | None:
-    """``auto``'s rule: True (walk), False (fly), None (not sized enough yet). With the
-    reference flight's charge (``fly_share`` None: ``REFERENCE_FLIGHT_SHARE``) sizes are held to
-    ``WALK_MARGIN`` of ``limits``; a dearer flight walks a little closer to them."""
-    return walk_or_fly(limit_ratio(det, tmap, level, limits),
-                       REFERENCE_FLIGHT_SHARE if fly_share is None else fly_share)
 
 
 @dataclass
@@ -245,7 +175,7 @@ class SensingPlanner(PilotChain):
         self._next_scan = 0
         self._fly_scans = 0  # scans in a row whose verdict was to fly
         self._stopped = False
-        self._ramp: tuple[float, float, bool] | None = None  # the ramp walked: far level, ratio, up
+        self._ramp: tuple | None = None  # the ramp walked: far level, ratio, up, margin, near x
 
     # -- what the watch reads ---------------------------------------------------------------
     @property
@@ -345,19 +275,24 @@ class SensingPlanner(PilotChain):
             sized = limit_ratio(det, None if shadow else self.tmap, level, self.limits)
             angle = None if shadow else slope_deg(self.tmap, det, level)
             ramp = self._ramp
+            if ramp is not None and pose[0] > ramp[4] + RAMP_RUN_M:
+                self._ramp = ramp = None  # left behind: what is ahead is not that ramp
             unread = angle is None or math.isnan(angle)  # not (or no longer) read as a ramp
             if (unread and ramp is not None and det.up == ramp[2] and not det.holes
                     and det.width_m is None and abs(level + det.height_m - ramp[0]) < RAMP_SAME_M):
-                sized = (ramp[1], True)  # the ramp it walks down (or up), seen from on it
+                sized = (ramp[1], True, ramp[3])  # the ramp it walks down (or up), seen from on it
             late = det.distance_m < LATE_TAKEOFF_M  # no room left to halt before its edge
             verdict = walk_or_fly(sized, fly_share + (LATE_TAKEOFF_RISK * FAILURE_COST
-                                                      if late else 0.0))
+                                                      if late else 0.0), patient=det.up)
             if verdict and angle is not None and not math.isnan(angle):
-                self._ramp = (level + det.height_m, sized[0], det.up)
+                start = ramp[4] if ramp is not None and ramp[2] == det.up else det.x0_m
+                self._ramp = (level + det.height_m, sized[0], det.up, sized[2], start)
             if verdict is None:  # not sized yet: wait, or fly on what is known by COMMIT_M
                 angle = None if shadow else slope_deg(self.tmap, det, level)
                 maybe_ramp = angle is not None and math.isnan(angle)
-                if det.distance_m > (COMMIT_RAMP_M if maybe_ramp else COMMIT_M):
+                within = det.up and limit_ratio(det, None, level, self.limits)[0] <= 1.0
+                if det.distance_m > (COMMIT_RAMP_M if maybe_ramp else
+                                     BOUND_WAIT_M if within else COMMIT_M):
                     return
                 # decided on what is known: fly, unless it is too late to halt and what is
                 # known so far (a bound) is within the legs' limits; a maybe-ramp as its edge
@@ -367,7 +302,7 @@ class SensingPlanner(PilotChain):
         said = describe(det, level, self.tmap)
         if verdict:
             self._fly_scans = 0
-            risk = walk_risk(sized[0]) if sized is not None else 0.0
+            risk = walk_risk(*sized[::2]) if sized is not None else 0.0
             late = det.distance_m < LATE_TAKEOFF_M
             self._say(view, said, "walk", det.x0_m,
                       f"risk about {100 * risk:.1f} % charge, a flight about"
@@ -395,27 +330,9 @@ class SensingPlanner(PilotChain):
             return
         self._say(view, said, "fly", det.x0_m, f"about {100 * fly_share:.0f} % charge")
 
-    def _landing(self, flight: dict) -> tuple[float, float | None]:
-        """Where to land (x), and the ground there (None: no landing patch seen yet: the x is
-        only where to head for)."""
-        p = self.keys
-        beyond = flight["beyond"]
-        patch = landing_patch(self.tmap, beyond, p.land_beyond_edge_m + LANDING_ROOM_M,
-                              flight["ref"], self.limits.step_down_m, flight["smooth_from"])
-        if patch is not None:
-            start, z = patch
-            return max(start + LAND_INTO_PATCH_M,
-                       min(start + p.land_beyond_edge_m, flight["edge"] + p.land_beyond_edge_m)), z
-        likely = landing_patch(self.tmap, beyond, p.land_beyond_edge_m + LANDING_ROOM_M,
-                               flight["ref"], self.limits.step_down_m, flight["smooth_from"],
-                               unseen_ok=True)
-        head = (likely[0] + p.land_beyond_edge_m if likely is not None
-                else max(beyond, last_seen_x(self.tmap)) + AHEAD_OF_SEEN_M)
-        return max(head, flight["x"] + PROVISIONAL_LEAD_M), None
-
     def _plan(self, flight: dict) -> FlightPlan:
         p = self.keys
-        landing, landing_z = self._landing(flight)
+        landing, landing_z = landing_point(self.tmap, flight, p, self.limits.step_down_m)
         flight["landing_seen"] = landing_z is not None
         flight["landing"], flight["landing_z"] = landing, landing_z
         lo, hi = self.tmap.bin_of(flight["takeoff_x"]), self.tmap.bin_of(landing + 0.3)
@@ -461,7 +378,7 @@ class SensingPlanner(PilotChain):
         sized = limit_ratio(det, self.tmap, z, self.limits)
         takeoff2 = max(landing, det.x0_m - p.takeoff_before_edge_m)
         second = self._estimate_det(det, z, takeoff2)
-        if walk_or_fly(sized, second) is not False:
+        if walk_or_fly(sized, second, patient=False) is not False:
             return False  # walkable, or not sized yet: land, and decide on the ground
         top = max(flight["top"], z + max(det.height_m, 0.0))
         far = det.x0_m + (det.width_m or 0.0) + p.land_beyond_edge_m
