@@ -63,10 +63,33 @@ def test_a_pond_past_a_short_drop_is_judged_from_the_ground_before_it():
     assert z == -0.2 and start == pytest.approx(6.0, abs=0.021)
 
 
+def test_past_a_drop_the_pilot_lands_where_the_oracle_would_behind_a_wall_into_the_patch():
+    """Past a cliff down 0.5 m the patch is seen from 2.7 m on (its shadow from the edge at 2.0
+    unseen): the landing is land_beyond_edge_m (0.8 m) past the edge, as the oracle's; behind a
+    wall (its top 2.0-2.3 m, its shadow to 3.0 m) it stays LAND_INTO_PATCH_M into the patch."""
+    keys = type("Keys", (), {"land_beyond_edge_m": 0.8})
+
+    def flight(edge):
+        return {"beyond": edge + 0.05, "edge": edge, "ref": 0.0, "smooth_from": edge,
+                "x": edge - 0.5}
+    cliff = seen_map(lambda x: 0.0 if x < 2.0 else (None if x < 2.7 else -0.5))
+    x, z = landing.landing_point(cliff, flight(2.0), keys, STEP_DOWN)
+    assert z == -0.5 and x == pytest.approx(2.8, abs=0.021)
+    wall = seen_map(lambda x: 0.0 if x < 2.0 else (0.5 if x < 2.3 else (None if x < 3.0 else 0.0)))
+    x, z = landing.landing_point(wall, flight(2.3), keys, STEP_DOWN)
+    assert z == 0.0 and x == pytest.approx(3.0 + landing.LAND_INTO_PATCH_M, abs=0.021)
+    # a hole seen in the shadow below the patch: no shadow, into the patch as before
+    holed = seen_map(lambda x: 0.0 if x < 2.0 else (-1.0 if 2.3 <= x < 2.32 else
+                                                    (None if x < 2.7 else -0.5)))
+    x, _ = landing.landing_point(holed, flight(2.0), keys, STEP_DOWN)
+    assert x == pytest.approx(2.7 + landing.LAND_INTO_PATCH_M, abs=0.021)
+
+
 def test_a_flight_over_a_cliff_down_costs_about_the_oracles(monkeypatch):
-    """A cliff down 0.5 m: ``auto`` (its landing found by its own rays) spends within 20 % of
-    the oracle's charge (told the course); before the legend it cruised on over the lower ground
-    until 5.5 m of it was seen, came back, and spent 1.7 times the oracle's."""
+    """A cliff down 0.5 m: ``auto`` (its landing found by its own rays) spends no more than 5 %
+    over the oracle's charge (told the course); before the legend it cruised on over the lower
+    ground until 5.5 m of it was seen, came back, and spent 1.7 times the oracle's (1.18 times
+    with the legend, landing into the patch past the drop's shadow)."""
     course = terrain.custom([("cliff", {"height": -0.5, "width": 0.0})], run_m=6.0)
     monkeypatch.setattr(course_mission, "course_of", lambda spec: course)
     spent = {}
@@ -77,4 +100,4 @@ def test_a_flight_over_a_cliff_down_costs_about_the_oracles(monkeypatch):
         assert summary["success"], summary["failure_reason"]
         assert summary["flights"] == 1
         spent[name] = summary["energy_j"]
-    assert spent["auto"] < 1.2 * spent["oracle"]
+    assert spent["auto"] < 1.05 * spent["oracle"]

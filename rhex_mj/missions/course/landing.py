@@ -22,6 +22,13 @@ flights with ``landing_point``; split out of it to keep the deciding and the lan
   nor the ground flown from, stands either of those above (within ``LEGEND_TOLERANCE_M``) is
   neither: it is landed on as soon as it is seen long enough (``patch_to_land``). With it
   102/0.25 costs 24.4 kJ.
+- The patch past a drop is first seen beyond the drop's shadow (the lower ground under the
+  edge, that no ray reaches until the body is over it): landed on ``LAND_INTO_PATCH_M`` into
+  it (as behind a wall) the pilot headed 0.3 m past the oracle's landing point, then back as
+  the shadow was seen (a cliff down 0.5 m, ``terrain.custom``: 3.6 s of cruise against the
+  oracle's 2.6 s, 22.5 kJ against 19.1 kJ). The course lays flat ground past every feature
+  (``SHADOW_FLAT_M``): past a drop it lands ``land_beyond_edge_m`` past the edge, as the
+  oracle does, or at the patch's start if that is further (``drop_shadow``): 17.5 kJ.
 """
 
 from __future__ import annotations
@@ -31,7 +38,7 @@ import math
 import numpy as np
 
 from rhex_mj.missions.course import sensing
-from rhex_mj.missions.course.mapread import landing_patch, last_seen_x
+from rhex_mj.missions.course.mapread import FLAT_TOLERANCE_M, landing_patch, last_seen_x
 from rhex_mj.missions.course.terrain import FLOOR_DEPTH_M, WATER_BELOW_M
 
 LANDING_ROOM_M = 0.5
@@ -46,6 +53,12 @@ never descends onto ground not yet seen (module doc)."""
 LAND_INTO_PATCH_M = 0.4
 """A landing patch that starts past the obstacle's far edge plus ``land_beyond_edge_m`` (the
 unseen shadow behind a wall) is landed on this far into it."""
+SHADOW_FLAT_M = 1.6
+"""The course lays at least this much flat after every feature (``terrain.MIN_RUN_M`` times
+0.8): the unseen shadow below a drop's edge, up to this long, is the lower ground's own."""
+DROP_SHADOW_M = 0.15
+"""A landing patch this far below the ground flown from and the last ground seen before its
+shadow (the legs' step down) lies past a drop (``drop_shadow``)."""
 BANK_BACK_M = 2.5
 """The ground seen this far before a low flat stretch is what a pond or a ravine would be cut
 into: the course lays at least 1.6 m of flat before each feature, and a pond's water starts
@@ -82,6 +95,24 @@ def patch_to_land(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, ref:
     return first if legend_rules_out_water(tmap, first[0], first[1], ref) else patch
 
 
+def drop_shadow(tmap: sensing.TerrainMap, edge_x: float, start_x: float, z: float,
+                ref: float) -> bool:
+    """The unseen stretch between a drop's edge (``edge_x``) and a landing patch at ``z``
+    starting at ``start_x`` is the drop's shadow, the patch's own ground: the patch lies
+    ``DROP_SHADOW_M`` below the ground flown from (``ref``) and the last ground seen before the
+    edge, nothing seen between lies below it (a face's hits lie above), and the stretch is
+    shorter than ``SHADOW_FLAT_M``."""
+    lo, hi = tmap.bin_of(edge_x), tmap.bin_of(start_x)
+    if hi - lo < 1 or lo < 1 or start_x - edge_x > SHADOW_FLAT_M or z > ref - DROP_SHADOW_M:
+        return False
+    between = tmap.height[lo + 1:hi]
+    back = tmap.height[max(lo - 5, 0):lo + 1]
+    seen_back = back[np.isfinite(back)]
+    if seen_back.size == 0 or np.any(between[np.isfinite(between)] < z - FLAT_TOLERANCE_M):
+        return False  # ground seen below the patch between: a hole's evidence, no shadow
+    return bool(seen_back[-1] > z + DROP_SHADOW_M)
+
+
 def landing_point(tmap: sensing.TerrainMap, flight: dict, keys, low_m: float
                   ) -> tuple[float, float | None]:
     """Where a flight lands (x), and the ground there (None: no landing patch seen yet, the x
@@ -93,8 +124,11 @@ def landing_point(tmap: sensing.TerrainMap, flight: dict, keys, low_m: float
     patch = patch_to_land(tmap, beyond, room, flight["ref"], low_m, flight["smooth_from"])
     if patch is not None:
         start, z = patch
+        edge = flight["edge"]
+        if drop_shadow(tmap, edge, start, z, flight["ref"]):  # land where the oracle would
+            return max(start, edge + keys.land_beyond_edge_m), z
         return max(start + LAND_INTO_PATCH_M, min(start + keys.land_beyond_edge_m,
-                                                  flight["edge"] + keys.land_beyond_edge_m)), z
+                                                  edge + keys.land_beyond_edge_m)), z
     likely = landing_patch(tmap, beyond, room, flight["ref"], low_m, flight["smooth_from"],
                            unseen_ok=True)
     head = (likely[0] + keys.land_beyond_edge_m if likely is not None
