@@ -29,6 +29,10 @@ def test_lower_ground_past_a_cliff_is_landed_on_before_its_end_is_seen():
     assert mapread.landing_patch(seen_map(cliff), 2.05, ROOM, 0.0, STEP_DOWN, 2.0) is None
     start, z = patch(cliff)
     assert z == -0.5 and start == pytest.approx(2.05, abs=0.021)
+    # a cliff down 1.2 m, one ray's hit on its face 0.99 m above the foot (as a floor would
+    # lie): a face's single bin is no ground, the foot is landed on
+    start, z = patch(lambda x: 0.0 if x < 2.0 else (-0.21 if x < 2.02 else -1.2))
+    assert z == -1.2 and start == pytest.approx(2.05, abs=0.021)
 
 
 def test_water_and_floors_are_still_not_landed_on():
@@ -65,8 +69,9 @@ def test_a_pond_past_a_short_drop_is_judged_from_the_ground_before_it():
 
 def test_past_a_drop_the_pilot_lands_where_the_oracle_would_behind_a_wall_into_the_patch():
     """Past a cliff down 0.5 m the patch is seen from 2.7 m on (its shadow from the edge at 2.0
-    unseen): the landing is land_beyond_edge_m (0.8 m) past the edge, as the oracle's; behind a
-    wall (its top 2.0-2.3 m, its shadow to 3.0 m) it stays LAND_INTO_PATCH_M into the patch."""
+    unseen): the landing is land_beyond_edge_m (0.8 m) past the edge, as the oracle's (before:
+    LAND_INTO_PATCH_M into the patch, 3.1 m); behind a wall (its top 2.0-2.3 m, its shadow to
+    3.0 m) it stays LAND_INTO_PATCH_M into the patch."""
     keys = type("Keys", (), {"land_beyond_edge_m": 0.8})
 
     def flight(edge):
@@ -78,7 +83,15 @@ def test_past_a_drop_the_pilot_lands_where_the_oracle_would_behind_a_wall_into_t
     wall = seen_map(lambda x: 0.0 if x < 2.0 else (0.5 if x < 2.3 else (None if x < 3.0 else 0.0)))
     x, z = landing.landing_point(wall, flight(2.3), keys, STEP_DOWN)
     assert z == 0.0 and x == pytest.approx(3.0 + landing.LAND_INTO_PATCH_M, abs=0.021)
-    # a hole seen in the shadow below the patch: no shadow, into the patch as before
+    # a deep cliff's long shadow (2.5 m): still past the edge, on the flat laid after it
+    deep = seen_map(lambda x: 0.0 if x < 2.0 else (None if x < 4.5 else -1.2))
+    x, z = landing.landing_point(deep, flight(2.0), keys, STEP_DOWN)
+    assert z == -1.2 and x == pytest.approx(2.8, abs=0.021)
+    # a ramp down read as a drop (its surface seen 2.0-3.5 m), or a hole seen in the shadow:
+    # no shadow, into the patch as before
+    ramp = seen_map(lambda x: 0.0 if x < 2.0 else (-0.5 * (x - 2.0) / 1.5 if x < 3.5 else -0.5))
+    x, _ = landing.landing_point(ramp, flight(2.0), keys, STEP_DOWN)
+    assert x >= 3.5 + landing.LAND_INTO_PATCH_M - 0.021
     holed = seen_map(lambda x: 0.0 if x < 2.0 else (-1.0 if 2.3 <= x < 2.32 else
                                                     (None if x < 2.7 else -0.5)))
     x, _ = landing.landing_point(holed, flight(2.0), keys, STEP_DOWN)

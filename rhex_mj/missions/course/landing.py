@@ -28,7 +28,9 @@ flights with ``landing_point``; split out of it to keep the deciding and the lan
   the shadow was seen (a cliff down 0.5 m, ``terrain.custom``: 3.6 s of cruise against the
   oracle's 2.6 s, 22.5 kJ against 19.1 kJ). The course lays flat ground past every feature
   (``SHADOW_FLAT_M``): past a drop it lands ``land_beyond_edge_m`` past the edge, as the
-  oracle does, or at the patch's start if that is further (``drop_shadow``): 17.5 kJ.
+  oracle does, in the shadow if need be (seen by the time the body is over it; its height is
+  read from the map as the pilot descends): 17.5 kJ; 1.2 m down 31.8 -> 25.2 kJ (the oracle's
+  21.4: the patch is seen late, after the pilot has sped on towards the provisional point).
 """
 
 from __future__ import annotations
@@ -55,7 +57,11 @@ LAND_INTO_PATCH_M = 0.4
 unseen shadow behind a wall) is landed on this far into it."""
 SHADOW_FLAT_M = 1.6
 """The course lays at least this much flat after every feature (``terrain.MIN_RUN_M`` times
-0.8): the unseen shadow below a drop's edge, up to this long, is the lower ground's own."""
+0.8): a landing ``land_beyond_edge_m`` past a drop's edge, with ``LANDING_ROOM_M`` past it,
+lies on it however long the drop's unseen shadow."""
+FACE_M = 0.1
+"""A drop's face is hit by the rays within this of its edge (the map's bins by where a ray
+ended)."""
 DROP_SHADOW_M = 0.15
 """A landing patch this far below the ground flown from and the last ground seen before its
 shadow (the legs' step down) lies past a drop (``drop_shadow``)."""
@@ -73,12 +79,18 @@ a cliff that deep (0.27-0.33 m, 0.97-1.03 m) is landed past as before."""
 def legend_rules_out_water(tmap: sensing.TerrainMap, start_x: float, z: float,
                            ref: float) -> bool:
     """True where the flat stretch at height ``z`` starting at ``start_x`` can be neither a
-    pond's water nor a gap's or ravine's floor: no ground seen in the ``BANK_BACK_M`` before it,
-    nor ``ref`` (the ground flown from), stands ``WATER_BELOW_M`` or ``FLOOR_DEPTH_M`` above it
-    within ``LEGEND_TOLERANCE_M``."""
+    pond's water nor a gap's or ravine's floor: no flat ground seen in the ``BANK_BACK_M``
+    before it, nor ``ref`` (the ground flown from), stands ``WATER_BELOW_M`` or
+    ``FLOOR_DEPTH_M`` above it within ``LEGEND_TOLERANCE_M``."""
     lo, hi = tmap.bin_of(start_x - BANK_BACK_M), tmap.bin_of(start_x)
     before = tmap.height[max(lo, 0):max(hi, 0)]
-    above = np.append(before[np.isfinite(before)], ref) - z
+    # ground: a bin level with a neighbour (a face's hits, one bin each, are not; a cliff down
+    # 1.2 m showed one at 0.99 m above its foot, as a ravine's floor lies)
+    flat = np.zeros(len(before), dtype=bool)
+    level = np.abs(np.diff(before)) <= FLAT_TOLERANCE_M  # NaN compares False
+    flat[1:] |= level
+    flat[:-1] |= level
+    above = np.append(before[flat], ref) - z
     return not any(np.any(np.abs(above - depth) < LEGEND_TOLERANCE_M)
                    for depth in (WATER_BELOW_M, FLOOR_DEPTH_M))
 
@@ -97,20 +109,24 @@ def patch_to_land(tmap: sensing.TerrainMap, beyond_x: float, room_m: float, ref:
 
 def drop_shadow(tmap: sensing.TerrainMap, edge_x: float, start_x: float, z: float,
                 ref: float) -> bool:
-    """The unseen stretch between a drop's edge (``edge_x``) and a landing patch at ``z``
-    starting at ``start_x`` is the drop's shadow, the patch's own ground: the patch lies
-    ``DROP_SHADOW_M`` below the ground flown from (``ref``) and the last ground seen before the
-    edge, nothing seen between lies below it (a face's hits lie above), and the stretch is
-    shorter than ``SHADOW_FLAT_M``."""
+    """The stretch between a drop's edge (``edge_x``) and a landing patch at ``z`` starting at
+    ``start_x`` is the drop's shadow, the patch's own ground: the patch lies ``DROP_SHADOW_M``
+    below the ground flown from (``ref``) and the last ground seen before the edge, and nothing
+    was seen between but the drop's face (hits within ``FACE_M`` of the edge, above the patch)
+    and the patch's own ground: a ramp down read as a drop shows its surface there, a hole its
+    floor."""
     lo, hi = tmap.bin_of(edge_x), tmap.bin_of(start_x)
-    if hi - lo < 1 or lo < 1 or start_x - edge_x > SHADOW_FLAT_M or z > ref - DROP_SHADOW_M:
+    if hi - lo < 1 or lo < 1 or z > ref - DROP_SHADOW_M:
         return False
-    between = tmap.height[lo + 1:hi]
     back = tmap.height[max(lo - 5, 0):lo + 1]
     seen_back = back[np.isfinite(back)]
-    if seen_back.size == 0 or np.any(between[np.isfinite(between)] < z - FLAT_TOLERANCE_M):
-        return False  # ground seen below the patch between: a hole's evidence, no shadow
-    return bool(seen_back[-1] > z + DROP_SHADOW_M)
+    if seen_back.size == 0 or seen_back[-1] < z + DROP_SHADOW_M:
+        return False
+    face = lo + 1 + int(round(FACE_M / sensing.BIN_M))
+    past_face, at_face = tmap.height[face:hi], tmap.height[lo + 1:face]
+    past_face, at_face = past_face[np.isfinite(past_face)], at_face[np.isfinite(at_face)]
+    return bool(np.all(np.abs(past_face - z) <= FLAT_TOLERANCE_M)
+                and not np.any(at_face < z - FLAT_TOLERANCE_M))
 
 
 def landing_point(tmap: sensing.TerrainMap, flight: dict, keys, low_m: float
@@ -125,8 +141,9 @@ def landing_point(tmap: sensing.TerrainMap, flight: dict, keys, low_m: float
     if patch is not None:
         start, z = patch
         edge = flight["edge"]
-        if drop_shadow(tmap, edge, start, z, flight["ref"]):  # land where the oracle would
-            return max(start, edge + keys.land_beyond_edge_m), z
+        if (keys.land_beyond_edge_m + LANDING_ROOM_M <= SHADOW_FLAT_M
+                and drop_shadow(tmap, edge, start, z, flight["ref"])):  # where the oracle lands
+            return edge + keys.land_beyond_edge_m, z
         return max(start + LAND_INTO_PATCH_M, min(start + keys.land_beyond_edge_m,
                                                   edge + keys.land_beyond_edge_m)), z
     likely = landing_patch(tmap, beyond, room, flight["ref"], low_m, flight["smooth_from"],
