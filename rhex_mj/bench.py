@@ -6,7 +6,8 @@ controllers, logging, health checks) and then the same compiled model stepped na
 same controls, and reports both speeds and their ratio. Targets: ratio >= 0.7 for every
 mission; every mission at >= 50x real time on the 2-core machine. The two alternate
 ``--repeat`` times; the ratio reported is the median of the pairs' ratios (a noisy neighbour
-slows both of a pair alike), the speeds are the fastest runs'. ``--envs`` adds the Gymnasium
+slows both of a pair alike), beside it the same in CPU time (steadier on a shared machine), the
+speeds are the fastest runs'. ``--envs`` adds the Gymnasium
 envs' agent steps per second (``rhex_mj.envs.env_steps_per_second``), ``--render`` and
 ``--sweep`` the video path's and the sweeps' benchmarks (``rhex_mj.studies.benchmarks``), ``--model 3d``
 the 3D missions against native stepping of the 3D model (``rhex_mj.studies.mission_bench``).

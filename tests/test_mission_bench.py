@@ -47,4 +47,6 @@ def test_bench_mission_3d_reports_both_speeds():
     assert row["model"] == "3d" and row["steps"] == 1000
     assert row["ratio_ours_to_native"] == pytest.approx(
         row["ours_steps_per_s"] / row["native_steps_per_s"], rel=1e-9)
+    # the same ratio in CPU time, one per pair, and its median reported
+    assert len(row["ratios_cpu"]) == 1 and row["ratio_cpu_ours_to_native"] == row["ratios_cpu"][0]
     assert row["realtime_factor"] == pytest.approx(1.0 / row["ours_wall_s"], rel=1e-6)

@@ -6,7 +6,9 @@ our callback added at every step, then replays them through ``mujoco.rollout`` w
 (native stepping, no Python per step) and reports both speeds, their ratio (the median of
 ``repeat`` alternating pairs: a noisy neighbour slows both of a pair alike) and the real-time
 factor, for the planar model or the 3D one (``robot.model = "3d"``). Targets: ratio >= 0.7 and
->= 50x real time. ``python -m rhex_mj.bench`` (the command) prints one line a mission.
+>= 50x real time. Beside the wall-clock ratio it gives the same ratio in CPU time
+(``time.process_time``: the time this process ran, which a neighbour that takes the core for
+a while does not add to one side of a pair only), the steadier figure on a shared machine. ``python -m rhex_mj.bench`` (the command) prints one line a mission.
 
 What each side's time holds: ours is ``run_mission`` whole, so it includes reading the mission's
 TOML and building the mission (the world's XML parsed and compiled, for a 3D mission the planar
@@ -106,21 +108,25 @@ def bench_mission(name: str, seconds: float | None = None, repeat: int = 3, *,
     mjmodel, state, inputs, log = recorded_controls(name, summary["steps"], overrides)
     seconds = summary["steps"] * float(mjmodel.opt.timestep)
     data = mujoco.MjData(mjmodel)
-    ours, native, ratios = [], [], []
+    ours, native, ratios, ratios_cpu = [], [], [], []
     states = None
+    clock, cpu = time.perf_counter, time.process_time
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = clock(), cpu()
         summary, _, _ = run_mission(name, overrides, seconds=seconds)
-        ours.append(time.perf_counter() - t0)
+        ours.append(clock() - t0)
+        ours_cpu = cpu() - c0
         previous = mujoco.get_mjcb_passive()
         mujoco.set_mjcb_passive(None)  # native means native: no Python in the step
         try:
-            t0 = time.perf_counter()
+            t0, c0 = clock(), cpu()
             states, _ = rollout.rollout(mjmodel, data, state[None], inputs[None], control_spec=INPUTS)
-            native.append(time.perf_counter() - t0)
+            native.append(clock() - t0)
+            native_cpu = cpu() - c0
         finally:
             mujoco.set_mjcb_passive(previous)
         ratios.append((summary["steps"] / ours[-1]) / (len(inputs) / native[-1]))
+        ratios_cpu.append((summary["steps"] / ours_cpu) / (len(inputs) / native_cpu))
     steps = summary["steps"]
     ours_best, native_best = min(ours), min(native)
     return {
@@ -131,6 +137,7 @@ def bench_mission(name: str, seconds: float | None = None, repeat: int = 3, *,
         "native_wall_s": native_best, "native_steps_per_s": len(inputs) / native_best,
         "native_us_per_step": 1e6 * native_best / len(inputs),
         "ratio_ours_to_native": float(np.median(ratios)), "ratios": ratios,
+        "ratio_cpu_ours_to_native": float(np.median(ratios_cpu)), "ratios_cpu": ratios_cpu,
         "realtime_factor": seconds / ours_best,
         "replay_final_x_m": replay_x(mjmodel, states[0, -1]),
         "mission_final_x_m": float(log["x"][-1]),
@@ -160,7 +167,8 @@ def format_row(r: dict) -> str:
     return (f"{r['mission']:6s} {r['model']:6s} {r['sim_seconds']:5.1f} s sim  ours (build "
             f"included) {r['ours_us_per_step']:5.1f} us/step ({r['realtime_factor']:5.0f}x real "
             f"time)  native (compile not timed) {r['native_us_per_step']:5.1f} us/step  ratio "
-            f"{r['ratio_ours_to_native']:.2f} (median)  (replay ended at x = "
+            f"{r['ratio_ours_to_native']:.2f} (median; CPU time {r['ratio_cpu_ours_to_native']:.2f})"
+            f"  (replay ended at x = "
             f"{r['replay_final_x_m']:.1f} m, the mission at "
             f"{r['mission_final_x_m']:.1f} m)")
 
