@@ -9,19 +9,21 @@ the hold is the same clock on two sides: the left legs sweep s - delta, the righ
 the side that sweeps farther pushes farther each stride, turning the robot toward the other
 (delta > 0 turns it left, toward +yaw). delta = k_psi (psi* - psi) - k_r r (psi the body's yaw,
 r its yaw rate: what an IMU on the body reads), within ``max_sweep_difference_rad``, acting
-only on the error beyond ``deadband_rad``: within the open clock's own stride-to-stride wobble
-(about +-1.5 deg on flat ground) the clock is left open, as the walkable limits were measured.
+only on the error beyond ``deadband_rad``: within a few degrees the open clock turns itself back
+(a yawed body's push along the planar model's x slide aligns it), and left alone there the legs
+meet every edge as the open clock does, the clock the walkable limits were measured with.
 
-Why the hold is stiff (4 per radian beyond 3 deg, up to 1 rad): gaps. With the course's duty
-factor of 0.55 one tripod stands alone through most of each stance; where one of its front
-feet lands on a gap's near lip the corner gives that side a push the other two feet cannot
-match, and the body yaws 1.5-2 rad/s for 0.1 s, 10-14 deg. The next foot on the lip doubles
-it, and the yawed robot (its feet scraping sideways along the x slide) drops a leg in and
-tumbles: the falls at gaps of 0.09-0.12 m on the development courses 147, 152 (0.25) and
-141 (0.5). A gap walked with the body's yaw locked never fails; the old hold (1 per radian
-beyond 10 deg, up to 0.6 rad) did not act until the second kick. Over 400 walks at gaps of
-0.10 and 0.12 m from starts 1.4-2.1 m before them, 62 fell with the old hold, 31 with this
-one; those left arrive in the first strides after the start, still pitching.
+Gaps (issue 12; ``tests/test_course_heading.py``): with the course's duty factor of 0.55 one
+tripod stands alone through most of each stance. Where one of its front feet lands on a gap's
+near lip the corner pushes that side on, the body yaws 1.5-2 rad/s for 0.1 s (10-14 deg), the
+next foot on the lip doubles it, and the yawed robot drops a leg in and tumbles: the falls at
+gaps of 0.09-0.12 m on development courses 147 and 152 (0.25) and 141 (0.5). With the yaw hinge
+locked the same walks cross. This hold cannot stop it: it acts at the clock's segment
+boundaries, and a stiffer one (4 per radian beyond 3 deg, up to 1 rad) halved the falls of
+walks started 1.4-2.1 m before a gap (62 to 31 in 400) and crossed those three courses, but on
+development courses 100-139 it fell at other gaps and a step the old hold crossed (5 runs
+lost, 1 gained), so it is not used; a duty factor of 0.62 crossed all 400, but some starts
+then fail at the bump and slope limits of ``terrain.WALKABLE`` (0.07 m, 10 deg up, 15 down).
 
 ``control.attitude.SteeredGait`` is the 3D robot's version, which also keeps a line in y; the
 planar robot has no y, so only the heading is held here. Both have ``control.gait.Gait``'s
@@ -41,12 +43,12 @@ from rhex_mj.control.gait import BuehlerClock, SplitGait
 class HeadingGains:
     """Sweep difference per radian of heading error beyond the dead band and per rad/s of yaw
     rate, its limit, and the dead band (the open clock's own stride-to-stride wobble on flat
-    ground is about +-1.5 deg): ``missions/course.toml``'s ``[gait]`` (module doc: why stiff)."""
+    ground is about 5 deg): ``missions/course.toml``'s ``[gait]``."""
 
-    sweep_per_rad: float = 4.0
+    sweep_per_rad: float = 1.0
     sweep_per_radps: float = 0.05
-    max_sweep_difference_rad: float = 1.0
-    deadband_rad: float = math.radians(3.0)
+    max_sweep_difference_rad: float = 0.6
+    deadband_rad: float = math.radians(10.0)
 
     def __post_init__(self) -> None:
         for name in ("sweep_per_rad", "sweep_per_radps", "max_sweep_difference_rad",

@@ -85,15 +85,14 @@ class Walkable:
 
     step_up_m: float = 0.07  # 0.08: two starts in five pitch past 45 deg
     step_down_m: float = 0.15  # 0.20: four in five pitch past 45 deg going down
-    gap_m: float = 0.12  # 0.18: two in five drop a leg pair in and tumble (0.16 crosses)
-    bump_m: float = 0.07  # rounded bumps this high (0.6-1 of it); 0.09 tumbles every start
+    gap_m: float = 0.12  # 0.15: two in five drop a leg pair in and tumble
+    bump_m: float = 0.07  # rounded bumps this high (0.6-1 of it); 0.08 tumbles one start
     slope_up_deg: float = 10.0  # 13 deg: the feet slip, too little progress
-    slope_down_deg: float = 15.0  # 30 deg: four in five tumble (25 crosses; the stiffer
-    # heading hold keeps the yaw that turned the body round at 18 deg with the old one)
+    slope_down_deg: float = 15.0  # 18 deg: the body yaws round (the planar model's yaw)
 
 
-BEYOND = {"step_up_m": 0.08, "step_down_m": 0.20, "gap_m": 0.18, "bump_m": 0.09,
-          "slope_up_deg": 13.0, "slope_down_deg": 30.0}
+BEYOND = {"step_up_m": 0.08, "step_down_m": 0.20, "gap_m": 0.15, "bump_m": 0.08,
+          "slope_up_deg": 13.0, "slope_down_deg": 18.0}
 """Sizes just past each limit at which the measurement failed (some or all starts)."""
 
 UPRIGHT_DEG = 45.0

@@ -41,8 +41,7 @@ RAMP_RUN_M = 2.5
 LOCKED_YAW_DAMPING = 1000.0
 """N m s/rad on the yaw hinge for ``lock_yaw``: a 2 N m push turns the body 0.1 deg a second."""
 STEERING_3D = SteeringGains(sweep_per_rad=1.0, max_sweep_difference_rad=0.6)
-"""The 3D course's ``SteeredGait`` gains (``mission.course_gait`` walks the 3D course with
-these; ``[gait]``'s heading keys are the planar hold's, ``control.heading``)."""
+"""The 3D course's ``SteeredGait`` gains (``missions/course.toml``'s ``[gait]`` heading keys)."""
 
 WALKABLE_3D = terrain.Walkable(
     step_up_m=0.06,  # 0.065: one start in five pitches past 45 deg
