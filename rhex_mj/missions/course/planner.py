@@ -15,7 +15,8 @@ course's charge model (``cost.ChargeModel``, the oracle's too):
   (``BOUND_WAIT_M`` for a face up within the legs' limits). An
   obstacle first judged within ``LATE_TAKEOFF_M`` leaves no room to halt before it: its flight
   carries ``LATE_TAKEOFF_RISK`` too, so what is within the legs' limits is walked. A ramp
-  being walked stays that ramp when, seen from on it, its profile no longer reads as one. A
+  being walked stays that ramp when, seen from on it, its profile no longer reads as one (for
+  ``RAMP_RUN_M`` past its near edge). A
   cliff whose foot no ray reaches yet is flown from its shadow (``mapread.shadow_drop``).
 - either: ``stop`` where the flight's estimate (times ``battery.estimate_margin_factor``) is
   more than the charge left above the reserve: the robot halts before the obstacle and the
