@@ -1,6 +1,7 @@
 """Test helpers: a course terrain map filled from a height profile, as if every bin were seen
 (``seen_map``, used by tests/test_course.py and tests/test_course_planner.py), and the map the
-course robot's own rays make walking a course open loop (``walked_scans``, tests/test_mapread.py)."""
+course robot's own rays make walking a course open loop (``walked_scans``,
+tests/test_mapread.py)."""
 
 from rhex_mj.control.gait import Gait
 from rhex_mj.missions import hybrid

@@ -86,6 +86,9 @@ def test_a_ramp_is_read_across_the_stretches_the_rays_skip_and_an_edge_is_not():
     # one point of the ramp and its foot far on (0.25/103 at 0.8 m): too little to tell, no edge
     first = _sparse_ramp([2.55], -0.4, 2.0 + 0.4 / math.tan(math.radians(7.0)) + 0.1)
     assert math.isnan(mapread.slope_deg(first, det, 0.0))
+    # two points of it 4 cm apart (4.9 mm between them, 0.25/134): no floor, still too little
+    two = _sparse_ramp([2.55, 2.59], -0.4, 2.0 + 0.4 / math.tan(math.radians(7.0)) + 0.1)
+    assert math.isnan(mapread.slope_deg(two, det, 0.0))
     # points 5-25 cm apart down to 2.9 m, its foot past the line's end: a 7 deg ramp
     seen = [2.05, 2.11, 2.15, 2.3, 2.37, 2.6, 2.66, 2.9]
     ramp = _sparse_ramp(seen, -0.4, 2.0 + 0.4 / math.tan(math.radians(7.0)) + 0.1)

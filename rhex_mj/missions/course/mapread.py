@@ -27,6 +27,9 @@ SLOPE_POINTS = 4
 SLOPE_JUMP_DEG = 35.0
 """A ramp never rises or falls steeper than this between two neighbouring seen points (the
 steepest the course lays is 23 deg); a face does."""
+SLOPE_FLOOR_M = 0.001
+"""Two points of a floor lie at one height within this (the rays are exact and the ground laid
+level); two neighbouring bins of a ramp of 3 deg or more (the course's gentlest) differ more."""
 SLOPE_FIT_M = 0.01
 """The points read as a ramp lie within this of the line through them (a ramp is a plane and the
 rays are exact: rough ground's rounded bumps and an edge's floor do not)."""
@@ -87,14 +90,15 @@ def slope_deg(tmap: sensing.TerrainMap, det: sensing.Detection, level: float) ->
     before it is 3 cm off) to ``SLOPE_AFTER_M`` past it are read. A ramp has no hole and changes
     height nowhere steeper than ``SLOPE_JUMP_DEG`` between neighbouring seen points (a face
     does). Its points are those off the level toward the feature with ground seen further on
-    beyond them (lower for a ramp down, higher up): the foot's (top's) floor has none. At least
-    ``SLOPE_POINTS`` of them past the near edge, within ``SLOPE_FIT_M`` of one line, give the
-    angle, if no unseen stretch from the level to the foot falls (rises) steeper than the line
-    and ``SLOPE_CHORD_DEG`` (the foot of a ramp seen across the stretch the rays skipped, not a
-    drop past the ramp). Fewer: an edge where the first point off the level past the near edge
-    is a floor (two points at one height, nothing beyond them: a drop seen across its shadow,
-    a step's top), else too little seen (NaN: a ramp down seen from in front of it shows a point
-    or two of it across long unseen stretches at first, 0.25/103, 0.75/107)."""
+    beyond them (lower for a ramp down, higher up, by ``SLOPE_FLOOR_M``): the foot's (top's)
+    floor has none. At least ``SLOPE_POINTS`` of them past the near edge, within ``SLOPE_FIT_M``
+    of one line, give the angle, if no unseen stretch from the level to the foot falls (rises)
+    steeper than the line and ``SLOPE_CHORD_DEG`` (the foot of a ramp seen across the stretch
+    the rays skipped, not a drop past the ramp). Fewer: an edge where the first point off the
+    level past the near edge is a floor (two points at one height within ``SLOPE_FLOOR_M``,
+    nothing beyond them: a drop seen across its shadow, a step's top), else too little seen
+    (NaN: a ramp down seen from in front of it shows a point or two of it across long unseen
+    stretches at first, 0.25/103, 0.75/107)."""
     if det.holes:
         return None
     if det.up:
@@ -118,13 +122,13 @@ def slope_deg(tmap: sensing.TerrainMap, det: sensing.Detection, level: float) ->
     further[:-1] = np.maximum.accumulate(rel[::-1])[::-1][1:]
     further[-1] = -math.inf
     off = rel > FLAT_TOLERANCE_M
-    on = off & (further > rel + FLAT_TOLERANCE_M)
+    on = off & (further > rel + SLOPE_FLOOR_M)
     past = xs >= det.x0_m - 1e-9
     if np.count_nonzero(on & past) < SLOPE_POINTS:
         first = np.flatnonzero(off & past)
         if first.size and not on[first[0]]:
             j = int(first[0])
-            if np.any(np.abs(rel[j + 1:] - rel[j]) <= FLAT_TOLERANCE_M):
+            if np.any(np.abs(rel[j + 1:] - rel[j]) <= SLOPE_FLOOR_M):
                 return None  # a floor reached from the level: an edge
         return math.nan
     k = np.flatnonzero(on)
