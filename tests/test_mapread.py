@@ -1,7 +1,9 @@
-"""Reading the sensing planner's map (``mapread.slope_deg``): a ramp down is read as a ramp of
-its own angle from the rays' sparse hits, across the stretches the rays skip, while a drop (a
-step or cliff down, its foot in its shadow) never reads as a ramp. Maps made by the course
-robot's own rays walking a course (``course_maps.walked_scans``) and maps filled by hand."""
+"""Reading the sensing planner's map (``mapread.slope_deg``, ``sensing.detect_ahead``): a ramp
+down is read as a ramp of its own angle from the rays' sparse hits, across the stretches the
+rays skip, while a drop (a step or cliff down, its foot in its shadow) never reads as a ramp; a
+ramp up keeps its angle; rough ground's bumps never read as a ramp and the stretch is as high
+as its highest bump seen. Maps made by the course robot's own rays walking a course
+(``course_maps.walked_scans``) and maps filled by hand."""
 
 from __future__ import annotations
 
@@ -105,3 +107,53 @@ def test_a_ramp_is_read_across_the_stretches_the_rays_skip_and_an_edge_is_not():
     # not one line through the level's edge
     steps = seen_map(lambda x: 0.0 if x < 2.0 else (-0.1 if x < 2.6 else -0.4))
     assert mapread.slope_deg(steps, det, 0.0) is None
+
+
+# -- rises: ramps up, and rough ground's bumps -----------------------------------------------------
+
+@pytest.mark.parametrize("height, width", [(0.2, 2.79), (0.277, 2.16), (0.4, 2.0)])
+def test_a_ramp_up_seen_by_the_rays_reads_as_a_ramp_of_its_own_angle(height, width):
+    true = math.degrees(math.atan2(height, width))
+    readings = _readings("slope", height, width)
+    assert not [d for d, _, angle in readings if angle is None]
+    angles = [angle for d, _, angle in readings if not math.isnan(angle)]
+    assert angles and all(angle == pytest.approx(true, abs=0.5) for angle in angles)
+
+
+@pytest.mark.parametrize("height, width", [(0.06, 2.0), (0.083, 2.5)])
+def test_rough_grounds_bumps_never_read_as_a_ramp(height, width):
+    """A rounded bump's flank rises 15-22 deg and tops out within a few centimetres: a step to
+    the legs, never a ramp (1.0/0 read its 0.083 m bumps as a 22 deg ramp, 0.75/114 its 0.05 m
+    ones as a 15.6 deg one)."""
+    readings = _readings("rough", height, width)
+    assert readings
+    ramps = [(round(d, 2), angle) for d, _, angle in readings
+             if angle is not None and not math.isnan(angle)]
+    assert not ramps, f"read as a ramp at {ramps[:3]}"
+
+
+def _bumps(until):
+    """Level ground with bumps 0.04, 0.065 and 0.05 m high from 3 m, seen up to ``until``."""
+    bumps = [(3.0, 3.2, 0.04), (3.45, 3.7, 0.065), (3.95, 4.2, 0.05)]
+
+    def profile(x):
+        if x > until:
+            return None
+        return next((z for a, b, z in bumps if a <= x < b), 0.0)
+    return seen_map(profile)
+
+
+def test_rough_ground_is_as_high_as_its_highest_bump_seen():
+    # all of it seen, its end too: its highest bump
+    det = sensing.detect_ahead(_bumps(8.0), (2.0, 0.0, 0.0), 0.0)
+    assert det.up and det.height_m == pytest.approx(0.065) and det.width_m < sensing.BUMP_M
+    # seen to its second bump: that bump over the mean share of the stretch a bump stands
+    det = sensing.detect_ahead(_bumps(3.8), (2.0, 0.0, 0.0), 0.0)
+    assert det.height_m == pytest.approx(0.065 / sensing.BUMP_SHARE)
+    # ... but from among its bumps (the first one behind the body), the highest seen: a take-off
+    # from among bumps falls (0.5/112, 0.5/108 with the share applied there)
+    det = sensing.detect_ahead(_bumps(3.8), (3.25, 0.0, 0.0), 0.0)
+    assert det.up and det.height_m == pytest.approx(0.065)
+    # a lone bump, level ground seen past it: itself
+    lone = seen_map(lambda x: 0.05 if 3.0 <= x < 3.2 else 0.0)
+    assert sensing.detect_ahead(lone, (2.0, 0.0, 0.0), 0.0).height_m == pytest.approx(0.05)

@@ -27,6 +27,10 @@ SLOPE_POINTS = 4
 SLOPE_JUMP_DEG = 35.0
 """A ramp never rises or falls steeper than this between two neighbouring seen points (the
 steepest the course lays is 23 deg); a face does."""
+SLOPE_MIN_RUN_M = 0.5
+"""A rise that tops out within this (about the robot's length from front to hind feet)
+is a step to the legs, however it is rounded: rough ground's bumps read as 15-22 deg ramps
+(0.75/114, 1.0/0); the course's ramps run 1.5-3 m."""
 SLOPE_FLOOR_M = 0.001
 """Two points of a floor lie at one height within this (the rays are exact and the ground laid
 level); two neighbouring bins of a ramp of 3 deg or more (the course's gentlest) differ more."""
@@ -149,7 +153,9 @@ def _slope_up_deg(tmap: sensing.TerrainMap, det: sensing.Detection, level: float
     ``SLOPE_SPAN_M`` (a ramp up faces the rays and is hit bin by bin), changing height nowhere
     steeper than ``SLOPE_JUMP_DEG`` between neighbouring seen points, with at least
     ``SLOPE_POINTS`` points off the level past its near edge, through which a line gives the
-    angle (None: a face; NaN: too little seen)."""
+    angle; None: a face, or a rise that stops within ``SLOPE_MIN_RUN_M`` of where its line leaves
+    the level (the ground seen, or a ray passed, below the line there: a bump's flank); NaN: too
+    little seen."""
     i0 = tmap.bin_of(det.x0_m)
     lo = max(i0 - int(SLOPE_BEFORE_M / sensing.BIN_M), 0)
     h = tmap.height[lo:i0 + int(SLOPE_AFTER_M / sensing.BIN_M)]
@@ -167,6 +173,21 @@ def _slope_up_deg(tmap: sensing.TerrainMap, det: sensing.Detection, level: float
     past = xs >= (i0 - lo) * sensing.BIN_M
     if np.count_nonzero(off & past) < SLOPE_POINTS:
         return math.nan
+    # the rising points (higher ground seen beyond each): where the ground stops rising along
+    # their line (seen, or passed over by a ray, below it), it tops out
+    higher = np.empty_like(z)
+    higher[:-1] = np.maximum.accumulate(z[::-1])[::-1][1:]
+    higher[-1] = -math.inf
+    rising = off & (higher > z + FLAT_TOLERANCE_M)
+    if np.count_nonzero(rising) >= 2:
+        slope, icpt = np.polyfit(xs[rising], z[rising], 1)
+        j0 = int(idx[int(np.argmax(rising))])
+        bound = np.where(np.isnan(h[j0:]), tmap.ceiling[lo + j0:lo + len(h)], h[j0:])
+        below = np.flatnonzero(bound < slope * (np.arange(j0, len(h)) * sensing.BIN_M) + icpt
+                               - SLOPE_FIT_M)
+        if slope > 0 and below.size and \
+                (j0 + int(below[0])) * sensing.BIN_M - (level - icpt) / slope < SLOPE_MIN_RUN_M:
+            return None  # it tops out within a body's length: a step's (a bump's) rounded edge
     return math.degrees(math.atan(abs(np.polyfit(xs[off], z[off], 1)[0])))
 
 

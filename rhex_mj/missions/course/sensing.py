@@ -45,6 +45,16 @@ BIN_M = 0.02
 """The terrain map's resolution along x (the robot moves about 1.6 cm between two scans)."""
 DETECT_M = 0.03
 """Ground this much above or below the level the robot stands on is an obstacle."""
+BUMP_M = 0.4
+BUMP_GAP_M = 0.45
+"""A rise back to the level within ``BUMP_M`` is a bump; bumps less than ``BUMP_GAP_M`` apart are
+one stretch of rough ground, as high as its highest bump seen (the course lays bumps 0.15-0.35 m
+wide, 0.15-0.4 m apart, 0.6-1 of the stretch's height: its first bump says little of it)."""
+BUMP_SHARE = 0.8
+"""... the mean share of its height a bump of it stands (0.6-1): a run of bumps whose end is not
+seen yet, seen from the flat ground before it (no bump seen from ``BUMP_GAP_M`` behind the body
+to its first), is taken as its highest bump seen over this; from among its bumps (the rays
+seeing the next ones over the near ones), as its highest bump seen."""
 HOLE_M = 0.01
 """A bin no ray hit, but one passed over this far below the level, has no ground at the level:
 a hole (the rays are exact: ground there would have stopped the ray)."""
@@ -276,6 +286,34 @@ def ground_level(tmap: TerrainMap, x: float, half_length_m: float = 0.15) -> flo
     return seen[mid] if len(seen) % 2 else (seen[mid - 1] + seen[mid]) / 2
 
 
+def _run_of_bumps(rel: np.ndarray, seen: np.ndarray, high: np.ndarray, low: np.ndarray,
+                  back: int) -> tuple[float, bool]:
+    """The highest top of the bumps that follow one ending at ``back`` (indices into the
+    look-ahead arrays of ``detect_ahead``), each narrower than ``BUMP_M`` and less than
+    ``BUMP_GAP_M`` of level ground after the one before (-inf where none does), and whether the
+    run's end is seen (``BUMP_GAP_M`` of level ground seen after its last bump)."""
+    top, j, n = -math.inf, back, len(rel)
+    gap_bins = int(round(BUMP_GAP_M / BIN_M))
+    width_bins = int(round(BUMP_M / BIN_M))
+    while j < n:
+        window = slice(j, j + gap_bins + 1)
+        ahead = np.flatnonzero(high[window] | low[window])
+        if ahead.size == 0:  # level ground on: the end, if it is seen (most of it)
+            level = seen[window] & ~high[window] & ~low[window]
+            return top, j + gap_bins < n and level.mean() >= 0.5
+        if low[j + int(ahead[0])]:
+            return top, True  # a hole: the bumps end (another obstacle begins)
+        b = j + int(ahead[0])
+        window = slice(b, b + width_bins + 1)
+        flat_after = np.flatnonzero(seen[window] & ~high[window] & ~low[window])
+        if flat_after.size == 0:
+            return max(top, float(np.nanmax(rel[window]))), False  # its far side not seen
+        e = b + int(flat_after[0])
+        top = max(top, float(np.nanmax(rel[b:e])))
+        j = e
+    return top, False
+
+
 def detect_ahead(tmap: TerrainMap, pose: tuple[float, float, float], level: float | None = None,
                  ahead_m: float = MAX_RANGE_M) -> Detection | None:
     """The first obstacle ahead of the body centre in the map, or None (module doc).
@@ -287,7 +325,8 @@ def detect_ahead(tmap: TerrainMap, pose: tuple[float, float, float], level: floa
     is the first high or low bin and runs until the ground is seen at the level again (its
     width; None while it is not). Up: the near edge is the highest hit of its first bin (a
     face), the height the highest point seen (complete once two neighbouring bins show the same
-    top: a top seen from above). Down: the near edge is the last ground hit before it, the depth
+    top: a top seen from above); a bump's, the highest of the run of bumps it begins (rough
+    ground, ``BUMP_GAP_M``). Down: the near edge is the last ground hit before it, the depth
     the lowest point seen or passed over inside it (complete once a floor, two bins at one
     height, is seen)."""
     x = pose[0]
@@ -336,6 +375,15 @@ def detect_ahead(tmap: TerrainMap, pose: tuple[float, float, float], level: floa
         tops = rel[first:end][seen[first:end]]
         height = float(tops.max())
         complete = int(np.sum(np.abs(tops - height) < 0.005)) >= 2
+        if back is not None and float(tmap.x_lo[start + back]) - x0 < BUMP_M:
+            # a bump: rough ground is as high as the highest bump seen in its run, and seen
+            # from before it, its end not seen, as that bump's share of it makes it on average
+            top, ended = _run_of_bumps(rel, seen, high, low, back)
+            height = max(height, top)
+            # from BUMP_GAP_M behind the body to the bump: no bump (the robot is not among them)
+            before = h[max(tmap.bin_of(x - BUMP_GAP_M), 0):b0] - level
+            if not ended and not np.any(before > DETECT_M) and first * BIN_M >= BUMP_GAP_M / 2:
+                height /= BUMP_SHARE  # its first bumps, seen from the flat before it
     else:
         before = np.flatnonzero(seen[:first])
         x0 = float(tmap.x_hi[start + before[-1]]) if before.size else tmap.x0 + b0 * BIN_M
