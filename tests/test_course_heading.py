@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from rhex_mj.control.gait import Gait
-from rhex_mj.control.heading import HeadingGait, HeadingGains
+from rhex_mj.control.heading import RECHECK_S, HeadingGait, HeadingGains
 from rhex_mj.missions import hybrid
 from rhex_mj.missions.course import mission, terrain, walkability
 from rhex_mj.missions.spec import MissionSpec
@@ -107,42 +107,54 @@ def test_the_course_walks_and_walks_on_with_the_hold():
     assert type(g) is Gait and g.clock == walkability.CLOCK
 
 
-# -- gaps: a foot on the near lip yaws the body, and the yawed robot falls in ---------------------
+# -- gaps: a foot on the near lip yaws the body; the hold must turn it back before the next ------
 
 LIP_STARTS = tuple(round(1.3305 + 0.0035 * i, 4) for i in range(9))
 """Start x (m) of walks at a 0.10 m gap at x = 3 m (``terrain.custom``) whose tripod B meets
 the gap with its right front foot on the near lip: the corner pushes that side on and the body
-yaws ~2 rad/s for 0.1 s (found by walking 200 starts 1.4-2.1 m before the gap; as 147 and 152
-at difficulty 0.25 fell)."""
+yaws ~2 rad/s for 0.1 s (found by walking 200 starts 1.4-2.1 m before the gap; with the old
+hold all nine fall, as 147 and 152 at difficulty 0.25 did)."""
+OLD_HOLD = {"gains": HeadingGains(sweep_per_rad=1.0, sweep_per_radps=0.05,
+                                  max_sweep_difference_rad=0.6,
+                                  deadband_rad=math.radians(10.0)),
+            "recheck_s": 0.0}
+"""The hold before issue 12's gaps: 1 per radian beyond 10 deg, read at the clock's segment
+boundaries only."""
 
 
-def _gap_walks(lock_yaw=False, width=0.10):
-    """(crossed, largest |yaw| deg) for each of ``LIP_STARTS`` with the course's hold: 7 s, over
-    the gap and 1 m past it."""
+def _gap_walks(width=0.10, **hold):
+    """(crossed, largest |yaw| deg) for each of ``LIP_STARTS``: 7 s, over the gap and 1 m past
+    it; ``hold``: ``walkability.walk_course``'s ``gains``, ``recheck_s``, ``lock_yaw``."""
     course = terrain.custom([("gap", {"height": -terrain.FLOOR_DEPTH_M, "width": width})])
     end = course.obstacles[0].x1_m
     out = []
     for x0 in LIP_STARTS:
-        _, log = walkability.walk_course(course, x0, seconds=7.0, lock_yaw=lock_yaw)
+        _, log = walkability.walk_course(course, x0, seconds=7.0, **hold)
         pitch = float(np.abs(log["pitch_deg"]).max())
         out.append((bool(log["x"][-1] > end + 1.0 and pitch <= terrain.UPRIGHT_DEG),
                     float(np.abs(log["yaw_deg"]).max())))
     return out
 
 
-def test_a_gap_within_the_limit_met_with_a_foot_on_its_lip_is_lost_to_the_yaw():
-    """The known failure (``control.heading``'s docstring): with the body free to yaw, most of
-    these walks turn 15 deg or more and fall in; the same walks with the yaw hinge locked all
-    cross, turning less than a degree."""
-    free = _gap_walks()
-    assert sum(not crossed for crossed, _ in free) >= 7, free
-    assert np.median([y for _, y in free]) > 15.0, free
-    locked = _gap_walks(lock_yaw=True)
+def test_the_course_hold_walks_over_a_gap_met_with_a_foot_on_its_lip():
+    """Measured: the course's hold crosses 8 of the 9 (one, at 1.355, still meets the second
+    kick), the old hold none."""
+    held = _gap_walks()
+    assert sum(crossed for crossed, _ in held) >= 8, held
+    old = _gap_walks(**OLD_HOLD)
+    assert sum(crossed for crossed, _ in old) <= 1, old
+    # the old hold lets the lip's kick grow: it turns the body farther on the way
+    assert np.median([y for _, y in old]) > 15.0 > np.median([y for _, y in held])
+
+
+def test_without_yaw_the_old_hold_crosses_too_so_the_yaw_is_the_cause():
+    locked = _gap_walks(lock_yaw=True, **OLD_HOLD)
     assert all(crossed for crossed, _ in locked), locked
     assert max(y for _, y in locked) < 1.0, locked
 
 
 def test_the_limits_are_measured_with_the_course_hold():
-    """``walkability`` walks ``HeadingGains()``: the gains ``[gait]`` gives the course."""
-    spec = MissionSpec.load("course")
-    assert mission.course_gait(spec).gains == HeadingGains()
+    """``walkability`` walks ``HeadingGains()`` read every ``RECHECK_S``: what ``[gait]`` gives
+    the course."""
+    g = mission.course_gait(MissionSpec.load("course"))
+    assert g.gains == HeadingGains() and g.recheck_s == RECHECK_S

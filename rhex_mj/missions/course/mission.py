@@ -37,7 +37,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from rhex_mj.control.attitude import RollKeeper, SteeredGait, SteeringGains
+from rhex_mj.control.attitude import RollKeeper, SteeredGait
 from rhex_mj.control.gait import Gait
 from rhex_mj.control.heading import HeadingGains, HeadingGait
 from rhex_mj.control.pilot import Airframe, FlightPlan, Phase, Pilot, geom_bounds
@@ -82,8 +82,7 @@ def course_gait(spec) -> Gait | HeadingGait | SteeredGait:
     spec = as_spec(spec)
     g = spec.gait
     if spec.robot.model == "3d":
-        steering = SteeringGains(sweep_per_rad=g.heading_sweep_per_rad,
-                                 max_sweep_difference_rad=g.max_sweep_difference_rad)
+        steering = walkability.STEERING_3D  # the 3D limits' gains, not the planar hold's
         steered = SteeredGait(gait_from(spec).clock, line_y_m=0.0, heading=0.0, gains=steering,
                               ramp_s=g.ramp_s)
         steered.ramp_s = g.ramp_s  # what a pilot's own default gait would glide with

@@ -88,11 +88,12 @@ class Walkable:
     gap_m: float = 0.12  # 0.15: two in five drop a leg pair in and tumble
     bump_m: float = 0.07  # rounded bumps this high (0.6-1 of it); 0.08 tumbles one start
     slope_up_deg: float = 10.0  # 13 deg: the feet slip, too little progress
-    slope_down_deg: float = 15.0  # 18 deg: the body yaws round (the planar model's yaw)
+    slope_down_deg: float = 15.0  # 30 deg: two in five tumble (25 crosses; at 18 the body
+    # yawed round before the heading hold was read between the clock's boundaries)
 
 
 BEYOND = {"step_up_m": 0.08, "step_down_m": 0.20, "gap_m": 0.15, "bump_m": 0.08,
-          "slope_up_deg": 13.0, "slope_down_deg": 18.0}
+          "slope_up_deg": 13.0, "slope_down_deg": 30.0}
 """Sizes just past each limit at which the measurement failed (some or all starts)."""
 
 UPRIGHT_DEG = 45.0

@@ -19,7 +19,7 @@ import numpy as np
 
 from rhex_mj.control.attitude import SteeredGait, SteeringGains
 from rhex_mj.control.gait import BuehlerClock
-from rhex_mj.control.heading import HeadingGains, HeadingGait
+from rhex_mj.control.heading import RECHECK_S, HeadingGains, HeadingGait
 from rhex_mj.hardware.design3d import forces_of
 from rhex_mj.hardware.parts import Design
 from rhex_mj.missions import hybrid
@@ -41,7 +41,8 @@ RAMP_RUN_M = 2.5
 LOCKED_YAW_DAMPING = 1000.0
 """N m s/rad on the yaw hinge for ``lock_yaw``: a 2 N m push turns the body 0.1 deg a second."""
 STEERING_3D = SteeringGains(sweep_per_rad=1.0, max_sweep_difference_rad=0.6)
-"""The 3D course's ``SteeredGait`` gains (``missions/course.toml``'s ``[gait]`` heading keys)."""
+"""The 3D course's ``SteeredGait`` gains (``mission.course_gait`` walks the 3D course with
+these; ``[gait]``'s heading keys are the planar hold's, ``control.heading``)."""
 
 WALKABLE_3D = terrain.Walkable(
     step_up_m=0.06,  # 0.065: one start in five pitches past 45 deg
@@ -97,13 +98,15 @@ def course_design() -> Design:
 def walk_course(course: terrain.Course, start_x_m: float = 0.0, seconds: float = SECONDS,
                 clock: BuehlerClock = CLOCK, design: Design | None = None,
                 model: str = "planar", gains: HeadingGains | None = None,
-                lock_yaw: bool = False) -> tuple[Simulation, object]:
+                lock_yaw: bool = False,
+                recheck_s: float = RECHECK_S) -> tuple[Simulation, object]:
     """Walk ``course`` for ``seconds`` carrying ``design`` (default ``course_design()``) with
     the course's gait, the clock holding its heading (``missions/course.toml``'s ``[gait]``
     defaults: within 10 deg of +x, where a straight walk at a feature stays, it is the open
     clock): (simulation, log). ``model = "3d"``: the free-joint robot with its default roll
     actuator, walked by ``SteeredGait`` with the course's heading gains, as the 3D course.
-    Planar only: ``gains`` another heading hold than the course's (``HeadingGains()``);
+    Planar only: ``gains`` and ``recheck_s`` another heading hold than the course's
+    (``HeadingGains()``, read every ``control.heading.RECHECK_S``);
     ``lock_yaw`` damps the root's yaw hinge so hard that the body cannot turn (an experiment:
     what the walk does without yaw)."""
     world = MISSIONS_DIR / "course.xml"
@@ -115,7 +118,7 @@ def walk_course(course: terrain.Course, start_x_m: float = 0.0, seconds: float =
         sim = Simulation3D(compiled, forces_of(compiled, built), controllers=[gait],
                            start_x_m=start_x_m)
     else:
-        gait = HeadingGait(clock, heading=0.0, gains=gains, ramp_s=0.3)
+        gait = HeadingGait(clock, heading=0.0, gains=gains, ramp_s=0.3, recheck_s=recheck_s)
         compiled = hybrid.compiled_world(world, design, course)
         if lock_yaw:
             compiled.dof_damping[RobotIndex.of(compiled).dof_yaw] = LOCKED_YAW_DAMPING
