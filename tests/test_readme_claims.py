@@ -18,7 +18,8 @@ import pytest
 
 from rhex_mj.hardware.charge import pack_energy_j
 from rhex_mj.hardware.design import cost_eur
-from rhex_mj.missions.course import cost, terrain, walkability
+from rhex_mj.control import heading
+from rhex_mj.missions.course import cost, landing, terrain, walkability
 from rhex_mj.missions.ground import free_leg_lap_s
 from rhex_mj.missions.hybrid import design_from
 from rhex_mj.missions.registry import build_mission, run_mission
@@ -355,6 +356,24 @@ def test_the_course_commands_succeed_and_say_their_decisions():
         assert summary["decisions"] and all(re.search(r": (walk|fly|fly on|stop)", d)
                                             for d in summary["decisions"]), summary["decisions"]
         assert any("% charge)" in d for d in summary["decisions"])
+
+
+def test_the_legend_auto_knows_and_the_heading_holds_rate_are_the_codes():
+    """The course section's prior knowledge (water 0.3 m below its banks, a floor 1 m down,
+    1.6 m of flat after every feature) is the generator's and what ``landing`` reads, and the
+    heading hold's 10 ms is ``control.heading``'s."""
+    m = claim(r"a pond's water lies ([\d.]+) m below its banks, a floor ([\d.]+) m down, at "
+              r"least ([\d.]+) m of flat follows\s+every feature")
+    assert as_stated(terrain.WATER_BELOW_M, m.group(1))
+    assert as_stated(terrain.FLOOR_DEPTH_M, m.group(2))
+    assert as_stated(landing.SHADOW_FLAT_M, m.group(3))
+    assert landing.WATER_BELOW_M == terrain.WATER_BELOW_M
+    assert landing.FLOOR_DEPTH_M == terrain.FLOOR_DEPTH_M
+    # the 1.6 m the landing counts on is no more than the least flat the generator lays after
+    # a feature: MIN_RUN_M at difficulty 1 times the least of its uniform(0.8, 1.4) draw
+    assert landing.SHADOW_FLAT_M <= terrain.MIN_RUN_M * 0.8 + 1e-12
+    m = claim(r"`\[gait\] heading_\*`\),\s+re-read every (\d+) ms")
+    assert as_stated(1000 * heading.RECHECK_S, m.group(1))
 
 
 def test_the_course_benchmark_figures_are_the_shipped_summarys():
