@@ -10,6 +10,16 @@ from rhex_mj.paths import MISSIONS_DIR
 from rhex_mj.physics.sim import Simulation
 
 
+def high_pond(x):
+    """A profile: taken off at 0 m, ground 0.8 m up from x = 2, a pond in it from 4 to 7 (its
+    water at 0.5 m, above the take-off level), its far bank at 0.8 m."""
+    if x < 2.0:
+        return 0.0
+    if x < 4.0:
+        return 0.8
+    return 0.5 if x < 7.0 else 0.8
+
+
 def seen_map(profile, x0=-1.0, length=12.0) -> sensing.TerrainMap:
     """A ``TerrainMap`` from ``profile(x) -> height or None`` at every bin's centre."""
     tmap = sensing.TerrainMap(x0, length)

@@ -10,7 +10,7 @@ import pytest
 from rhex_mj.missions.course import landing, mapread, terrain
 from rhex_mj.missions.course import mission as course_mission
 from rhex_mj.missions.spec import MissionSpec
-from course_maps import seen_map
+from course_maps import high_pond, seen_map
 
 ROOM, STEP_DOWN = 1.3, 0.15  # land_beyond_edge_m + LANDING_ROOM_M; Walkable.step_down_m
 
@@ -44,12 +44,6 @@ def test_water_and_floors_are_still_not_landed_on():
     start, z = patch(lambda x: -1.0 if 2.0 <= x < 4.0 else 0.0)
     assert z == 0.0 and start == pytest.approx(4.0, abs=0.021)
 
-    def high_pond(x):
-        if x < 2.0:
-            return 0.0
-        if x < 4.0:
-            return 0.8
-        return 0.5 if x < 7.0 else 0.8
     start, z = patch(high_pond, beyond=4.05, length=14.0)
     assert z == 0.8 and start == pytest.approx(7.0, abs=0.021)
     assert patch(lambda x: 0.0 if x < 2.0 else (-0.3 if x < 4.0 else None)) is None

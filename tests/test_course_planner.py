@@ -20,7 +20,7 @@ from rhex_mj.missions.course.oracle import Flight, flight_plan, least_charge
 from rhex_mj.missions.spec import MissionSpec
 from rhex_mj.paths import MISSIONS_DIR
 from rhex_mj.physics.sim import Simulation
-from course_maps import seen_map
+from course_maps import high_pond, seen_map
 
 POND = ("pond", {"height": -1.0, "width": 1.5})
 
@@ -374,12 +374,6 @@ def test_water_is_judged_from_its_own_bank_not_from_the_take_off_level():
     """Taken off at 0 m, flown up onto 0.8 m ground: a pond in that ground (its water at 0.5 m,
     above the take-off level) is still water, its far bank the landing; a 0.4 m wall's top
     (shorter than a bank) makes the ground past it no water."""
-    def high_pond(x):
-        if x < 2.0:
-            return 0.0
-        if x < 4.0:
-            return 0.8
-        return 0.5 if x < 7.0 else 0.8
     start, z = planner.landing_patch(seen_map(high_pond, length=14.0), 4.05, 1.3, 0.0, 0.15, 2.0)
     assert z == 0.8 and start == pytest.approx(7.0, abs=0.021)
     wall = seen_map(lambda x: 0.8 if 2.0 <= x < 2.4 else 0.0)
