@@ -13,6 +13,7 @@ import pytest
 from rhex_mj.errors import RhexError
 from rhex_mj.studies import course_benchmark as bench
 from rhex_mj.studies import course_scores as scores
+from rhex_mj.studies.summary import reason_kind
 from rhex_mj.studies.sweep import load_sweep, read_table
 
 WALL = {"kind": "wall", "walkable_by_legs": False}
@@ -176,3 +177,18 @@ def test_a_tiny_real_benchmark_runs_through_the_study(tmp_path):
                        "--sweep-out", str(runs), "--resume"]) == 0
     again = json.loads((out / "summary.json").read_text())
     assert again["timing"] == data["timing"] and again["cells"] == data["cells"]
+
+
+def test_a_stop_the_pilot_says_counts_by_what_it_said_not_as_the_pilot():
+    """A failure whose head names only who ("the pilot: stop before ...") is counted by what it
+    said, its numbers out; a head that says what happened ("too slow: ...") is counted alone."""
+    stop = ("the pilot: stop before the gap 1.16 m 1.2 m ahead: the flight needs about 7 % of the"
+            " charge, only 0 % is left above the 15 % reserve at the ravine -1.00 m high")
+    assert reason_kind({"failure_reason": stop}) == "the pilot: stop before the gap # m # m ahead"
+    assert reason_kind({"failure_reason": "too slow: 0.26 m/s over the last 10 s"}) == "too slow"
+    longer = "the pilot: stop before the step up 0.50 m 1.2 m ahead: the flight needs about 6 %"
+    assert reason_kind({"failure_reason": longer}) == "the pilot: stop before the step up # m # m ahead"
+    rows = [_row("fly", s, 1.0, False, reason=stop.replace("1.16", str(1 + s / 10)))
+            for s in range(3)]
+    cell = scores.cells(rows)[0]
+    assert cell["failures"] == [("the pilot: stop before the gap # m # m ahead", 3)]

@@ -103,11 +103,25 @@ _NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 def reason_kind(row: Mapping[str, Any]) -> str:
     """Why a run failed, without its numbers, so that like failures count together
     ("touched the wall's face at t = 10.74 s, 0.91 m up" -> "... at t = # s, # m up"); a mission's
-    "too slow: 0.26 m/s ..." keeps its head ("too slow"); an error keeps its whole message."""
+    "too slow: 0.26 m/s ..." keeps its head ("too slow"); a head that only says who ("the pilot:
+    stop before the gap 1.16 m 1.2 m ahead: the flight needs ...") keeps what it said, to its own
+    colon ("the pilot: stop before the gap # m # m ahead"); an error keeps its whole message."""
     if row.get("error"):
         return _NUMBER.sub("#", str(row["error"]))
-    text = str(row.get("failure_reason") or "failed")
-    return _NUMBER.sub("#", text.split(": ", 1)[0] if ": " in text[:40] else text)
+    return _NUMBER.sub("#", _head(str(row.get("failure_reason") or "failed")))
+
+
+_SPEAKERS = ("the pilot",)
+"""Heads of a failure reason that name who failed, not what happened."""
+
+
+def _head(text: str, window: int = 40) -> str:
+    """The reason's head: to its first ": " within ``window`` characters (a speaker's words to
+    theirs within 80: "stop before the step up 0.50 m 1.2 m ahead" is 42)."""
+    if ": " not in text[:window]:
+        return text
+    head, rest = text.split(": ", 1)
+    return f"{head}: {_head(rest, 80)}" if head in _SPEAKERS else head
 
 
 def sort_key(v: Any) -> tuple:
