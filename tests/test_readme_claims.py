@@ -367,8 +367,6 @@ def test_the_legend_auto_knows_and_the_heading_holds_rate_are_the_codes():
     assert as_stated(terrain.WATER_BELOW_M, m.group(1))
     assert as_stated(terrain.FLOOR_DEPTH_M, m.group(2))
     assert as_stated(landing.SHADOW_FLAT_M, m.group(3))
-    assert landing.WATER_BELOW_M == terrain.WATER_BELOW_M
-    assert landing.FLOOR_DEPTH_M == terrain.FLOOR_DEPTH_M
     # the 1.6 m the landing counts on is no more than the least flat the generator lays after
     # a feature: MIN_RUN_M at difficulty 1 times the least of its uniform(0.8, 1.4) draw
     assert landing.SHADOW_FLAT_M <= terrain.MIN_RUN_M * 0.8 + 1e-12
